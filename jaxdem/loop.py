@@ -1,0 +1,172 @@
+"""The time loop: a jitted ``lax.scan`` over a chunk of steps, recording every k steps, and a
+host loop over chunks that checks overflow, stability and stop conditions without
+recompiling.
+
+A chunk whose free-contact list overflowed is redone from its start with a larger list (the
+only case that recompiles). A chunk in which the velocities became non-finite stops the run
+with :class:`SimulationUnstable`, naming the step and carrying the records kept so far.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem import neighbors as nbl
+from jaxdem.records import make_record_fn
+from jaxdem.scene import Scene
+from jaxdem.simulate import Config, Params, State, make_step
+
+
+class SimulationUnstable(RuntimeError):
+    """Raised when a run goes numerically unstable; ``step`` is the first bad step and
+    ``records`` what was recorded before it."""
+
+    def __init__(self, step: int, records: dict[str, np.ndarray], cause: str):
+        super().__init__(f"simulation became unstable at step {step}: {cause}; "
+                         f"{len(next(iter(records.values()), []))} records kept")
+        self.step = step
+        self.records = records
+
+
+@functools.lru_cache(maxsize=64)
+def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[State, dict]]:
+    """Jitted ``(params, state) -> (state, records)`` running ``n_records × record_every``
+    steps: a ``lax.scan`` over records of a ``fori_loop`` over steps."""
+    step = make_step(cfg)
+    record = make_record_fn(cfg)
+    every = cfg.record_every
+
+    def run(prm: Params, st: State):
+        def body(s: State, _):
+            s = jax.lax.fori_loop(0, every, lambda _, s: step(prm, s), s)
+            return s, record(prm, s)
+
+        return jax.lax.scan(body, st, None, length=n_records)
+
+    return jax.jit(run)
+
+
+_COMPILED: dict = {}
+
+
+def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State):
+    """Ahead-of-time compiled chunk for these shapes, cached; returns (fn, compile seconds)."""
+    sig = (cfg, n_records, jax.tree_util.tree_structure((prm, st)),
+           tuple((a.shape, a.dtype) for a in jax.tree_util.tree_leaves((prm, st))))
+    if sig in _COMPILED:
+        return _COMPILED[sig], 0.0
+    t0 = time.perf_counter()
+    fn = chunk_fn(cfg, n_records).lower(prm, st).compile()
+    _COMPILED[sig] = fn
+    return fn, time.perf_counter() - t0
+
+
+@dataclasses.dataclass
+class RunResult:
+    """Final ``state``, ``records`` (numpy arrays with a leading record axis), ``steps`` run,
+    ``wall_time_s`` stepping time (compilation excluded), ``compile_s``, ``stopped_by``."""
+
+    state: State
+    records: dict[str, np.ndarray]
+    steps: int
+    wall_time_s: float
+    compile_s: float
+    stopped_by: str
+    scene: Scene
+
+
+def _grow_free(scene: Scene, st: State) -> tuple[Scene, State]:
+    spec = scene.config.neighbors
+    new_spec = dataclasses.replace(spec, capacity=int(spec.capacity * 2))
+    fns = nbl.neighbor_fns(new_spec)
+    p = st.particles
+    x = p.ref + p.disp
+    free = nbl.allocate(new_spec, fns, x, p.radius, scene.params.bond_keys, old=st.free)
+    cfg = dataclasses.replace(scene.config, neighbors=new_spec)
+    return dataclasses.replace(scene, config=cfg, neighbor_fns=fns), st.set(free=free)
+
+
+def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool] | None = None,
+        chunk_records: int = 50, state: State | None = None, progress: bool = False
+        ) -> RunResult:
+    """Run up to ``n_steps`` steps in chunks of ``chunk_records × record_every`` steps.
+
+    ``stop(records)`` is called on the host after every chunk with all records so far and ends
+    the run when it returns True.
+    """
+    cfg = scene.config
+    every = cfg.record_every
+    n_records_total = max(1, n_steps // every)
+    st = scene.state if state is None else state
+    kept: dict[str, list[np.ndarray]] = {}
+    done = 0
+    compile_s = 0.0
+    t_run = 0.0
+    stopped = "steps"
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_records_total * every, unit="step", leave=False)
+    while done < n_records_total:
+        k = min(chunk_records, n_records_total - done)
+        fn, c_s = compiled_chunk(scene.config, k, scene.params, st)
+        compile_s += c_s
+        t0 = time.perf_counter()
+        new, rec = fn(scene.params, st)
+        jax.block_until_ready(new)
+        dt = time.perf_counter() - t0
+        if new.free is not None and bool(new.free.overflow):
+            scene, st = _grow_free(scene, st)
+            continue
+        t_run += dt
+        rec = {key: np.asarray(v) for key, v in rec.items()}
+        bad = int(new.bad_step)
+        if bad >= 0:
+            start = int(st.step)
+            keep = max(0, (bad - start) // every)
+            for key, v in rec.items():
+                kept.setdefault(key, []).append(v[:keep])
+            raise SimulationUnstable(bad, {key: np.concatenate(v) for key, v in kept.items()},
+                                     "non-finite particle velocities")
+        for key, v in rec.items():
+            kept.setdefault(key, []).append(v)
+        st = new
+        done += k
+        if bar is not None:
+            bar.update(k * every)
+        if stop is not None and stop({key: np.concatenate(v) for key, v in kept.items()}):
+            stopped = "stop condition"
+            break
+    if bar is not None:
+        bar.close()
+    records = {key: np.concatenate(v) for key, v in kept.items()}
+    return RunResult(state=st, records=records, steps=int(st.step) - int(scene.state.step)
+                     if state is None else int(st.step) - int(state.step),
+                     wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped, scene=scene)
+
+
+def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
+               min_peak: float = 0.0) -> Callable[[dict[str, np.ndarray]], bool]:
+    """Stop condition: the load has fallen below ``fraction`` of its peak (after a peak above
+    ``min_peak``)."""
+
+    def cond(rec: dict[str, np.ndarray]) -> bool:
+        load = np.abs(rec[key][:, wall]) if rec[key].ndim > 1 else np.abs(rec[key])
+        peak = load.max(initial=0.0)
+        return bool(peak > min_peak and load[-1] < fraction * peak)
+
+    return cond
+
+
+def steps_per_chunk(cfg: Config, chunk_records: int) -> int:
+    return cfg.record_every * chunk_records
+
+
+__all__ = ["run", "RunResult", "SimulationUnstable", "load_below", "chunk_fn", "jnp"]

@@ -1,0 +1,120 @@
+"""What a scene records every ``record_every`` steps, chosen at trace time.
+
+Only the names a scene asks for are computed. Each function maps ``(params, state)`` to an
+array; :data:`RECORDS` lists them with their units.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import jax.numpy as jnp
+from jax import Array
+
+from jaxdem import bonds as bondlaw
+from jaxdem.geometry import ang_norm, norm
+from jaxdem.simulate import Config, Params, State
+from jaxdem.walls import wall_geometry
+
+
+def kinetic_energy(prm: Params, st: State) -> Array:
+    """Translational + rotational kinetic energy [J] (inertial masses)."""
+    p = st.particles
+    e = 0.5 * jnp.sum(p.mass * jnp.sum(p.vel**2, -1))
+    w2 = p.angvel**2 if p.angvel.ndim == 1 else jnp.sum(p.angvel**2, -1)
+    return e + 0.5 * jnp.sum(p.inertia * w2)
+
+
+def _contact_energy(gap: Array, shear: Array, kn: Array, ks: Array) -> Array:
+    over = jnp.maximum(-gap, 0.0)
+    return jnp.sum(0.5 * kn * over**2 + 0.5 * jnp.sum(shear**2, -1) / ks)
+
+
+def strain_energy(cfg: Config, prm: Params, st: State) -> Array:
+    """Elastic energy stored in bonds, point contacts (bonded and free) and walls [J]."""
+    p = st.particles
+    bp = prm.bonds
+    e = jnp.sum(bondlaw.strain_energy(bp, st.bonds, prm.inv_beta, prm.unload_alpha,
+                                      cfg.softening))
+    dx = prm.bond_ref + p.disp[bp.j] - p.disp[bp.i]
+    gap = norm(dx) - p.radius[bp.i] - p.radius[bp.j]
+    e = e + _contact_energy(gap, st.bonds.contact_shear, bp.kn_c, bp.ks_c)
+    x = p.ref + p.disp
+    n = x.shape[0]
+    if st.free is not None:
+        i, j = st.free.pairs[:, 0], st.free.pairs[:, 1]
+        live = i < n
+        i0, j0 = jnp.where(live, i, 0), jnp.where(live, j, 0)
+        g = jnp.where(live, norm(x[j0] - x[i0]) - p.radius[i0] - p.radius[j0], 1.0)
+        kn = 0.5 * (prm.kn_self[i0] + prm.kn_self[j0])
+        ks = 0.5 * (prm.ks_self[i0] + prm.ks_self[j0])
+        e = e + _contact_energy(g, st.free.shear, kn, ks)
+    for k, spec in enumerate(cfg.walls):
+        g, _ = wall_geometry(spec, k, prm.walls, st.walls, x, p.radius)
+        f = prm.walls.kn_factor[k]
+        e = e + _contact_energy(g, st.walls.shear[:, k], f * prm.kn_self, f * prm.ks_self)
+    return e
+
+
+def bond_counts(prm: Params, st: State) -> Array:
+    """[3] int: bonds softening now (intact, δ_m > δ̄_1), ever softened N_d, broken N_b."""
+    soft = bondlaw.is_softened(prm.bonds, st.bonds)
+    broken = bondlaw.is_broken(st.bonds)
+    return jnp.stack([jnp.sum(soft & ~broken), jnp.sum(soft), jnp.sum(broken)]).astype(jnp.int32)
+
+
+def dissipated_bond_energy(prm: Params, st: State) -> Array:
+    """Energy dissipated by bond softening and breakage (Eq. 40, summed) [J]."""
+    return jnp.sum(bondlaw.dissipated_energy(prm.bonds, st.bonds, prm.inv_beta,
+                                             prm.unload_alpha))
+
+
+RECORDS: dict[str, str] = {
+    "step": "step number",
+    "wall_force": "force of the particles on each wall [N], [w, d]",
+    "wall_load": "compressive normal load on each wall [N], [w]",
+    "wall_position": "reference point of each wall [m], [w, d]",
+    "wall_radius": "radius of each cylindrical wall [m], [w]",
+    "kinetic_energy": "kinetic energy [J]",
+    "strain_energy": "elastic energy in bonds, contacts and walls [J]",
+    "bond_counts": "softening now, ever softened (N_d), broken (N_b)",
+    "bond_dissipation": "energy dissipated by bonds (Eq. 40) [J]",
+    "max_speed": "largest particle speed [m/s]",
+    "particle_moment_max": "largest particle moment magnitude",
+}
+
+
+def make_record_fn(cfg: Config) -> Callable[[Params, State], dict[str, Array]]:
+    """The recording function of a configuration: computes only ``cfg.records``."""
+    unknown = set(cfg.records) - set(RECORDS)
+    if unknown:
+        raise ValueError(f"unknown record names {sorted(unknown)}; allowed: {sorted(RECORDS)}")
+
+    def record(prm: Params, st: State) -> dict[str, Array]:
+        out: dict[str, Array] = {}
+        for name in cfg.records:
+            if name == "step":
+                out[name] = st.step
+            elif name == "wall_force":
+                out[name] = st.walls.force
+            elif name == "wall_load":
+                out[name] = st.walls.load
+            elif name == "wall_position":
+                out[name] = st.walls.origin + st.walls.disp
+            elif name == "wall_radius":
+                out[name] = st.walls.radius
+            elif name == "kinetic_energy":
+                out[name] = kinetic_energy(prm, st)
+            elif name == "strain_energy":
+                out[name] = strain_energy(cfg, prm, st)
+            elif name == "bond_counts":
+                out[name] = bond_counts(prm, st)
+            elif name == "bond_dissipation":
+                out[name] = dissipated_bond_energy(prm, st)
+            elif name == "max_speed":
+                out[name] = jnp.max(norm(st.particles.vel))
+            elif name == "particle_moment_max":
+                out[name] = jnp.max(ang_norm(st.particles.moment))
+        return out
+
+    return record

@@ -1,0 +1,204 @@
+"""Assemble a scene: particles + bonds + walls + micro-parameters → (Config, Params, State).
+
+All checks on user input happen here, on the host, before anything is compiled or stepped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+from scipy.spatial import cKDTree
+
+from jaxdem import bonds as bondlaw
+from jaxdem import neighbors as nbl
+from jaxdem.integrator import critical_time_step, density_scaling, node_stiffness
+from jaxdem.materials import (
+    Material,
+    Strength,
+    bond_geometry,
+    bond_normal_stiffness,
+    contact_stiffness,
+)
+from jaxdem.particles import Particles
+from jaxdem.simulate import Config, Params, State, init_state
+from jaxdem.validation import check_finite, check_range
+from jaxdem.walls import Wall, build_walls
+
+DEFAULT_RECORDS = ("step", "wall_load", "wall_position", "kinetic_energy", "bond_counts")
+
+
+def contact_pairs(position: np.ndarray, radius: np.ndarray, tolerance: float = 0.0
+                  ) -> np.ndarray:
+    """Pairs (i < j) in contact or with a gap below ``tolerance`` [m]: [m, 2] int."""
+    tree = cKDTree(position)
+    cand = tree.query_pairs(2.0 * float(np.max(radius)) + tolerance, output_type="ndarray")
+    if cand.size == 0:
+        return np.zeros((0, 2), np.int64)
+    d = np.linalg.norm(position[cand[:, 1]] - position[cand[:, 0]], axis=1)
+    gap = d - radius[cand[:, 0]] - radius[cand[:, 1]]
+    pairs = cand[gap <= tolerance]
+    pairs = np.sort(pairs, axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """A compiled-once scene: static ``config``, traced ``params``, initial ``state``, the
+    critical time step ``dt_crit`` [s] and, when free contacts are searched, the jax-md
+    neighbor functions. ``info`` keeps the micro-parameters for result attributes."""
+
+    config: Config
+    params: Params
+    state: State
+    dt_crit: float
+    neighbor_fns: object = None
+    info: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def n_particles(self) -> int:
+        return int(self.state.particles.radius.shape[0])
+
+    @property
+    def n_bonds(self) -> int:
+        return int(self.params.bonds.i.shape[0])
+
+
+def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material = Material(),
+                beta: float = math.inf, normal_strength: Strength = Strength.gaussian(50e6, 5e6),
+                shear_strength: Strength = Strength.gaussian(320e6, 32e6), seed: int = 0,
+                walls: list[Wall] | tuple[Wall, ...] = (), dt: float | None = None,
+                safety: float = 0.8, damping: float = 0.7, ramp_steps: int = 0,
+                records: tuple[str, ...] = DEFAULT_RECORDS, record_every: int = 100,
+                free_contacts: bool = True, skin: float | None = None,
+                free_capacity: int | None = None, mass_scaling: bool = False,
+                softening: bool | None = None) -> Scene:
+    """Build a scene.
+
+    ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
+    drawn per bond from ``normal_strength``/``shear_strength`` with ``seed``; ``dt`` [s] the
+    time step (default ``safety`` × the critical step; a ``dt`` above the critical step is
+    refused); ``mass_scaling`` scales inertial masses so ``dt`` is critical everywhere (for
+    quasi-static runs); ``free_contacts`` searches unbonded contacts with a jax-md neighbor list
+    (skin default 0.1 × mean radius); ``softening`` forces the softening branch to be compiled
+    (default: only when β is finite).
+    """
+    p = particles
+    dtype = p.ref.dtype
+    pos = np.asarray(p.ref, np.float64) + np.asarray(p.disp, np.float64)
+    rad = np.asarray(p.radius, np.float64)
+    n, dim = pos.shape
+    check_finite("position", pos)
+    if np.any(rad <= 0):
+        raise ValueError(f"radius must be > 0 m; smallest is {rad.min()!r}")
+    check_range("beta", beta, 0.0, math.inf, low_open=True)
+    check_range("damping", damping, 0.0, 1.0, high_open=True)
+    check_range("safety", safety, 0.0, 1.0, low_open=True)
+    check_range("record_every", record_every, 1, math.inf)
+    check_range("ramp_steps", ramp_steps, 0, math.inf)
+    pairs = np.asarray(bond_pairs, np.int64).reshape(-1, 2)
+    if pairs.size and (pairs.min() < 0 or pairs.max() >= n or np.any(pairs[:, 0] == pairs[:, 1])):
+        raise ValueError("bond_pairs must index distinct particles in [0, n)")
+    pairs = np.sort(pairs, axis=1)
+    i, j = pairs[:, 0], pairs[:, 1]
+    ri, rj = rad[i], rad[j]
+    m = len(pairs)
+
+    rng = np.random.default_rng(seed)
+    sigma_c = normal_strength.sample(rng, m)
+    tau_c = shear_strength.sample(rng, m)
+    kn_c, ks_c = contact_stiffness(material, ri, rj, dim)
+    geo = bond_geometry(material, ri, rj, dim)
+    kn_bar = bond_normal_stiffness(material, ri, rj)
+    ks_bar = kn_bar / material.bond_stiffness_ratio
+    kself_n, kself_s = contact_stiffness(material, rad, rad, dim)
+
+    # critical time step from every spring acting now (bonds, touching pairs, walls)
+    arm_i = ri
+    arm_j = rj
+    kt_b = np.maximum(kn_c + kn_bar * geo.area, ks_c + ks_bar * geo.area)
+    kr_bi = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * arm_i**2
+    kr_bj = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * arm_j**2
+    kt, kr = node_stiffness(n, i, j, kt_b, kr_bi, kr_bj)
+    touching = contact_pairs(pos, rad, 0.0)
+    if len(touching):
+        keys = set(map(tuple, pairs.tolist()))
+        free_now = np.array([t not in keys for t in map(tuple, touching.tolist())], bool)
+        fi, fj = touching[free_now, 0], touching[free_now, 1]
+        kf = 0.5 * (kself_n[fi] + kself_n[fj])
+        kfs = 0.5 * (kself_s[fi] + kself_s[fj])
+        a, b = node_stiffness(n, fi, fj, np.maximum(kf, kfs), kfs * rad[fi] ** 2,
+                              kfs * rad[fj] ** 2)
+        kt, kr = kt + a, kr + b
+    wall_list = list(walls)
+    if wall_list:
+        kmax = max(w.kn_factor for w in wall_list)
+        kt = kt + kmax * kself_n
+    mass = np.asarray(p.mass, np.float64)
+    inertia = np.asarray(p.inertia, np.float64)
+    if mass_scaling:
+        if dt is None:
+            raise ValueError("mass_scaling needs an explicit dt [s]")
+        mass, inertia = density_scaling(mass, inertia, kt, kr, dt)
+    dt_crit = critical_time_step(mass, inertia, kt, kr)
+    if not np.isfinite(dt_crit):
+        dt_crit = math.inf
+    if dt is None:
+        if not np.isfinite(dt_crit):
+            raise ValueError("dt must be given for a scene without any spring")
+        dt = safety * dt_crit
+    check_range("dt", dt, 0.0, dt_crit, low_open=True)
+
+    wall_specs, wall_params, wall_state = build_walls(wall_list, n, dim, dtype)
+    if softening is None:
+        softening = not math.isinf(beta)
+    if not softening and not math.isinf(beta):
+        raise ValueError("softening=False is only allowed with beta = inf")
+
+    f = lambda a: jnp.asarray(a, dtype)  # noqa: E731
+    bp = bondlaw.BondParams(
+        i=jnp.asarray(i, jnp.int32), j=jnp.asarray(j, jnp.int32), kn_c=f(kn_c), ks_c=f(ks_c),
+        kn_a=f(kn_bar * geo.area), ks_a=f(ks_bar * geo.area), kn_i=f(kn_bar * geo.inertia),
+        ks_j=f(ks_bar * geo.polar), area=f(geo.area), rbar=f(geo.rbar), d1=f(sigma_c / kn_bar),
+        tau_c=f(tau_c),
+    )
+    neighbor_spec = None
+    free = None
+    fns = None
+    keys = nbl.bond_keys(i, j, n)
+    if free_contacts:
+        skin = 0.1 * float(rad.mean()) if skin is None else skin
+        check_range("skin", skin, 0.0, math.inf, low_open=True)
+        lo = pos.min(0) - 4 * rad.max()
+        size = (pos.max(0) - pos.min(0)) * 1.5 + 8 * rad.max()
+        cap = max(64, n // 2) if free_capacity is None else free_capacity
+        neighbor_spec = nbl.NeighborSpec(skin=float(skin), cutoff=2.0 * float(rad.max()),
+                                         origin=tuple(lo.tolist()),
+                                         box=tuple(size.tolist()), capacity=int(cap))
+        fns = nbl.neighbor_fns(neighbor_spec)
+        free = nbl.allocate(neighbor_spec, fns, f(pos), f(rad), jnp.asarray(keys))
+        need = int(free.count)
+        if need > cap:
+            neighbor_spec = dataclasses.replace(neighbor_spec, capacity=int(need * 1.5) + 16)
+            free = nbl.allocate(neighbor_spec, fns, f(pos), f(rad), jnp.asarray(keys))
+
+    config = Config(dim=dim, softening=bool(softening), neighbors=neighbor_spec,
+                    walls=wall_specs, records=tuple(records), record_every=int(record_every))
+    inv_beta = 0.0 if math.isinf(beta) else 1.0 / beta
+    params = Params(
+        dt=f(dt), damping=f(damping), inv_beta=f(inv_beta), unload_alpha=f(material.unload_alpha),
+        friction=f(material.friction), moment_factor=f(material.moment_factor),
+        ramp_steps=f(ramp_steps), bonds=bp, kn_self=f(kself_n), ks_self=f(kself_s),
+        bond_ref=f(pos[j] - pos[i]), bond_keys=jnp.asarray(keys),
+        walls=wall_params if wall_list else None,
+    )
+    p = p.set(mass=f(mass), inertia=f(inertia))
+    state = init_state(p, bondlaw.init_bond_state(m, dim, dtype), free,
+                       wall_state if wall_list else None)
+    info = dict(dataclasses.asdict(material), beta=beta, seed=seed, dt=dt, dt_crit=dt_crit,
+                damping=damping, normal_strength=dataclasses.asdict(normal_strength),
+                shear_strength=dataclasses.asdict(shear_strength), mass_scaling=mass_scaling)
+    return Scene(config=config, params=params, state=state, dt_crit=dt_crit,
+                 neighbor_fns=fns, info=info)

@@ -1,0 +1,28 @@
+"""Frozen pytree dataclasses (the jax-md ``dataclasses`` idea, on ``jax.tree_util``).
+
+Array fields are traced leaves; fields declared with :func:`static_field` are part of the
+tree structure (hashable, compile-time constants).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, TypeVar
+
+import jax
+
+T = TypeVar("T")
+
+
+def pytree(cls: type[T]) -> type[T]:
+    """Make ``cls`` a frozen dataclass registered as a JAX pytree with a ``set`` helper."""
+    cls = dataclasses.dataclass(frozen=True)(cls)
+    cls.set = lambda self, **kw: dataclasses.replace(self, **kw)  # type: ignore[attr-defined]
+    return jax.tree_util.register_dataclass(cls)
+
+
+def static_field(default: Any = dataclasses.MISSING) -> Any:
+    """A dataclass field that is static (compile-time) metadata of the pytree."""
+    if default is dataclasses.MISSING:
+        return dataclasses.field(metadata={"static": True})
+    return dataclasses.field(default=default, metadata={"static": True})
