@@ -17,6 +17,7 @@ Normal law in the tension-positive traction ``T = −F̄_n`` (MODEL.md §5, §6)
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
@@ -154,6 +155,8 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
         moment = to_plane(bs.moment, n) - bp.kn_i[:, None] * bend * dt
         twist = bs.twist - bp.ks_j * dwn * dt
         theta = norm(moment) / bp.kn_i
+    stretch, max_stretch, t, shear, moment, theta = jax.lax.optimization_barrier(
+        (stretch, max_stretch, t, shear, moment, theta))
     fail_t = stretch + moment_factor * bp.rbar * theta >= break_stretch(bp.d1, inv_beta, softening)
     fail_s = norm(shear) >= bp.tau_c * bp.area
     breaking = intact & (fail_t | fail_s)
@@ -166,6 +169,7 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
 
     fn, fc_s = point_contact(kin.gap, slip, bs.contact_shear, n, bp.kn_c, bp.ks_c, mu)
     force = (fn - t)[:, None] * n + shear + fc_s
+    force, fc_s = jax.lax.optimization_barrier((force, fc_s))
     bond_moment = moment if twist is None else moment + twist[:, None] * n
 
     mode = jnp.where(fail_t, MODE_TENSION, MODE_SHEAR).astype(jnp.int8)

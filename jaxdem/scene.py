@@ -173,15 +173,15 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         check_range("skin", skin, 0.0, math.inf, low_open=True)
         lo = pos.min(0) - 4 * rad.max()
         size = (pos.max(0) - pos.min(0)) * 1.5 + 8 * rad.max()
-        cap = max(64, n // 2) if free_capacity is None else free_capacity
+        cap = max(64, n // 10) if free_capacity is None else free_capacity
         neighbor_spec = nbl.NeighborSpec(skin=float(skin), cutoff=2.0 * float(rad.max()),
                                          origin=tuple(lo.tolist()),
                                          box=tuple(size.tolist()), capacity=int(cap))
         fns = nbl.neighbor_fns(neighbor_spec)
         free = nbl.allocate(neighbor_spec, fns, f(pos), f(rad), jnp.asarray(keys))
         need = int(free.count)
-        if need > cap:
-            neighbor_spec = dataclasses.replace(neighbor_spec, capacity=int(need * 1.5) + 16)
+        if need > cap and free_capacity is None:
+            neighbor_spec = dataclasses.replace(neighbor_spec, capacity=int(need * 2) + 16)
             free = nbl.allocate(neighbor_spec, fns, f(pos), f(rad), jnp.asarray(keys))
 
     config = Config(dim=dim, softening=bool(softening), neighbors=neighbor_spec,

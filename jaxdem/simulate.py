@@ -102,6 +102,8 @@ def bonded_forces(cfg: Config, prm: Params, st: State) -> tuple[bondlaw.BondStat
     dx = prm.bond_ref + (p.disp[j] - p.disp[i])
     kin = pair_kinematics(dx, p.radius[i], p.radius[j], p.vel[i], p.vel[j], p.angvel[i],
                           p.angvel[j])
+    # materialise the kinematics once: XLA:CPU otherwise recomputes them in every consumer
+    kin = jax.lax.optimization_barrier(kin)
     bs, f, mb = bondlaw.bond_step(bp, st.bonds, kin, prm.dt, st.step, p.ref[i] + p.disp[i],
                                   prm.inv_beta, prm.unload_alpha, prm.friction,
                                   prm.moment_factor, cfg.softening)
@@ -122,6 +124,7 @@ def free_forces(cfg: Config, prm: Params, st: State, x: Array
     j0 = jnp.where(live, j, 0)
     kin = pair_kinematics(x[j0] - x[i0], p.radius[i0], p.radius[j0], p.vel[i0], p.vel[j0],
                           p.angvel[i0], p.angvel[j0])
+    kin = jax.lax.optimization_barrier(kin)
     kn = 0.5 * (prm.kn_self[i0] + prm.kn_self[j0])
     ks = 0.5 * (prm.ks_self[i0] + prm.ks_self[j0])
     gap = jnp.where(live, kin.gap, 1.0)

@@ -1,0 +1,66 @@
+"""Free contacts through the jax-md neighbor list: shear history across rebuilds, overflow
+detection and recovery, and agreement with a brute-force contact search."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jaxdem.loop import run
+from jaxdem.materials import Material
+from jaxdem.particles import make_particles, prescribe
+from jaxdem.scene import build_scene, contact_pairs
+
+R = 1.0e-3
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_rebuild_keeps_sliding_shear_force(dim):
+    """B pressed into A slides tangentially past several rebuilds; its shear force keeps
+    growing as K_s × tangential travel (no slip: μ = 10), instead of restarting at zero."""
+    overlap = 1e-6
+    pos = np.zeros((2, dim))
+    pos[1, 0] = 2 * R - overlap
+    p = make_particles(pos, [R, R])
+    p = prescribe(p, np.array([True, False]), np.zeros(dim))
+    v = np.zeros(dim)
+    v[1] = 1.0  # tangential [m/s]: 1.2e-5 m over the run
+    p = prescribe(p, np.array([False, True]), v)
+    mat = Material(friction=10.0)
+    skin = 4e-6
+    sc = build_scene(p, np.zeros((0, 2)), material=mat, damping=0.0, skin=skin,
+                     records=("step",), record_every=50, dt=2e-8)
+    n_steps = 600
+    res = run(sc, n_steps, chunk_records=4)
+    fc = res.state.free
+    assert int(fc.n_builds) >= 3  # travel 1.2e-5 m > several × skin/2
+    live = np.asarray(fc.pairs[:, 0]) < 2
+    assert live.sum() == 1
+    fs = np.asarray(fc.shear)[live][0]
+    ks = float(sc.params.ks_self[0])
+    travel = v[1] * float(sc.params.dt) * n_steps
+    # the ramp is off (ramp_steps=0) so every step moves v·dt
+    assert np.linalg.norm(fs) == pytest.approx(ks * travel, rel=0.02)
+    assert fs[1] < 0  # opposes B's motion
+
+
+def test_overflow_is_detected_and_recovered():
+    """A loose grid squeezed together outgrows a deliberately tiny free-contact list: the run
+    reallocates, redoes the chunk, and ends with every touching pair in the list."""
+    k = 6
+    g = np.stack(np.meshgrid(np.arange(k), np.arange(k)), -1).reshape(-1, 2) * (2.2 * R)
+    p = make_particles(g, np.full(len(g), R))
+    centre = g.mean(0)
+    p = prescribe(p, np.ones(len(g), bool), -(g - centre) * 1500.0)  # converge on the centre
+    sc = build_scene(p, np.zeros((0, 2)), free_capacity=2, skin=0.2 * R, records=("step",),
+                     record_every=100, dt=2e-8)
+    assert sc.config.neighbors.capacity == 2
+    res = run(sc, 4000, chunk_records=5)
+    assert res.scene.config.neighbors.capacity > 2
+    assert not bool(res.state.free.overflow)
+    x = np.asarray(res.state.particles.position)
+    touching = {tuple(t) for t in contact_pairs(x, np.full(len(g), R), 0.0).tolist()}
+    assert len(touching) > 10
+    pairs = np.asarray(res.state.free.pairs)
+    listed = {tuple(t) for t in pairs[pairs[:, 0] < len(g)].tolist()}
+    assert touching <= listed
