@@ -23,7 +23,7 @@ import numpy as np
 from jax import Array
 
 from jaxdem.contacts import PairKinematics, point_contact
-from jaxdem.geometry import ang_norm, dot, norm, to_plane
+from jaxdem.geometry import Vec, shear_vector, turn_shear, vadd, vdot, vnorm, vscale, vsub, vwhere
 from jaxdem.struct import pytree
 
 INTACT = -1
@@ -55,11 +55,16 @@ class BondParams:
 
 @pytree
 class BondState:
-    """Per-bond state: ``stretch`` δ̄_n and ``max_stretch`` δ_m [m] (frozen at breakage),
-    bond ``shear`` F̄_s [m, d] (N), bending ``moment`` M̄ ([m] in 2D, [m, 3] in 3D, N·m),
-    ``twist`` M̄_t [m] (3D only, else None), ``contact_shear`` the point contact's shear
-    force [m, d]; the crack record: ``break_step`` (−1 intact), ``break_mode``
-    (1 tension, 2 shear), ``break_position`` and ``break_normal`` [m, d] at breakage."""
+    """Per-bond state, tangential and angular vectors stored component-major.
+
+    ``stretch`` δ̄_n and ``max_stretch`` δ_m [m] (frozen at breakage); bond ``shear`` F̄_s
+    [k, m] (N) in the tangent basis (k = 1 in 2D: along t = (−n_y, n_x); k = 3 in 3D);
+    bending ``moment`` M̄ ([m] in 2D, [3, m] in 3D, N·m); ``twist`` M̄_t [m] (3D only, else
+    None); ``contact_shear`` the point contact's shear force [k, m]; the crack record:
+    ``break_step`` (−1 intact), ``break_mode`` (1 tension, 2 shear), ``break_position``
+    [d, m] contact point at breakage relative to particle i's reference position (so the
+    step needs no extra gather; :func:`jaxdem.records.crack_catalog` gives absolute
+    positions) and ``break_normal`` [d, m] at breakage."""
 
     stretch: Array
     max_stretch: Array
@@ -75,16 +80,17 @@ class BondState:
 
 def init_bond_state(n_bonds: int, dim: int, dtype=jnp.float64) -> BondState:
     """Bonds installed unloaded (MODEL.md §4): zero stretch, force and moment."""
+    k = 1 if dim == 2 else 3
     z = jnp.zeros((n_bonds,), dtype)
-    zv = jnp.zeros((n_bonds, dim), dtype)
     return BondState(
-        stretch=z, max_stretch=z, shear=zv,
-        moment=z if dim == 2 else jnp.zeros((n_bonds, 3), dtype),
+        stretch=z, max_stretch=z, shear=jnp.zeros((k, n_bonds), dtype),
+        moment=z if dim == 2 else jnp.zeros((3, n_bonds), dtype),
         twist=None if dim == 2 else z,
-        contact_shear=zv,
+        contact_shear=jnp.zeros((k, n_bonds), dtype),
         break_step=jnp.full((n_bonds,), INTACT, jnp.int32),
         break_mode=jnp.zeros((n_bonds,), jnp.int8),
-        break_position=zv, break_normal=zv,
+        break_position=jnp.zeros((dim, n_bonds), dtype),
+        break_normal=jnp.zeros((dim, n_bonds), dtype),
     )
 
 
@@ -117,9 +123,10 @@ def damage(bp: BondParams, bs: BondState, inv_beta: Array) -> Array:
                                          0.0, 1.0), 0.0)
 
 
-def is_softened(bp: BondParams, bs: BondState) -> Array:
-    """Bonds that ever entered softening, δ_m > δ̄_1 (N_d counts these, A10)."""
-    return bs.max_stretch > bp.d1
+def is_softened(bp: BondParams, bs: BondState, inv_beta: Array) -> Array:
+    """Bonds that ever entered softening, δ_m > δ̄_1 with finite β (N_d counts these, A10); a
+    brittle bond (β = ∞) never softens, even when its breaking step overshoots δ̄_1."""
+    return (bs.max_stretch > bp.d1) & (inv_beta > 0)
 
 
 def is_broken(bs: BondState) -> Array:
@@ -127,61 +134,66 @@ def is_broken(bs: BondState) -> Array:
 
 
 def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, step: Array,
-              position_i: Array, inv_beta: Array, alpha: Array, mu: Array, moment_factor: Array,
-              softening: bool) -> tuple[BondState, Array, Array]:
-    """Advance every bond one step and return (state, force on B [m, d], moment on B).
+              position_i: Vec, inv_beta: Array, alpha: Array, mu: Array, moment_factor: Array,
+              softening: bool) -> tuple[BondState, Vec, object]:
+    """Advance every bond one step and return (state, force on B, bond moment on B).
 
     Order (MODEL.md §7): kinematics → δ_m → T, F̄_s, M̄ (Eq. 4) → failure test (Eq. 7) →
     forces of a bond failing in this step are zeroed before they are applied. The point
-    contact of the pair (Eqs. 2–3) is added to the returned force. The moment on A is the
-    negative of the returned bond moment; the moments of the forces about the particle centres
-    are added by the caller.
+    contact of the pair (Eqs. 2–3) is added to the returned force (a global vector). The
+    moment on A is the negative of the returned bond moment; the moments of the forces about
+    the particle centres are added by the caller.
     """
     intact = bs.break_step < 0
     n = kin.n
-    dim = n.shape[-1]
-    slip = kin.vt * dt
+    dim = len(n)
+    slip = vscale(dt, kin.vt)
     stretch = jnp.where(intact, bs.stretch + kin.vn * dt, bs.stretch)
     max_stretch = jnp.where(intact, jnp.maximum(bs.max_stretch, stretch), bs.max_stretch)
     t = traction(stretch, max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
-    shear = to_plane(bs.shear, n) - bp.ks_a[:, None] * slip
+    shear = vsub(turn_shear(tuple(bs.shear), n), vscale(bp.ks_a, slip))
     if dim == 2:
         moment = bs.moment - bp.kn_i * kin.dw * dt
         twist = None
         theta = jnp.abs(moment) / bp.kn_i
     else:
-        dwn = dot(kin.dw, n)
-        bend = kin.dw - dwn[:, None] * n
-        moment = to_plane(bs.moment, n) - bp.kn_i[:, None] * bend * dt
+        dwn = vdot(kin.dw, n)
+        bend = vsub(kin.dw, vscale(dwn, n))
+        moment = vsub(turn_shear(tuple(bs.moment), n), vscale(bp.kn_i * dt, bend))
         twist = bs.twist - bp.ks_j * dwn * dt
-        theta = norm(moment) / bp.kn_i
-    stretch, max_stretch, t, shear, moment, theta = jax.lax.optimization_barrier(
-        (stretch, max_stretch, t, shear, moment, theta))
+        theta = vnorm(moment) / bp.kn_i
     fail_t = stretch + moment_factor * bp.rbar * theta >= break_stretch(bp.d1, inv_beta, softening)
-    fail_s = norm(shear) >= bp.tau_c * bp.area
+    fail_s = vdot(shear, shear) >= (bp.tau_c * bp.area) ** 2
     breaking = intact & (fail_t | fail_s)
     alive = intact & ~breaking
     t = jnp.where(alive, t, 0.0)
-    shear = jnp.where(alive[:, None], shear, 0.0)
-    moment = jnp.where(alive if dim == 2 else alive[:, None], moment, 0.0)
-    if twist is not None:
+    shear = vwhere(alive, shear, 0.0)
+    if dim == 2:
+        moment = jnp.where(alive, moment, 0.0)
+    else:
+        moment = vwhere(alive, moment, 0.0)
         twist = jnp.where(alive, twist, 0.0)
 
-    fn, fc_s = point_contact(kin.gap, slip, bs.contact_shear, n, bp.kn_c, bp.ks_c, mu)
-    force = (fn - t)[:, None] * n + shear + fc_s
-    force, fc_s = jax.lax.optimization_barrier((force, fc_s))
-    bond_moment = moment if twist is None else moment + twist[:, None] * n
+    fn, fc_s = point_contact(kin.gap, slip, tuple(bs.contact_shear), n, bp.kn_c, bp.ks_c, mu)
+    force = vadd(vscale(fn - t, n), shear_vector(vadd(shear, fc_s), n))
+    bond_moment = moment if dim == 2 else vadd(moment, vscale(twist, n))
 
-    mode = jnp.where(fail_t, MODE_TENSION, MODE_SHEAR).astype(jnp.int8)
-    where_b = breaking[:, None]
     new = bs.set(
-        stretch=stretch, max_stretch=max_stretch, shear=shear, moment=moment, twist=twist,
-        contact_shear=fc_s,
-        break_step=jnp.where(breaking, step, bs.break_step),
-        break_mode=jnp.where(breaking, mode, bs.break_mode),
-        break_position=jnp.where(where_b, position_i + kin.ci, bs.break_position),
-        break_normal=jnp.where(where_b, n, bs.break_normal),
-    )
+        stretch=stretch, max_stretch=max_stretch, shear=jnp.stack(shear),
+        moment=moment if dim == 2 else jnp.stack(moment), twist=twist,
+        contact_shear=jnp.stack(fc_s))
+
+    def record_cracks(b: BondState) -> BondState:
+        mode = jnp.where(fail_t, MODE_TENSION, MODE_SHEAR).astype(jnp.int8)
+        return b.set(
+            break_step=jnp.where(breaking, step, b.break_step),
+            break_mode=jnp.where(breaking, mode, b.break_mode),
+            break_position=jnp.where(breaking, jnp.stack(vadd(position_i, kin.ci)),
+                                     b.break_position),
+            break_normal=jnp.where(breaking, jnp.stack(n), b.break_normal))
+
+    # the crack record is written only in steps where some bond breaks
+    new = jax.lax.cond(jnp.any(breaking), record_cracks, lambda b: b, new)
     return new, force, bond_moment
 
 
@@ -199,7 +211,8 @@ def normal_work(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Array) ->
     soft = dm > d1
     xi = damage(bp, bs, inv_beta)
     t_m = t_peak * (1.0 - xi)
-    w_env = jnp.where(soft, 0.5 * t_peak * d1 + 0.5 * (t_peak + t_m) * (dm - d1),
+    d2 = d1 * (1.0 + inv_beta)
+    w_env = jnp.where(soft, 0.5 * t_peak * d1 + 0.5 * (t_peak + t_m) * (jnp.minimum(dm, d2) - d1),
                       0.5 * k * un**2)
     t_now = t_m - alpha * k * (dm - un)
     w_back = (t_m**2 - t_now**2) / (2.0 * alpha * k)
@@ -224,8 +237,9 @@ def strain_energy(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Array,
     """Elastic energy stored in intact bonds [J]: normal, shear, bending (and twist)."""
     t = traction(bs.stretch, bs.max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
     kn_eff = jnp.where(bs.max_stretch > bp.d1, alpha * bp.kn_a, bp.kn_a)
-    e = 0.5 * t**2 / kn_eff + 0.5 * jnp.sum(bs.shear**2, -1) / bp.ks_a
-    e = e + 0.5 * ang_norm(bs.moment) ** 2 / bp.kn_i
+    e = 0.5 * t**2 / kn_eff + 0.5 * jnp.sum(bs.shear**2, 0) / bp.ks_a
+    m2 = bs.moment**2 if bs.moment.ndim == 1 else jnp.sum(bs.moment**2, 0)
+    e = e + 0.5 * m2 / bp.kn_i
     if bs.twist is not None:
         e = e + 0.5 * bs.twist**2 / jnp.where(bp.ks_j > 0, bp.ks_j, 1.0)
     return jnp.where(is_broken(bs), 0.0, e)

@@ -2,6 +2,7 @@
 
 Forces are the action of particle A (``i``) on particle B (``j``) with the unit normal ``n``
 pointing from A to B; the normal force is a compression-positive magnitude (§1 of MODEL.md).
+Vectors are tuples of component arrays (see :mod:`jaxdem.geometry`).
 """
 
 from __future__ import annotations
@@ -9,55 +10,66 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jax import Array
 
-from jaxdem.geometry import cross_wr, dot, norm, to_plane
+from jaxdem.geometry import (
+    Vec,
+    cross_wr,
+    tangential,
+    turn_shear,
+    vadd,
+    vdot,
+    vnorm,
+    vscale,
+    vsub,
+    vwhere,
+)
 from jaxdem.struct import pytree
 
 
 @pytree
 class PairKinematics:
-    """Geometry and relative motion of a pair: ``n`` [k, d] unit normal A→B, ``gap`` [k]
-    (δ_n > 0 open, < 0 overlap), ``ci``/``cj`` [k, d] contact point relative to A and B,
-    ``vn`` [k] normal relative velocity (opening positive), ``vt`` [k, d] tangential relative
-    velocity of B w.r.t. A at the contact point, ``dw`` relative spin ω_B − ω_A."""
+    """Geometry and relative motion of m pairs: ``n`` unit normal A→B, ``gap`` [m]
+    (δ_n > 0 open, < 0 overlap), ``ci``/``cj`` contact point relative to A and B, ``vn`` [m]
+    normal relative velocity (opening positive), ``vt`` tangential relative velocity of B
+    w.r.t. A at the contact point in the tangent basis, ``dw`` relative spin ω_B − ω_A."""
 
-    n: Array
+    n: Vec
     gap: Array
-    ci: Array
-    cj: Array
+    ci: Vec
+    cj: Vec
     vn: Array
-    vt: Array
-    dw: Array
+    vt: Vec
+    dw: object
 
 
-def pair_kinematics(dx: Array, ri: Array, rj: Array, vi: Array, vj: Array, wi: Array,
-                    wj: Array) -> PairKinematics:
+def pair_kinematics(dx: Vec, ri: Array, rj: Array, vi: Vec, vj: Vec, wi, wj) -> PairKinematics:
     """PFC kinematics: contact point midway in the overlap (or gap), x_c = x_A + (R_A + δ_n/2) n;
     v_rel = (v_B + ω_B × (x_c − x_B)) − (v_A + ω_A × (x_c − x_A)). ``dx`` = x_B − x_A."""
-    dist = norm(dx)
-    n = dx / jnp.where(dist > 0, dist, 1.0)[..., None]
+    dist = vnorm(dx)
+    inv = 1.0 / jnp.where(dist > 0, dist, 1.0)
+    n = vscale(inv, dx)
     gap = dist - ri - rj
-    ci = (ri + 0.5 * gap)[..., None] * n
-    cj = ci - dx
-    vrel = vj + cross_wr(wj, cj) - vi - cross_wr(wi, ci)
-    vn = dot(vrel, n)
-    vt = vrel - vn[..., None] * n
-    return PairKinematics(n=n, gap=gap, ci=ci, cj=cj, vn=vn, vt=vt, dw=wj - wi)
+    ci = vscale(ri + 0.5 * gap, n)
+    cj = vsub(ci, dx)
+    vrel = vsub(vadd(vj, cross_wr(wj, cj)), vadd(vi, cross_wr(wi, ci)))
+    dw = wj - wi if not isinstance(wi, tuple) else vsub(wj, wi)
+    return PairKinematics(n=n, gap=gap, ci=ci, cj=cj, vn=vdot(vrel, n), vt=tangential(vrel, n),
+                          dw=dw)
 
 
-def point_contact(gap: Array, slip: Array, shear_old: Array, n: Array, kn: Array, ks: Array,
-                  mu: Array) -> tuple[Array, Array]:
+def point_contact(gap: Array, slip: Vec, shear_old: Vec, n: Vec, kn: Array, ks: Array,
+                  mu: Array) -> tuple[Array, Vec]:
     """Eqs. 2–3: F_n = −K_n δ_n in overlap, no tension; ΔF_s = −K_s Δδ_s; |F_s| ≤ μ F_n.
 
-    ``slip`` is the tangential relative displacement increment Δδ_s [k, d]; ``shear_old`` the
-    stored shear force on B, turned into the current contact plane. Returns the normal force
-    magnitude F_n [k] (compression positive) and the new shear force on B [k, d]. An open
+    ``slip`` is the tangential relative displacement increment Δδ_s and ``shear_old`` the
+    stored shear force on B, both in the tangent basis. Returns the normal force magnitude
+    F_n [m] (compression positive) and the new shear force on B (tangent basis). An open
     contact carries nothing and forgets its shear history.
     """
     touching = gap < 0.0
     fn = jnp.where(touching, -kn * gap, 0.0)
-    fs = to_plane(shear_old, n) - ks[..., None] * slip
-    mag = norm(fs)
+    fs = vsub(turn_shear(shear_old, n), vscale(ks, slip))
+    mag2 = vdot(fs, fs)
     limit = mu * fn
-    scale = jnp.where(mag > limit, limit / jnp.where(mag > 0, mag, 1.0), 1.0)
-    fs = jnp.where(touching[..., None], fs * scale[..., None], 0.0)
-    return fn, fs
+    scale = jnp.where(mag2 > limit * limit, limit * jnp.sqrt(1.0 / jnp.maximum(mag2, 1e-300)),
+                      1.0)
+    return fn, vwhere(touching, vscale(scale, fs), 0.0)

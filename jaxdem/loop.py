@@ -82,9 +82,18 @@ class RunResult:
     scene: Scene
 
 
-def _grow_free(scene: Scene, st: State) -> tuple[Scene, State]:
+MAX_REGROW = 12
+
+
+def _grow_free(scene: Scene, st: State, overflowed: nbl.FreeContacts) -> tuple[Scene, State]:
+    """Enlarge whichever buffer overflowed (jax-md's candidates, or the filtered free list)
+    and rebuild the list at the chunk's start."""
     spec = scene.config.neighbors
-    new_spec = dataclasses.replace(spec, capacity=int(spec.capacity * 2))
+    jaxmd_full = bool(overflowed.nbrs.did_buffer_overflow)
+    list_full = int(overflowed.count) > spec.capacity
+    new_spec = dataclasses.replace(
+        spec, capacity=int(spec.capacity * 2) if list_full or not jaxmd_full else spec.capacity,
+        extra=max(1, 2 * spec.extra) if jaxmd_full else spec.extra)
     fns = nbl.neighbor_fns(new_spec)
     p = st.particles
     x = p.ref + p.disp
@@ -110,6 +119,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     compile_s = 0.0
     t_run = 0.0
     stopped = "steps"
+    regrow = 0
     bar = None
     if progress:
         from tqdm import tqdm
@@ -123,8 +133,13 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
         jax.block_until_ready(new)
         dt = time.perf_counter() - t0
         if new.free is not None and bool(new.free.overflow):
-            scene, st = _grow_free(scene, st)
+            regrow += 1
+            if regrow > MAX_REGROW:
+                raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
+                                   f"enlargements (capacity {scene.config.neighbors.capacity})")
+            scene, st = _grow_free(scene, st, new.free)
             continue
+        regrow = 0
         t_run += dt
         rec = {key: np.asarray(v) for key, v in rec.items()}
         bad = int(new.bad_step)

@@ -24,10 +24,10 @@ from jaxdem.struct import pytree
 
 @pytree
 class FreeContacts:
-    """``pairs`` [c, 2] int32 (padded with n), ``shear`` [c, d] shear force on the second
-    particle, ``nbrs`` the jax-md neighbor list, ``ref_position`` [n, d] positions at the last
-    build, ``count`` pairs found at the last build, ``overflow`` set when a build did not fit,
-    ``n_builds`` builds so far."""
+    """``pairs`` [c, 2] int32 (padded with n), ``shear`` [k, c] shear force on the second
+    particle in the tangent basis (k = 1 in 2D, 3 in 3D), ``nbrs`` the jax-md neighbor list,
+    ``ref_position`` [n, d] positions at the last build, ``count`` pairs found at the last
+    build, ``overflow`` set when a build did not fit, ``n_builds`` builds so far."""
 
     pairs: Array
     shear: Array
@@ -41,13 +41,16 @@ class FreeContacts:
 @dataclasses.dataclass(frozen=True)
 class NeighborSpec:
     """Static neighbor-search settings: ``skin`` [m], jax-md ``cutoff`` = 2 r_max [m], the
-    ``box`` origin and size used to place particles into cells, ``capacity`` of the free list."""
+    ``box`` origin and size used to place particles into cells, ``capacity`` of the free list,
+    and ``extra`` candidate slots per particle added to jax-md's own buffers (grown when they
+    overflow)."""
 
     skin: float
     cutoff: float
     origin: tuple[float, ...]
     box: tuple[float, ...]
     capacity: int
+    extra: int = 0
 
 
 def neighbor_fns(spec: NeighborSpec):
@@ -85,9 +88,9 @@ def _filter(x: Array, radius: Array, cand_i: Array, cand_j: Array, keys: Array, 
     slot = jnp.where(valid, jnp.cumsum(valid) - 1, capacity)
     pairs = jnp.full((capacity, 2), n, jnp.int32)
     pairs = pairs.at[slot].set(jnp.stack([a, b], -1).astype(jnp.int32), mode="drop")
-    d = x.shape[1]
+    k = 1 if x.shape[1] == 2 else 3
     if old is None:
-        return pairs, jnp.zeros((capacity, d), x.dtype), count
+        return pairs, jnp.zeros((k, capacity), x.dtype), count
     # carry each pair's shear history to its new slot
     oi, oj = old.pairs[:, 0], old.pairs[:, 1]
     okey = jnp.where(oi < n, oi.astype(jnp.int64) * n + oj, jnp.iinfo(jnp.int64).max)
@@ -96,14 +99,14 @@ def _filter(x: Array, radius: Array, cand_i: Array, cand_j: Array, keys: Array, 
     nkey = jnp.where(pairs[:, 0] < n, pairs[:, 0].astype(jnp.int64) * n + pairs[:, 1], -1)
     hit_pos = jnp.clip(jnp.searchsorted(sk, nkey), 0, sk.shape[0] - 1)
     hit = sk[hit_pos] == nkey
-    shear = jnp.where(hit[:, None], old.shear[order[hit_pos]], 0.0)
+    shear = jnp.where(hit, old.shear[:, order[hit_pos]], 0.0)
     return pairs, shear, count
 
 
 def allocate(spec: NeighborSpec, fns, x: Array, radius: Array, keys: Array,
              old: FreeContacts | None = None) -> FreeContacts:
     """Build the list outside ``jit`` (sizes the jax-md buffers); keeps ``old``'s histories."""
-    nbrs = fns.allocate(x - jnp.asarray(spec.origin, x.dtype))
+    nbrs = fns.allocate(x - jnp.asarray(spec.origin, x.dtype), extra_capacity=spec.extra)
     pairs, shear, count = _filter(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
                                   spec.capacity, old)
     return FreeContacts(pairs=pairs, shear=shear, nbrs=nbrs, ref_position=x, count=count,

@@ -9,10 +9,11 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
 from jaxdem import bonds as bondlaw
-from jaxdem.geometry import ang_norm, norm
+from jaxdem.geometry import comps, norm, shear_vector, stack
 from jaxdem.simulate import Config, Params, State
 from jaxdem.walls import wall_geometry
 
@@ -26,8 +27,9 @@ def kinetic_energy(prm: Params, st: State) -> Array:
 
 
 def _contact_energy(gap: Array, shear: Array, kn: Array, ks: Array) -> Array:
+    """Σ F_n²/(2K_n) + |F_s|²/(2K_s) with ``shear`` [k, m] in the tangent basis."""
     over = jnp.maximum(-gap, 0.0)
-    return jnp.sum(0.5 * kn * over**2 + 0.5 * jnp.sum(shear**2, -1) / ks)
+    return jnp.sum(0.5 * kn * over**2 + 0.5 * jnp.sum(shear**2, 0) / ks)
 
 
 def strain_energy(cfg: Config, prm: Params, st: State) -> Array:
@@ -36,8 +38,8 @@ def strain_energy(cfg: Config, prm: Params, st: State) -> Array:
     bp = prm.bonds
     e = jnp.sum(bondlaw.strain_energy(bp, st.bonds, prm.inv_beta, prm.unload_alpha,
                                       cfg.softening))
-    dx = prm.bond_ref + p.disp[bp.j] - p.disp[bp.i]
-    gap = norm(dx) - p.radius[bp.i] - p.radius[bp.j]
+    dx = prm.bond_ref + (p.disp[bp.j] - p.disp[bp.i]).T
+    gap = jnp.sqrt(jnp.sum(dx**2, 0)) - p.radius[bp.i] - p.radius[bp.j]
     e = e + _contact_energy(gap, st.bonds.contact_shear, bp.kn_c, bp.ks_c)
     x = p.ref + p.disp
     n = x.shape[0]
@@ -50,15 +52,15 @@ def strain_energy(cfg: Config, prm: Params, st: State) -> Array:
         ks = 0.5 * (prm.ks_self[i0] + prm.ks_self[j0])
         e = e + _contact_energy(g, st.free.shear, kn, ks)
     for k, spec in enumerate(cfg.walls):
-        g, _ = wall_geometry(spec, k, prm.walls, st.walls, x, p.radius)
+        g, _ = wall_geometry(spec, k, prm.walls, st.walls, comps(x), p.radius)
         f = prm.walls.kn_factor[k]
-        e = e + _contact_energy(g, st.walls.shear[:, k], f * prm.kn_self, f * prm.ks_self)
+        e = e + _contact_energy(g, st.walls.shear[k], f * prm.kn_self, f * prm.ks_self)
     return e
 
 
 def bond_counts(prm: Params, st: State) -> Array:
     """[3] int: bonds softening now (intact, δ_m > δ̄_1), ever softened N_d, broken N_b."""
-    soft = bondlaw.is_softened(prm.bonds, st.bonds)
+    soft = bondlaw.is_softened(prm.bonds, st.bonds, prm.inv_beta)
     broken = bondlaw.is_broken(st.bonds)
     return jnp.stack([jnp.sum(soft & ~broken), jnp.sum(soft), jnp.sum(broken)]).astype(jnp.int32)
 
@@ -114,7 +116,44 @@ def make_record_fn(cfg: Config) -> Callable[[Params, State], dict[str, Array]]:
             elif name == "max_speed":
                 out[name] = jnp.max(norm(st.particles.vel))
             elif name == "particle_moment_max":
-                out[name] = jnp.max(ang_norm(st.particles.moment))
+                m = st.particles.moment
+                out[name] = jnp.max(jnp.abs(m) if m.ndim == 1 else norm(m))
         return out
 
     return record
+
+
+def bond_normals(prm: Params, st: State) -> Array:
+    """Current unit normals of the bonded pairs, [m, d]."""
+    p = st.particles
+    dx = (prm.bond_ref + (p.disp[prm.bonds.j] - p.disp[prm.bonds.i]).T).T
+    return dx / norm(dx)[:, None]
+
+
+def bond_shear_vectors(prm: Params, st: State) -> tuple[Array, Array]:
+    """Bond shear force F̄_s and point-contact shear force as global vectors [m, d]."""
+    n = tuple(bond_normals(prm, st).T)
+    b = st.bonds
+    return (stack(shear_vector(tuple(b.shear), n)),
+            stack(shear_vector(tuple(b.contact_shear), n)))
+
+
+def crack_catalog(prm: Params, st: State) -> dict[str, np.ndarray]:
+    """The micro-cracks (broken bonds) so far, as numpy arrays ordered by break step:
+    ``bond`` index, ``step``, ``mode`` (1 tension, 2 shear), ``position`` [c, d] contact point
+    at breakage, ``normal`` [c, d] bond normal at breakage, ``rbar`` bond radius, ``damage`` ξ
+    at breakage, ``energy`` released [J] (Eq. 40 plus the stored normal energy)."""
+    b = st.bonds
+    broken = np.asarray(b.break_step) >= 0
+    idx = np.nonzero(broken)[0]
+    order = np.argsort(np.asarray(b.break_step)[idx], kind="stable")
+    idx = idx[order]
+    ref_i = np.asarray(st.particles.ref)[np.asarray(prm.bonds.i)[idx]]
+    xi = np.asarray(bondlaw.damage(prm.bonds, b, prm.inv_beta))[idx]
+    energy = np.asarray(bondlaw.dissipated_energy(prm.bonds, b, prm.inv_beta,
+                                                  prm.unload_alpha))[idx]
+    return dict(bond=idx, step=np.asarray(b.break_step)[idx],
+                mode=np.asarray(b.break_mode)[idx],
+                position=ref_i + np.asarray(b.break_position).T[idx],
+                normal=np.asarray(b.break_normal).T[idx],
+                rbar=np.asarray(prm.bonds.rbar)[idx], damage=xi, energy=energy)

@@ -191,7 +191,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         dt=f(dt), damping=f(damping), inv_beta=f(inv_beta), unload_alpha=f(material.unload_alpha),
         friction=f(material.friction), moment_factor=f(material.moment_factor),
         ramp_steps=f(ramp_steps), bonds=bp, kn_self=f(kself_n), ks_self=f(kself_s),
-        bond_ref=f(pos[j] - pos[i]), bond_keys=jnp.asarray(keys),
+        bond_ref=f((pos[j] - pos[i]).T), bond_keys=jnp.asarray(keys),
         walls=wall_params if wall_list else None,
     )
     p = p.set(mass=f(mass), inertia=f(inertia))

@@ -17,7 +17,7 @@ from jax import Array
 from jaxdem import bonds as bondlaw
 from jaxdem import neighbors as nbl
 from jaxdem.contacts import pair_kinematics, point_contact
-from jaxdem.geometry import cross_rf
+from jaxdem.geometry import cross_rf, shear_vector
 from jaxdem.integrator import integrate
 from jaxdem.particles import Particles
 from jaxdem.struct import pytree
@@ -50,7 +50,7 @@ class Params:
     ``unload_alpha`` α of Eq. 40; ``friction`` μ; ``moment_factor`` β̄ of Eq. 7;
     ``ramp_steps`` steps over which prescribed velocities ramp to their terminal value;
     ``bonds`` per-bond constants; ``kn_self``/``ks_self`` [n] point contact of each particle
-    with its twin (a pair's stiffness is their mean); ``bond_ref`` [m, d] bond vectors x_j − x_i
+    with its twin (a pair's stiffness is their mean); ``bond_ref`` [d, m] bond vectors x_j − x_i
     at installation; ``bond_keys`` sorted bonded-pair keys; ``walls`` wall parameters.
     """
 
@@ -87,52 +87,105 @@ def ramp_factor(step: Array, ramp_steps: Array) -> Array:
     return jnp.clip((step + 1.0) / jnp.maximum(ramp_steps, 1.0), 0.0, 1.0)
 
 
-def _scatter(n: int, i: Array, j: Array, fi: Array, fj: Array) -> Array:
+def _gather_table(cols: list[Array], i: Array, j: Array) -> tuple[list[Array], list[Array]]:
+    """Gather the per-particle columns ``cols`` (each [n] or [n, c]) for both ends of m pairs
+    with one gather per end; returns the columns of A and of B as lists of [m] arrays."""
+    table = jnp.concatenate([c[:, None] if c.ndim == 1 else c for c in cols], axis=1)
+    ta = table[i]
+    tb = table[j]
+    return [ta[:, k] for k in range(table.shape[1])], [tb[:, k] for k in range(table.shape[1])]
+
+
+def _split(cols: list[Array], sizes: tuple[int, ...]) -> list:
+    out, k = [], 0
+    for s in sizes:
+        out.append(cols[k] if s == 0 else tuple(cols[k:k + s]))
+        k += max(s, 1)
+    return out
+
+
+def _scatter_pairs(n: int, i: Array, j: Array, rows_i: list[Array], rows_j: list[Array]
+                   ) -> Array:
+    """Add per-pair rows to both ends with one scatter: returns [n, c] (drops index n)."""
+    vi = jnp.stack(rows_i, axis=1)
+    vj = jnp.stack(rows_j, axis=1)
     idx = jnp.concatenate([i, j])
-    val = jnp.concatenate([fi, fj])
-    return jnp.zeros((n,) + val.shape[1:], val.dtype).at[idx].add(val, mode="drop")
+    val = jnp.concatenate([vi, vj])
+    return jnp.zeros((n, val.shape[1]), val.dtype).at[idx].add(val, mode="drop")
 
 
-def bonded_forces(cfg: Config, prm: Params, st: State) -> tuple[bondlaw.BondState, Array, Array]:
-    """Forces and moments of all bonded pairs (bond + point contact) on the particles."""
+def _ang(m, dim: int) -> list[Array]:
+    return [m] if dim == 2 else list(m)
+
+
+def _neg(v):
+    return -v if not isinstance(v, tuple) else tuple(-x for x in v)
+
+
+def _sub_ang(a, b):
+    return a - b if not isinstance(a, tuple) else tuple(x - y for x, y in zip(a, b, strict=True))
+
+
+def _add_ang(a, b):
+    return a + b if not isinstance(a, tuple) else tuple(x + y for x, y in zip(a, b, strict=True))
+
+
+def _unpack_forces(out: Array, dim: int) -> tuple[Array, Array]:
+    force = out[:, :dim]
+    moment = out[:, dim] if dim == 2 else out[:, dim:]
+    return force, moment
+
+
+def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
+                  ) -> tuple[bondlaw.BondState, Array, Array]:
+    """Forces [n, d] and moments of all bonded pairs (bond + point contact) on the particles;
+    ``inc_dt`` turns relative velocities into the increments of this step."""
     p = st.particles
     bp = prm.bonds
     i, j = bp.i, bp.j
     n = p.radius.shape[0]
-    dx = prm.bond_ref + (p.disp[j] - p.disp[i])
-    kin = pair_kinematics(dx, p.radius[i], p.radius[j], p.vel[i], p.vel[j], p.angvel[i],
-                          p.angvel[j])
-    # materialise the kinematics once: XLA:CPU otherwise recomputes them in every consumer
-    kin = jax.lax.optimization_barrier(kin)
-    bs, f, mb = bondlaw.bond_step(bp, st.bonds, kin, prm.dt, st.step, p.ref[i] + p.disp[i],
-                                  prm.inv_beta, prm.unload_alpha, prm.friction,
-                                  prm.moment_factor, cfg.softening)
-    force = _scatter(n, i, j, -f, f)
-    moment = _scatter(n, i, j, cross_rf(kin.ci, -f) - mb, cross_rf(kin.cj, f) + mb)
+    d = cfg.dim
+    a = 0 if d == 2 else 3
+    ca, cb = _gather_table([p.disp, p.vel, p.angvel, p.radius], i, j)
+    ua, va, wa, ra = _split(ca, (d, d, a, 0))
+    ub, vb, wb, rb = _split(cb, (d, d, a, 0))
+    dx = tuple(prm.bond_ref[k] + ub[k] - ua[k] for k in range(d))
+    kin = pair_kinematics(dx, ra, rb, va, vb, wa, wb)
+    bs, f, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua, prm.inv_beta,
+                                  prm.unload_alpha, prm.friction, prm.moment_factor,
+                                  cfg.softening)
+    mi = _sub_ang(_neg(cross_rf(kin.ci, f)), mb)
+    mj = _add_ang(cross_rf(kin.cj, f), mb)
+    out = _scatter_pairs(n, i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d))
+    force, moment = _unpack_forces(out, d)
     return bs, force, moment
 
 
-def free_forces(cfg: Config, prm: Params, st: State, x: Array
+def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array
                 ) -> tuple[nbl.FreeContacts, Array, Array]:
     """Forces of the unbonded point contacts (Eqs. 2–3) after a rebuild test."""
     p = st.particles
     fc = nbl.maybe_rebuild(cfg.neighbors, st.free, x, p.radius, prm.bond_keys)
     n = p.radius.shape[0]
+    d = cfg.dim
+    a = 0 if d == 2 else 3
     i, j = fc.pairs[:, 0], fc.pairs[:, 1]
     live = i < n
     i0 = jnp.where(live, i, 0)
     j0 = jnp.where(live, j, 0)
-    kin = pair_kinematics(x[j0] - x[i0], p.radius[i0], p.radius[j0], p.vel[i0], p.vel[j0],
-                          p.angvel[i0], p.angvel[j0])
-    kin = jax.lax.optimization_barrier(kin)
-    kn = 0.5 * (prm.kn_self[i0] + prm.kn_self[j0])
-    ks = 0.5 * (prm.ks_self[i0] + prm.ks_self[j0])
+    ca, cb = _gather_table([x, p.vel, p.angvel, p.radius, prm.kn_self, prm.ks_self], i0, j0)
+    xa, va, wa, ra, kna, ksa = _split(ca, (d, d, a, 0, 0, 0))
+    xb, vb, wb, rb, knb, ksb = _split(cb, (d, d, a, 0, 0, 0))
+    kin = pair_kinematics(tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb, wa, wb)
     gap = jnp.where(live, kin.gap, 1.0)
-    fn, fs = point_contact(gap, kin.vt * prm.dt, fc.shear, kin.n, kn, ks, prm.friction)
-    f = fn[:, None] * kin.n + fs
-    force = _scatter(n, i, j, -f, f)
-    moment = _scatter(n, i, j, cross_rf(kin.ci, -f), cross_rf(kin.cj, f))
-    return fc.set(shear=fs), force, moment
+    fn, fs = point_contact(gap, tuple(inc_dt * v for v in kin.vt), tuple(fc.shear), kin.n,
+                           0.5 * (kna + knb), 0.5 * (ksa + ksb), prm.friction)
+    f = tuple(fn * nk + sk for nk, sk in zip(kin.n, shear_vector(fs, kin.n), strict=True))
+    mi = _neg(cross_rf(kin.ci, f))
+    mj = cross_rf(kin.cj, f)
+    out = _scatter_pairs(n, i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d))
+    force, moment = _unpack_forces(out, d)
+    return fc.set(shear=jnp.stack(fs)), force, moment
 
 
 def make_step(cfg: Config):
@@ -140,23 +193,27 @@ def make_step(cfg: Config):
 
     def step_fn(prm: Params, st: State) -> State:
         p = st.particles
-        bs, force, moment = bonded_forces(cfg, prm, st)
+        # increments are velocity × Δt since the previous step; the first step has none (a
+        # particle's initial velocity is not motion from before the bonds existed)
+        inc_dt = jnp.where(st.step > 0, prm.dt, 0.0)
+        bs, force, moment = bonded_forces(cfg, prm, st, inc_dt)
         free = st.free
         x = None
         if cfg.neighbors is not None or cfg.walls:
             x = p.ref + p.disp
         if cfg.neighbors is not None:
-            free, f2, m2 = free_forces(cfg, prm, st, x)
+            free, f2, m2 = free_forces(cfg, prm, st, x, inc_dt)
             force, moment = force + f2, moment + m2
         walls = st.walls
         ramp = ramp_factor(st.step, prm.ramp_steps)
         if cfg.walls:
             f3, m3, walls = wall_forces(cfg.walls, prm.walls, walls, x, p.vel, p.angvel,
-                                        p.radius, prm.kn_self, prm.ks_self, prm.dt)
+                                        p.radius, prm.kn_self, prm.ks_self, inc_dt)
             force, moment = force + f3, moment + m3
             walls = move_walls(cfg.walls, prm.walls, walls, ramp, prm.dt)
         p = integrate(p, force, moment, prm.dt, prm.damping, ramp)
-        finite = jnp.isfinite(jnp.sum(p.vel))
+        # Σv² overflows long before v does, so the derived records stay finite as well
+        finite = jnp.isfinite(jnp.sum(p.vel * p.vel) + jnp.sum(p.angvel * p.angvel))
         bad = jnp.where((st.bad_step < 0) & ~finite, st.step, st.bad_step)
         return State(particles=p, bonds=bs, free=free, walls=walls, step=st.step + 1,
                      bad_step=bad)

@@ -20,7 +20,20 @@ import numpy as np
 from jax import Array
 
 from jaxdem.contacts import point_contact
-from jaxdem.geometry import cross_rf, cross_wr, dot, norm
+from jaxdem.geometry import (
+    Vec,
+    comps,
+    cross_rf,
+    cross_wr,
+    shear_vector,
+    stack,
+    tangential,
+    vadd,
+    vdot,
+    vnorm,
+    vscale,
+    vsub,
+)
 from jaxdem.struct import pytree
 
 PLANE, CYLINDER = "plane", "cylinder"
@@ -75,7 +88,8 @@ class WallState:
     """``origin`` [w, d] initial reference point; ``disp`` [w, d] displacement since start;
     ``vel`` [w, d]; ``radius`` [w] (cylinders; a servo cylinder changes it); ``radius_rate``
     [w]; ``force`` [w, d] total force of the particles on the wall; ``moment`` about the wall's
-    point; ``load`` [w] compressive load P; ``shear`` [n, w, d] contact shear histories."""
+    point; ``load`` [w] compressive load P; ``shear`` [w, k, n] contact shear histories in the
+    tangent basis (k = 1 in 2D, 3 in 3D)."""
 
     origin: Array
     disp: Array
@@ -190,36 +204,41 @@ def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
     state = WallState(origin=f(origin), disp=f(zeros), vel=f(zeros), radius=f(radius),
                       radius_rate=f(np.zeros(w)), force=f(zeros),
                       moment=f(np.zeros(w) if dim == 2 else np.zeros((w, 3))),
-                      load=f(np.zeros(w)), shear=f(np.zeros((n_particles, w, dim))))
+                      load=f(np.zeros(w)), shear=f(np.zeros((w, 1 if dim == 2 else 3,
+                                                                   n_particles))))
     return tuple(wl.spec() for wl in walls), params, state
 
 
-def wall_geometry(spec: WallSpec, k: int, wp: WallParams, ws: WallState, x: Array,
-                  radius: Array) -> tuple[Array, Array]:
-    """Gap [n] and unit normal wall→particle [n, d] of every particle against wall ``k``."""
-    p = ws.origin[k] + ws.disp[k]
-    s = x - p
+def wall_geometry(spec: WallSpec, k: int, wp: WallParams, ws: WallState, x: Vec,
+                  radius: Array) -> tuple[Array, Vec]:
+    """Gap [n] and unit normal wall→particle of every particle against wall ``k``."""
+    d = len(x)
+    s = tuple(x[c] - (ws.origin[k, c] + ws.disp[k, c]) for c in range(d))
     if spec.kind == PLANE:
-        nrm = wp.normal[k]
-        dn = s @ nrm
+        nrm = tuple(wp.normal[k, c] for c in range(d))
+        dn = vdot(s, nrm)
         if not spec.finite:
-            return dn - radius, jnp.broadcast_to(nrm, x.shape)
-        tang = wp.tangents[k]  # [d-1, d]
-        st = s @ tang.T  # [n, d-1]
-        clamped = jnp.clip(st, -wp.half_extent[k], wp.half_extent[k])
-        dvec = s - clamped @ tang
-        dist = norm(dvec)
-        n = dvec / jnp.where(dist > 0, dist, 1.0)[:, None]
+            ones = jnp.ones_like(radius)
+            return dn - radius, tuple(ones * c for c in nrm)
+        dvec = s
+        for t in range(d - 1):
+            tang = tuple(wp.tangents[k, t, c] for c in range(d))
+            st = vdot(s, tang)
+            cl = jnp.clip(st, -wp.half_extent[k, t], wp.half_extent[k, t])
+            dvec = vsub(dvec, vscale(cl, tang))
+        dist = vnorm(dvec)
+        n = vscale(1.0 / jnp.where(dist > 0, dist, 1.0), dvec)
         # only particles whose centre is on the wall's positive side are touched
-        return jnp.where(dn > 0, dist - radius, jnp.inf), n
-    if x.shape[-1] == 3:
-        ax = wp.normal[k]
-        s = s - (s @ ax)[:, None] * ax
-    r = norm(s)
-    e = s / jnp.where(r > 0, r, 1.0)[:, None]
+        # (a finite, positive gap for the others keeps their lever arms finite)
+        return jnp.where(dn > 0, dist - radius, dist + radius), n
+    if d == 3:
+        ax = tuple(wp.normal[k, c] for c in range(d))
+        s = vsub(s, vscale(vdot(s, ax), ax))
+    r = vnorm(s)
+    e = vscale(1.0 / jnp.where(r > 0, r, 1.0), s)
     rc = ws.radius[k]
     if spec.inside:
-        return rc - r - radius, -e
+        return rc - r - radius, tuple(-c for c in e)
     return r - rc - radius, e
 
 
@@ -227,36 +246,39 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
                 vel: Array, angvel: Array, radius: Array, kn_self: Array, ks_self: Array,
                 dt: Array) -> tuple[Array, Array, WallState]:
     """Forces [n, d] and moments on particles from all walls; the walls' loads updated."""
-    force = jnp.zeros_like(x)
-    moment = jnp.zeros_like(angvel)
+    d = x.shape[1]
+    xc, vc = comps(x), comps(vel)
+    wc = angvel if angvel.ndim == 1 else comps(angvel)
+    force = tuple(jnp.zeros_like(radius) for _ in range(d))
+    moment = jnp.zeros_like(radius) if d == 2 else tuple(jnp.zeros_like(radius)
+                                                          for _ in range(3))
     shears, wforce, wmoment, wload = [], [], [], []
     for k, spec in enumerate(specs):
-        gap, n = wall_geometry(spec, k, wp, ws, x, radius)
-        arm = -(radius + 0.5 * gap)[:, None] * n  # contact point relative to the particle
-        vrel = vel + cross_wr(angvel, arm) - ws.vel[k]
-        if spec.kind == CYLINDER:
-            vrel = vrel - (ws.radius_rate[k] * (-1.0 if spec.inside else 1.0)) * n
-        vt = vrel - dot(vrel, n)[:, None] * n
-        fn, fs = point_contact(gap, vt * dt, ws.shear[:, k], n, wp.kn_factor[k] * kn_self,
-                               wp.kn_factor[k] * ks_self, wp.mu[k])
-        f = fn[:, None] * n + fs
-        force = force + f
-        moment = moment + cross_rf(arm, f)
-        shears.append(fs)
-        total = -jnp.sum(f, axis=0)
+        gap, n = wall_geometry(spec, k, wp, ws, xc, radius)
+        arm = vscale(-(radius + 0.5 * gap), n)  # contact point relative to the particle
+        vrel = vsub(vadd(vc, cross_wr(wc, arm)), tuple(ws.vel[k, c] for c in range(d)))
+        vt = tangential(vrel, n)
+        fn, fs = point_contact(gap, vscale(dt, vt), tuple(ws.shear[k]), n,
+                               wp.kn_factor[k] * kn_self, wp.kn_factor[k] * ks_self, wp.mu[k])
+        f = vadd(vscale(fn, n), shear_vector(fs, n))
+        force = vadd(force, f)
+        mom = cross_rf(arm, f)
+        moment = moment + mom if d == 2 else vadd(moment, mom)
+        shears.append(jnp.stack(fs))
+        total = jnp.stack([-jnp.sum(c) for c in f])
         wforce.append(total)
-        p = ws.origin[k] + ws.disp[k]
-        lever = x + arm - p
-        wmoment.append(-jnp.sum(cross_rf(lever, f), axis=0))
+        lever = tuple(xc[c] + arm[c] - (ws.origin[k, c] + ws.disp[k, c]) for c in range(d))
+        lm = cross_rf(lever, f)
+        wmoment.append(-jnp.sum(lm) if d == 2 else jnp.stack([-jnp.sum(c) for c in lm]))
         if spec.kind == PLANE:
             wload.append(-(total @ wp.normal[k]))
         else:
             wload.append(jnp.sum(fn))
     if not specs:
-        return force, moment, ws
-    ws = ws.set(shear=jnp.stack(shears, axis=1), force=jnp.stack(wforce),
+        return jnp.zeros_like(x), jnp.zeros_like(angvel), ws
+    ws = ws.set(shear=jnp.stack(shears), force=jnp.stack(wforce),
                 moment=jnp.stack(wmoment), load=jnp.stack(wload))
-    return force, moment, ws
+    return stack(force), moment if d == 2 else stack(moment), ws
 
 
 def move_walls(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, ramp: Array,

@@ -36,12 +36,13 @@ def test_rebuild_keeps_sliding_shear_force(dim):
     assert int(fc.n_builds) >= 3  # travel 1.2e-5 m > several × skin/2
     live = np.asarray(fc.pairs[:, 0]) < 2
     assert live.sum() == 1
-    fs = np.asarray(fc.shear)[live][0]
+    fs = np.asarray(fc.shear)[:, live][:, 0]  # tangent basis: (F_s·t,) in 2D, vector in 3D
     ks = float(sc.params.ks_self[0])
-    travel = v[1] * float(sc.params.dt) * n_steps
-    # the ramp is off (ramp_steps=0) so every step moves v·dt
+    travel = v[1] * float(sc.params.dt) * (n_steps - 1)  # step 0 has no prior motion
+    # the ramp is off (ramp_steps=0) so every later step moves v·dt
     assert np.linalg.norm(fs) == pytest.approx(ks * travel, rel=0.02)
-    assert fs[1] < 0  # opposes B's motion
+    along_y = fs[0] if dim == 2 else fs[1]  # t = (−n_y, n_x) = (0, 1) for n = x̂
+    assert along_y < 0  # opposes B's motion
 
 
 def test_overflow_is_detected_and_recovered():

@@ -1,0 +1,24 @@
+"""Test configuration: float64 and a persistent XLA compilation cache shared by all runs.
+
+The cache lives in ``<repo>/.jax_cache`` (git-ignored; ``JAXDEM_JAX_CACHE`` overrides it), so
+a second ``pytest`` run skips most of the compilation time.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import sys
+
+import jax
+
+_TESTS = pathlib.Path(__file__).resolve().parent
+CACHE_DIR = pathlib.Path(os.environ.get("JAXDEM_JAX_CACHE", _TESTS.parent / ".jax_cache"))
+
+jax.config.update("jax_enable_x64", True)
+jax.config.update("jax_compilation_cache_dir", str(CACHE_DIR))
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+if str(_TESTS) not in sys.path:  # make tests/helpers.py importable in every import mode
+    sys.path.insert(0, str(_TESTS))
