@@ -55,27 +55,28 @@ class BondParams:
 
 @pytree
 class BondState:
-    """Per-bond state, tangential and angular vectors stored component-major.
+    """Per-bond state; vectors are tuples of component arrays, each [m] (structure of
+    arrays: the step then never stacks or concatenates computed columns).
 
     ``stretch`` δ̄_n and ``max_stretch`` δ_m [m] (frozen at breakage); bond ``shear`` F̄_s
-    [k, m] (N) in the tangent basis (k = 1 in 2D: along t = (−n_y, n_x); k = 3 in 3D);
-    bending ``moment`` M̄ ([m] in 2D, [3, m] in 3D, N·m); ``twist`` M̄_t [m] (3D only, else
-    None); ``contact_shear`` the point contact's shear force [k, m]; the crack record:
+    (N) in the tangent basis (1 component in 2D, along t = (−n_y, n_x); 3 in 3D); bending
+    ``moment`` M̄ ([m] in 2D, a 3-tuple in 3D, N·m); ``twist`` M̄_t [m] (3D only, else None);
+    ``contact_shear`` the point contact's shear force (tangent basis); the crack record:
     ``break_step`` (−1 intact), ``break_mode`` (1 tension, 2 shear), ``break_position``
-    [d, m] contact point at breakage relative to particle i's reference position (so the
+    (d components) contact point at breakage relative to particle i's reference position (so the
     step needs no extra gather; :func:`jaxdem.records.crack_catalog` gives absolute
-    positions) and ``break_normal`` [d, m] at breakage."""
+    positions) and ``break_normal`` (d components) at breakage."""
 
     stretch: Array
     max_stretch: Array
-    shear: Array
-    moment: Array
+    shear: Vec
+    moment: object
     twist: Array | None
-    contact_shear: Array
+    contact_shear: Vec
     break_step: Array
     break_mode: Array
-    break_position: Array
-    break_normal: Array
+    break_position: Vec
+    break_normal: Vec
 
 
 def init_bond_state(n_bonds: int, dim: int, dtype=jnp.float64) -> BondState:
@@ -83,14 +84,13 @@ def init_bond_state(n_bonds: int, dim: int, dtype=jnp.float64) -> BondState:
     k = 1 if dim == 2 else 3
     z = jnp.zeros((n_bonds,), dtype)
     return BondState(
-        stretch=z, max_stretch=z, shear=jnp.zeros((k, n_bonds), dtype),
-        moment=z if dim == 2 else jnp.zeros((3, n_bonds), dtype),
+        stretch=z, max_stretch=z, shear=(z,) * k,
+        moment=z if dim == 2 else (z,) * 3,
         twist=None if dim == 2 else z,
-        contact_shear=jnp.zeros((k, n_bonds), dtype),
+        contact_shear=(z,) * k,
         break_step=jnp.full((n_bonds,), INTACT, jnp.int32),
         break_mode=jnp.zeros((n_bonds,), jnp.int8),
-        break_position=jnp.zeros((dim, n_bonds), dtype),
-        break_normal=jnp.zeros((dim, n_bonds), dtype),
+        break_position=(z,) * dim, break_normal=(z,) * dim,
     )
 
 
@@ -151,7 +151,7 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
     stretch = jnp.where(intact, bs.stretch + kin.vn * dt, bs.stretch)
     max_stretch = jnp.where(intact, jnp.maximum(bs.max_stretch, stretch), bs.max_stretch)
     t = traction(stretch, max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
-    shear = vsub(turn_shear(tuple(bs.shear), n), vscale(bp.ks_a, slip))
+    shear = vsub(turn_shear(bs.shear, n), vscale(bp.ks_a, slip))
     if dim == 2:
         moment = bs.moment - bp.kn_i * kin.dw * dt
         twist = None
@@ -159,7 +159,7 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
     else:
         dwn = vdot(kin.dw, n)
         bend = vsub(kin.dw, vscale(dwn, n))
-        moment = vsub(turn_shear(tuple(bs.moment), n), vscale(bp.kn_i * dt, bend))
+        moment = vsub(turn_shear(bs.moment, n), vscale(bp.kn_i * dt, bend))
         twist = bs.twist - bp.ks_j * dwn * dt
         theta = vnorm(moment) / bp.kn_i
     fail_t = stretch + moment_factor * bp.rbar * theta >= break_stretch(bp.d1, inv_beta, softening)
@@ -174,23 +174,20 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
         moment = vwhere(alive, moment, 0.0)
         twist = jnp.where(alive, twist, 0.0)
 
-    fn, fc_s = point_contact(kin.gap, slip, tuple(bs.contact_shear), n, bp.kn_c, bp.ks_c, mu)
+    fn, fc_s = point_contact(kin.gap, slip, bs.contact_shear, n, bp.kn_c, bp.ks_c, mu)
     force = vadd(vscale(fn - t, n), shear_vector(vadd(shear, fc_s), n))
     bond_moment = moment if dim == 2 else vadd(moment, vscale(twist, n))
 
-    new = bs.set(
-        stretch=stretch, max_stretch=max_stretch, shear=jnp.stack(shear),
-        moment=moment if dim == 2 else jnp.stack(moment), twist=twist,
-        contact_shear=jnp.stack(fc_s))
+    new = bs.set(stretch=stretch, max_stretch=max_stretch, shear=shear, moment=moment,
+                 twist=twist, contact_shear=fc_s)
 
     def record_cracks(b: BondState) -> BondState:
         mode = jnp.where(fail_t, MODE_TENSION, MODE_SHEAR).astype(jnp.int8)
         return b.set(
             break_step=jnp.where(breaking, step, b.break_step),
             break_mode=jnp.where(breaking, mode, b.break_mode),
-            break_position=jnp.where(breaking, jnp.stack(vadd(position_i, kin.ci)),
-                                     b.break_position),
-            break_normal=jnp.where(breaking, jnp.stack(n), b.break_normal))
+            break_position=vwhere(breaking, vadd(position_i, kin.ci), b.break_position),
+            break_normal=vwhere(breaking, n, b.break_normal))
 
     # the crack record is written only in steps where some bond breaks
     new = jax.lax.cond(jnp.any(breaking), record_cracks, lambda b: b, new)
@@ -237,8 +234,8 @@ def strain_energy(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Array,
     """Elastic energy stored in intact bonds [J]: normal, shear, bending (and twist)."""
     t = traction(bs.stretch, bs.max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
     kn_eff = jnp.where(bs.max_stretch > bp.d1, alpha * bp.kn_a, bp.kn_a)
-    e = 0.5 * t**2 / kn_eff + 0.5 * jnp.sum(bs.shear**2, 0) / bp.ks_a
-    m2 = bs.moment**2 if bs.moment.ndim == 1 else jnp.sum(bs.moment**2, 0)
+    e = 0.5 * t**2 / kn_eff + 0.5 * vdot(bs.shear, bs.shear) / bp.ks_a
+    m2 = vdot(bs.moment, bs.moment) if isinstance(bs.moment, tuple) else bs.moment**2
     e = e + 0.5 * m2 / bp.kn_i
     if bs.twist is not None:
         e = e + 0.5 * bs.twist**2 / jnp.where(bp.ks_j > 0, bp.ks_j, 1.0)

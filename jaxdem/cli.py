@@ -72,8 +72,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from jaxdem.bench import run_bench
+    from jaxdem.bench import pin_to_cores, run_bench
 
+    if not args.all_cores:
+        pin_to_cores(1)
     run_bench(quick=args.quick, json_path=args.json)
     return 0
 
@@ -92,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     b = sub.add_parser("bench", help="engine throughput benchmark")
     b.add_argument("--quick", action="store_true", help="a few-minute subset")
     b.add_argument("--json", default=None, help="write the figures to this JSON file")
+    b.add_argument("--all-cores", action="store_true",
+                   help="let XLA use every core (default: one core, measured faster here)")
     b.set_defaults(func=cmd_bench)
     args = parser.parse_args(argv)
     _cache()

@@ -24,7 +24,7 @@ from jaxdem.struct import pytree
 
 @pytree
 class FreeContacts:
-    """``pairs`` [c, 2] int32 (padded with n), ``shear`` [k, c] shear force on the second
+    """``pairs`` [c, 2] int32 (padded with n), ``shear`` (k arrays [c]) shear force on the second
     particle in the tangent basis (k = 1 in 2D, 3 in 3D), ``nbrs`` the jax-md neighbor list,
     ``ref_position`` [n, d] positions at the last build, ``count`` pairs found at the last
     build, ``overflow`` set when a build did not fit, ``n_builds`` builds so far."""
@@ -90,7 +90,7 @@ def _filter(x: Array, radius: Array, cand_i: Array, cand_j: Array, keys: Array, 
     pairs = pairs.at[slot].set(jnp.stack([a, b], -1).astype(jnp.int32), mode="drop")
     k = 1 if x.shape[1] == 2 else 3
     if old is None:
-        return pairs, jnp.zeros((k, capacity), x.dtype), count
+        return pairs, (jnp.zeros((capacity,), x.dtype),) * k, count
     # carry each pair's shear history to its new slot
     oi, oj = old.pairs[:, 0], old.pairs[:, 1]
     okey = jnp.where(oi < n, oi.astype(jnp.int64) * n + oj, jnp.iinfo(jnp.int64).max)
@@ -99,7 +99,7 @@ def _filter(x: Array, radius: Array, cand_i: Array, cand_j: Array, keys: Array, 
     nkey = jnp.where(pairs[:, 0] < n, pairs[:, 0].astype(jnp.int64) * n + pairs[:, 1], -1)
     hit_pos = jnp.clip(jnp.searchsorted(sk, nkey), 0, sk.shape[0] - 1)
     hit = sk[hit_pos] == nkey
-    shear = jnp.where(hit, old.shear[:, order[hit_pos]], 0.0)
+    shear = tuple(jnp.where(hit, s[order[hit_pos]], 0.0) for s in old.shear)
     return pairs, shear, count
 
 

@@ -26,10 +26,10 @@ def kinetic_energy(prm: Params, st: State) -> Array:
     return e + 0.5 * jnp.sum(p.inertia * w2)
 
 
-def _contact_energy(gap: Array, shear: Array, kn: Array, ks: Array) -> Array:
-    """Σ F_n²/(2K_n) + |F_s|²/(2K_s) with ``shear`` [k, m] in the tangent basis."""
+def _contact_energy(gap: Array, shear: tuple, kn: Array, ks: Array) -> Array:
+    """Σ F_n²/(2K_n) + |F_s|²/(2K_s) with ``shear`` the components in the tangent basis."""
     over = jnp.maximum(-gap, 0.0)
-    return jnp.sum(0.5 * kn * over**2 + 0.5 * jnp.sum(shear**2, 0) / ks)
+    return jnp.sum(0.5 * kn * over**2 + 0.5 * sum(c * c for c in shear) / ks)
 
 
 def strain_energy(cfg: Config, prm: Params, st: State) -> Array:
@@ -134,8 +134,7 @@ def bond_shear_vectors(prm: Params, st: State) -> tuple[Array, Array]:
     """Bond shear force F̄_s and point-contact shear force as global vectors [m, d]."""
     n = tuple(bond_normals(prm, st).T)
     b = st.bonds
-    return (stack(shear_vector(tuple(b.shear), n)),
-            stack(shear_vector(tuple(b.contact_shear), n)))
+    return stack(shear_vector(b.shear, n)), stack(shear_vector(b.contact_shear, n))
 
 
 def crack_catalog(prm: Params, st: State) -> dict[str, np.ndarray]:
@@ -154,6 +153,6 @@ def crack_catalog(prm: Params, st: State) -> dict[str, np.ndarray]:
                                                   prm.unload_alpha))[idx]
     return dict(bond=idx, step=np.asarray(b.break_step)[idx],
                 mode=np.asarray(b.break_mode)[idx],
-                position=ref_i + np.asarray(b.break_position).T[idx],
-                normal=np.asarray(b.break_normal).T[idx],
+                position=ref_i + np.stack([np.asarray(c) for c in b.break_position], 1)[idx],
+                normal=np.stack([np.asarray(c) for c in b.break_normal], 1)[idx],
                 rbar=np.asarray(prm.bonds.rbar)[idx], damage=xi, energy=energy)

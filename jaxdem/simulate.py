@@ -105,13 +105,18 @@ def _split(cols: list[Array], sizes: tuple[int, ...]) -> list:
 
 
 def _scatter_pairs(n: int, i: Array, j: Array, rows_i: list[Array], rows_j: list[Array]
-                   ) -> Array:
-    """Add per-pair rows to both ends with one scatter: returns [n, c] (drops index n)."""
-    vi = jnp.stack(rows_i, axis=1)
-    vj = jnp.stack(rows_j, axis=1)
-    idx = jnp.concatenate([i, j])
-    val = jnp.concatenate([vi, vj])
-    return jnp.zeros((n, val.shape[1]), val.dtype).at[idx].add(val, mode="drop")
+                   ) -> list[Array]:
+    """Add per-pair columns to both ends (index n is dropped): one [n] array per column.
+
+    Column by column, so that no computed columns are stacked or concatenated: fused into a
+    concatenation, XLA:CPU re-evaluates the whole force expression for every element of every
+    column (measured several times slower in 3D).
+    """
+    out = []
+    for a, b in zip(rows_i, rows_j, strict=True):
+        z = jnp.zeros((n,), a.dtype)
+        out.append(z.at[i].add(a, mode="drop").at[j].add(b, mode="drop"))
+    return out
 
 
 def _ang(m, dim: int) -> list[Array]:
@@ -130,9 +135,9 @@ def _add_ang(a, b):
     return a + b if not isinstance(a, tuple) else tuple(x + y for x, y in zip(a, b, strict=True))
 
 
-def _unpack_forces(out: Array, dim: int) -> tuple[Array, Array]:
-    force = out[:, :dim]
-    moment = out[:, dim] if dim == 2 else out[:, dim:]
+def _unpack_forces(out: list[Array], dim: int) -> tuple[Array, Array]:
+    force = jnp.stack(out[:dim], axis=1)
+    moment = out[dim] if dim == 2 else jnp.stack(out[dim:], axis=1)
     return force, moment
 
 
@@ -178,14 +183,14 @@ def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array
     xb, vb, wb, rb, knb, ksb = _split(cb, (d, d, a, 0, 0, 0))
     kin = pair_kinematics(tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb, wa, wb)
     gap = jnp.where(live, kin.gap, 1.0)
-    fn, fs = point_contact(gap, tuple(inc_dt * v for v in kin.vt), tuple(fc.shear), kin.n,
+    fn, fs = point_contact(gap, tuple(inc_dt * v for v in kin.vt), fc.shear, kin.n,
                            0.5 * (kna + knb), 0.5 * (ksa + ksb), prm.friction)
     f = tuple(fn * nk + sk for nk, sk in zip(kin.n, shear_vector(fs, kin.n), strict=True))
     mi = _neg(cross_rf(kin.ci, f))
     mj = cross_rf(kin.cj, f)
     out = _scatter_pairs(n, i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d))
     force, moment = _unpack_forces(out, d)
-    return fc.set(shear=jnp.stack(fs)), force, moment
+    return fc.set(shear=fs), force, moment
 
 
 def make_step(cfg: Config):

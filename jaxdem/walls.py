@@ -88,8 +88,8 @@ class WallState:
     """``origin`` [w, d] initial reference point; ``disp`` [w, d] displacement since start;
     ``vel`` [w, d]; ``radius`` [w] (cylinders; a servo cylinder changes it); ``radius_rate``
     [w]; ``force`` [w, d] total force of the particles on the wall; ``moment`` about the wall's
-    point; ``load`` [w] compressive load P; ``shear`` [w, k, n] contact shear histories in the
-    tangent basis (k = 1 in 2D, 3 in 3D)."""
+    point; ``load`` [w] compressive load P; ``shear`` per wall, the contact shear histories
+    of all particles in the tangent basis (a tuple of 1 (2D) or 3 (3D) arrays [n])."""
 
     origin: Array
     disp: Array
@@ -204,8 +204,9 @@ def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
     state = WallState(origin=f(origin), disp=f(zeros), vel=f(zeros), radius=f(radius),
                       radius_rate=f(np.zeros(w)), force=f(zeros),
                       moment=f(np.zeros(w) if dim == 2 else np.zeros((w, 3))),
-                      load=f(np.zeros(w)), shear=f(np.zeros((w, 1 if dim == 2 else 3,
-                                                                   n_particles))))
+                      load=f(np.zeros(w)),
+                      shear=tuple((f(np.zeros(n_particles)),) * (1 if dim == 2 else 3)
+                                  for _ in range(w)))
     return tuple(wl.spec() for wl in walls), params, state
 
 
@@ -258,13 +259,13 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
         arm = vscale(-(radius + 0.5 * gap), n)  # contact point relative to the particle
         vrel = vsub(vadd(vc, cross_wr(wc, arm)), tuple(ws.vel[k, c] for c in range(d)))
         vt = tangential(vrel, n)
-        fn, fs = point_contact(gap, vscale(dt, vt), tuple(ws.shear[k]), n,
+        fn, fs = point_contact(gap, vscale(dt, vt), ws.shear[k], n,
                                wp.kn_factor[k] * kn_self, wp.kn_factor[k] * ks_self, wp.mu[k])
         f = vadd(vscale(fn, n), shear_vector(fs, n))
         force = vadd(force, f)
         mom = cross_rf(arm, f)
         moment = moment + mom if d == 2 else vadd(moment, mom)
-        shears.append(jnp.stack(fs))
+        shears.append(fs)
         total = jnp.stack([-jnp.sum(c) for c in f])
         wforce.append(total)
         lever = tuple(xc[c] + arm[c] - (ws.origin[k, c] + ws.disp[k, c]) for c in range(d))
@@ -276,7 +277,7 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
             wload.append(jnp.sum(fn))
     if not specs:
         return jnp.zeros_like(x), jnp.zeros_like(angvel), ws
-    ws = ws.set(shear=jnp.stack(shears), force=jnp.stack(wforce),
+    ws = ws.set(shear=tuple(shears), force=jnp.stack(wforce),
                 moment=jnp.stack(wmoment), load=jnp.stack(wload))
     return stack(force), moment if d == 2 else stack(moment), ws
 

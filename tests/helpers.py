@@ -79,7 +79,8 @@ def _scan_fn(cfg, n_steps: int):
         if b.stretch.shape[0]:
             shear_vec, _ = bond_shear_vectors(prm, st)
             out.update(stretch=b.stretch[0], max_stretch=b.max_stretch[0], shear=shear_vec[0],
-                       moment=b.moment[0] if b.moment.ndim == 1 else b.moment[:, 0],
+                       moment=jnp.stack([c[0] for c in b.moment]) if isinstance(b.moment, tuple)
+                       else b.moment[0],
                        broken=b.break_step[0] >= 0)
             if b.twist is not None:
                 out["twist"] = b.twist[0]

@@ -36,7 +36,7 @@ def test_rebuild_keeps_sliding_shear_force(dim):
     assert int(fc.n_builds) >= 3  # travel 1.2e-5 m > several × skin/2
     live = np.asarray(fc.pairs[:, 0]) < 2
     assert live.sum() == 1
-    fs = np.asarray(fc.shear)[:, live][:, 0]  # tangent basis: (F_s·t,) in 2D, vector in 3D
+    fs = np.array([np.asarray(c)[live][0] for c in fc.shear])  # tangent basis: (F_s·t,) in 2D
     ks = float(sc.params.ks_self[0])
     travel = v[1] * float(sc.params.dt) * (n_steps - 1)  # step 0 has no prior motion
     # the ramp is off (ramp_steps=0) so every later step moves v·dt
