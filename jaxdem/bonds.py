@@ -23,7 +23,7 @@ import numpy as np
 from jax import Array
 
 from jaxdem.contacts import PairKinematics, point_contact
-from jaxdem.geometry import Vec, shear_vector, turn_shear, vadd, vdot, vnorm, vscale, vsub, vwhere
+from jaxdem.geometry import Vec, turn_shear, vadd, vdot, vnorm, vscale, vsub, vwhere
 from jaxdem.struct import pytree
 
 INTACT = -1
@@ -135,14 +135,15 @@ def is_broken(bs: BondState) -> Array:
 
 def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, step: Array,
               position_i: Vec, inv_beta: Array, alpha: Array, mu: Array, moment_factor: Array,
-              softening: bool) -> tuple[BondState, Vec, object]:
-    """Advance every bond one step and return (state, force on B, bond moment on B).
+              softening: bool) -> tuple[BondState, Array, Vec, object]:
+    """Advance every bond one step; return (state, normal force on B along n, tangential
+    force on B in the tangent basis, bond moment on B).
 
     Order (MODEL.md §7): kinematics → δ_m → T, F̄_s, M̄ (Eq. 4) → failure test (Eq. 7) →
     forces of a bond failing in this step are zeroed before they are applied. The point
-    contact of the pair (Eqs. 2–3) is added to the returned force (a global vector). The
-    moment on A is the negative of the returned bond moment; the moments of the forces about
-    the particle centres are added by the caller.
+    contact of the pair (Eqs. 2–3) is included in both force parts. The moment on A is the
+    negative of the returned bond moment; the moments of the forces about the particle
+    centres are added by the caller.
     """
     intact = bs.break_step < 0
     n = kin.n
@@ -175,7 +176,8 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
         twist = jnp.where(alive, twist, 0.0)
 
     fn, fc_s = point_contact(kin.gap, slip, bs.contact_shear, n, bp.kn_c, bp.ks_c, mu)
-    force = vadd(vscale(fn - t, n), shear_vector(vadd(shear, fc_s), n))
+    f_normal = fn - t
+    f_tangent = vadd(shear, fc_s)
     bond_moment = moment if dim == 2 else vadd(moment, vscale(twist, n))
 
     new = bs.set(stretch=stretch, max_stretch=max_stretch, shear=shear, moment=moment,
@@ -191,7 +193,7 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
 
     # the crack record is written only in steps where some bond breaks
     new = jax.lax.cond(jnp.any(breaking), record_cracks, lambda b: b, new)
-    return new, force, bond_moment
+    return new, f_normal, f_tangent, bond_moment
 
 
 def normal_work(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Array) -> Array:

@@ -96,6 +96,15 @@ def turn_shear(s: Vec, n: Vec) -> Vec:
     return vscale(jnp.sqrt(old2 / jnp.maximum(new2, 1e-300)) * (new2 > 0), vt)
 
 
+def normal_cross(n: Vec, s: Vec):
+    """n × (global vector of the tangential quantity ``s``): ``s`` itself in 2D (n × t = 1),
+    the cross product in 3D. The moment of a contact force f = F_n n + F_s about a particle
+    centre at −a n from the contact point is a (n × F_s), whatever F_n is."""
+    if len(n) == 2:
+        return s[0]
+    return cross_rf(n, s)
+
+
 def shear_vector(s: Vec, n: Vec) -> Vec:
     """A tangential quantity as a global vector (2D: s·t with t = (−n_y, n_x))."""
     if len(n) == 2:

@@ -17,10 +17,10 @@ from jax import Array
 from jaxdem import bonds as bondlaw
 from jaxdem import neighbors as nbl
 from jaxdem.contacts import pair_kinematics, point_contact
-from jaxdem.geometry import cross_rf, shear_vector
+from jaxdem.geometry import normal_cross, shear_vector
 from jaxdem.integrator import integrate
 from jaxdem.particles import Particles
-from jaxdem.struct import pytree
+from jaxdem.struct import materialize, pytree
 from jaxdem.walls import WallParams, WallSpec, WallState, move_walls, wall_forces
 
 
@@ -123,10 +123,6 @@ def _ang(m, dim: int) -> list[Array]:
     return [m] if dim == 2 else list(m)
 
 
-def _neg(v):
-    return -v if not isinstance(v, tuple) else tuple(-x for x in v)
-
-
 def _sub_ang(a, b):
     return a - b if not isinstance(a, tuple) else tuple(x - y for x, y in zip(a, b, strict=True))
 
@@ -139,6 +135,20 @@ def _unpack_forces(out: list[Array], dim: int) -> tuple[Array, Array]:
     force = jnp.stack(out[:dim], axis=1)
     moment = out[dim] if dim == 2 else jnp.stack(out[dim:], axis=1)
     return force, moment
+
+
+def _pair_loads(kin, ra: Array, rb: Array, fnorm: Array, ftan: tuple):
+    """Global force on B and the moments on A and B of a contact force F_n n + F_s acting at
+    the contact point: with x_c − x_A = a n and x_c − x_B = −b n (a = R_A + δ_n/2,
+    b = R_B + δ_n/2), M_A = −a (n × F_s) and M_B = −b (n × F_s)."""
+    f = tuple(fnorm * nk + sk for nk, sk in zip(kin.n, shear_vector(ftan, kin.n), strict=True))
+    nxs = normal_cross(kin.n, ftan)
+    half = 0.5 * kin.gap
+    return f, _scale_ang(-(ra + half), nxs), _scale_ang(-(rb + half), nxs)
+
+
+def _scale_ang(s: Array, m):
+    return s * m if not isinstance(m, tuple) else tuple(s * x for x in m)
 
 
 def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
@@ -155,12 +165,13 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     ua, va, wa, ra = _split(ca, (d, d, a, 0))
     ub, vb, wb, rb = _split(cb, (d, d, a, 0))
     dx = tuple(prm.bond_ref[k] + ub[k] - ua[k] for k in range(d))
-    kin = pair_kinematics(dx, ra, rb, va, vb, wa, wb)
-    bs, f, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua, prm.inv_beta,
-                                  prm.unload_alpha, prm.friction, prm.moment_factor,
-                                  cfg.softening)
-    mi = _sub_ang(_neg(cross_rf(kin.ci, f)), mb)
-    mj = _add_ang(cross_rf(kin.cj, f), mb)
+    kin = materialize(pair_kinematics(dx, ra, rb, va, vb, wa, wb), prm.dt > 0)
+    bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
+                                            prm.inv_beta, prm.unload_alpha, prm.friction,
+                                            prm.moment_factor, cfg.softening)
+    f, mi, mj = _pair_loads(kin, ra, rb, fnorm, ftan)
+    mi = _sub_ang(mi, mb)
+    mj = _add_ang(mj, mb)
     out = _scatter_pairs(n, i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d))
     force, moment = _unpack_forces(out, d)
     return bs, force, moment
@@ -181,13 +192,12 @@ def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array
     ca, cb = _gather_table([x, p.vel, p.angvel, p.radius, prm.kn_self, prm.ks_self], i0, j0)
     xa, va, wa, ra, kna, ksa = _split(ca, (d, d, a, 0, 0, 0))
     xb, vb, wb, rb, knb, ksb = _split(cb, (d, d, a, 0, 0, 0))
-    kin = pair_kinematics(tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb, wa, wb)
+    kin = materialize(pair_kinematics(tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb,
+                                      wa, wb), prm.dt > 0)
     gap = jnp.where(live, kin.gap, 1.0)
     fn, fs = point_contact(gap, tuple(inc_dt * v for v in kin.vt), fc.shear, kin.n,
                            0.5 * (kna + knb), 0.5 * (ksa + ksb), prm.friction)
-    f = tuple(fn * nk + sk for nk, sk in zip(kin.n, shear_vector(fs, kin.n), strict=True))
-    mi = _neg(cross_rf(kin.ci, f))
-    mj = cross_rf(kin.cj, f)
+    f, mi, mj = _pair_loads(kin, ra, rb, fn, fs)
     out = _scatter_pairs(n, i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d))
     force, moment = _unpack_forces(out, d)
     return fc.set(shear=fs), force, moment

@@ -26,3 +26,18 @@ def static_field(default: Any = dataclasses.MISSING) -> Any:
     if default is dataclasses.MISSING:
         return dataclasses.field(metadata={"static": True})
     return dataclasses.field(default=default, metadata={"static": True})
+
+
+def materialize(tree: Any, token: Any) -> Any:
+    """Return ``tree`` unchanged, computed once into memory.
+
+    XLA:CPU fuses an expression into every consumer and recomputes it there (a pair's normal,
+    with its square root and division, was evaluated in over a dozen fusions of the step).
+    ``optimization_barrier`` does not stop that on CPU; a conditional does, because its result
+    must be materialised. ``token`` is any traced boolean that is true at run time (the
+    branches cannot be folded at compile time); the other branch is never taken.
+    """
+    import jax.numpy as jnp
+
+    return jax.lax.cond(token, lambda t: t,
+                        lambda t: jax.tree_util.tree_map(jnp.zeros_like, t), tree)

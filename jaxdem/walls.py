@@ -25,6 +25,7 @@ from jaxdem.geometry import (
     comps,
     cross_rf,
     cross_wr,
+    normal_cross,
     shear_vector,
     stack,
     tangential,
@@ -263,7 +264,10 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
                                wp.kn_factor[k] * kn_self, wp.kn_factor[k] * ks_self, wp.mu[k])
         f = vadd(vscale(fn, n), shear_vector(fs, n))
         force = vadd(force, f)
-        mom = cross_rf(arm, f)
+        # arm = −(R + δ_n/2) n, so arm × f = −(R + δ_n/2)(n × F_s)
+        nxs = normal_cross(n, fs)
+        lever_r = -(radius + 0.5 * gap)
+        mom = lever_r * nxs if d == 2 else tuple(lever_r * c for c in nxs)
         moment = moment + mom if d == 2 else vadd(moment, mom)
         shears.append(fs)
         total = jnp.stack([-jnp.sum(c) for c in f])
