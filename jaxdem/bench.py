@@ -115,24 +115,40 @@ def scene_specs(quick: bool) -> dict:
     }
 
 
+def markdown_table(records: list[dict]) -> str:
+    """The benchmark records as a markdown table (for BENCHMARKS.md)."""
+    head = ("| scene | dtype | β | particles | bonds | steps/s | particle-steps/s (best) | "
+            "particle-steps/s (median) | bond-steps/s | compile (s) | free contacts |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n")
+    rows = "".join(
+        f"| {r['scene']} | {r['dtype']} | {r['beta']} | {r['n_particles']:,} | "
+        f"{r['n_bonds']:,} | {r['steps_per_s']:,.0f} | {r['particle_steps_per_s']:.3g} | "
+        f"{r['particle_steps_per_s_median']:.3g} | {r['bond_steps_per_s']:.3g} | "
+        f"{r['compile_s']:.2f} | {r['free_contacts']} |\n" for r in records)
+    return head + rows
+
+
 def run_bench(quick: bool = False, json_path: str | None = None) -> list[dict]:
     """The engine benchmark: a 2D block (~2,000 disks) and a 3D block (~8,000 spheres; ~3,700
     with ``quick``) between two platens, intact and with half the bonds broken, float64 and
     float32, β = 0.1 (softening compiled) and, unless ``quick``, β = ∞."""
     out = []
     for name, kw in scene_specs(quick).items():
-        for state_kind, frac in (("intact", 0.0), ("broken", 0.5)):
+        # intact: the free block with its point contacts; +platens: two platen walls touching
+        # it; broken: half the bonds broken at random, platens loading at 0.05 m/s
+        for state_kind, frac, platens in (("intact", 0.0, False), ("intact+platens", 0.0, True),
+                                          ("broken", 0.5, True)):
             for dtype in (jnp.float64, jnp.float32):
                 for beta in ((0.1,) if quick else (0.1, math.inf)):
                     sc = block_scene(kw["dim"], kw["size"], beta, dtype, broken_fraction=frac,
-                                     platen_speed=0.0 if frac == 0 else 0.05)
+                                     platens=platens, platen_speed=0.0 if frac == 0 else 0.05)
                     res = time_scene(sc, kw["steps"])
                     rec = dict(scene=f"{name}-{state_kind}", dim=kw["dim"],
                                dtype=jnp.dtype(dtype).name, beta=beta, batch=1,
                                n_particles=sc.n_particles, n_bonds=sc.n_bonds, machine=machine(),
                                **res)
                     out.append(rec)
-                    print(f"{rec['scene']:16s} {rec['dtype']:8s} beta={beta:<5} "
+                    print(f"{rec['scene']:22s} {rec['dtype']:8s} beta={beta:<5} "
                           f"n={rec['n_particles']:6d} bonds={rec['n_bonds']:6d} "
                           f"steps/s={rec['steps_per_s']:8.0f} "
                           f"particle-steps/s={rec['particle_steps_per_s']:.3e} "

@@ -76,7 +76,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if not args.all_cores:
         pin_to_cores(1)
-    run_bench(quick=args.quick, json_path=args.json)
+    records = run_bench(quick=args.quick, json_path=args.json)
+    if args.markdown:
+        from jaxdem.bench import machine, markdown_table
+
+        text = f"Machine: {machine()}\n\n" + markdown_table(records)
+        tmp = args.markdown + ".tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, args.markdown)
     return 0
 
 
@@ -94,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     b = sub.add_parser("bench", help="engine throughput benchmark")
     b.add_argument("--quick", action="store_true", help="a few-minute subset")
     b.add_argument("--json", default=None, help="write the figures to this JSON file")
+    b.add_argument("--markdown", default=None, help="write the table as markdown to this file")
     b.add_argument("--all-cores", action="store_true",
                    help="let XLA use every core (default: one core, measured faster here)")
     b.set_defaults(func=cmd_bench)

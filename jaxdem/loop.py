@@ -21,7 +21,7 @@ import numpy as np
 from jaxdem import neighbors as nbl
 from jaxdem.records import make_record_fn
 from jaxdem.scene import Scene
-from jaxdem.simulate import Config, Params, State, make_step
+from jaxdem.simulate import Config, Params, State, make_rebuild, make_step, rebuild_due
 
 
 class SimulationUnstable(RuntimeError):
@@ -39,13 +39,40 @@ class SimulationUnstable(RuntimeError):
 def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[State, dict]]:
     """Jitted ``(params, state) -> (state, records)`` running ``n_records × record_every``
     steps: a ``lax.scan`` over records of a ``fori_loop`` over steps."""
-    step = make_step(cfg)
     record = make_record_fn(cfg)
     every = cfg.record_every
+    if cfg.neighbors is None:
+        step = make_step(cfg)
+
+        def block(prm: Params, s: State) -> State:
+            return jax.lax.fori_loop(0, every, lambda _, s: step(prm, s), s)
+    else:
+        # The rebuild test is not a conditional inside every step: steps run in an inner
+        # while loop that stops as soon as a rebuild is due; the outer loop rebuilds (once)
+        # and resumes, until the block's steps are done.
+        step = make_step(cfg, rebuild=False)
+        rebuild = make_rebuild(cfg)
+
+        def block(prm: Params, s: State) -> State:
+            def inner_body(c):
+                s, k, _ = c
+                s = step(prm, s)
+                return s, k + 1, rebuild_due(cfg, s)
+
+            def outer_body(c):
+                s, k = c
+                s = rebuild(prm, s)
+                s, k, _ = jax.lax.while_loop(lambda c: (c[1] < every) & ~c[2], inner_body,
+                                             (s, k, jnp.asarray(False)))
+                return s, k
+
+            s, _ = jax.lax.while_loop(lambda c: c[1] < every, outer_body,
+                                      (s, jnp.asarray(0, jnp.int32)))
+            return s
 
     def run(prm: Params, st: State):
         def body(s: State, _):
-            s = jax.lax.fori_loop(0, every, lambda _, s: step(prm, s), s)
+            s = block(prm, s)
             return s, record(prm, s)
 
         return jax.lax.scan(body, st, None, length=n_records)

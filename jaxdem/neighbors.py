@@ -114,11 +114,16 @@ def allocate(spec: NeighborSpec, fns, x: Array, radius: Array, keys: Array,
                         n_builds=jnp.asarray(1 if old is None else old.n_builds + 1, jnp.int32))
 
 
+def rebuild_due(spec: NeighborSpec, fc: FreeContacts, x: Array) -> Array:
+    """True once some particle has moved more than half the skin since the last build."""
+    moved = jnp.max(jnp.sum((x - fc.ref_position) ** 2, -1))
+    return moved > (0.5 * spec.skin) ** 2
+
+
 def maybe_rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys: Array,
                   force: Array | None = None) -> FreeContacts:
     """Rebuild inside ``jit`` when max |x − x_build| > skin/2 (or when ``force`` is true)."""
-    moved = jnp.max(jnp.sum((x - fc.ref_position) ** 2, -1))
-    need = moved > (0.5 * spec.skin) ** 2
+    need = rebuild_due(spec, fc, x)
     if force is not None:
         need = need | force
 

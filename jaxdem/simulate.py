@@ -104,18 +104,21 @@ def _split(cols: list[Array], sizes: tuple[int, ...]) -> list:
     return out
 
 
-def _scatter_pairs(n: int, i: Array, j: Array, rows_i: list[Array], rows_j: list[Array]
-                   ) -> list[Array]:
-    """Add per-pair columns to both ends (index n is dropped): one [n] array per column.
+def _scatter_pairs(n: int, parts: list[tuple]) -> list[Array]:
+    """Add per-pair columns to both pair ends (index n is dropped): one [n] array per column.
 
-    Column by column, so that no computed columns are stacked or concatenated: fused into a
-    concatenation, XLA:CPU re-evaluates the whole force expression for every element of every
-    column (measured several times slower in 3D).
+    ``parts`` holds ``(i, j, columns on i, columns on j)`` of every pair list (bonds, free
+    contacts); all of them accumulate into the same arrays. Column by column, so that no
+    computed columns are stacked or concatenated: fused into a concatenation, XLA:CPU
+    re-evaluates the whole force expression for every element of every column (measured
+    several times slower in 3D).
     """
     out = []
-    for a, b in zip(rows_i, rows_j, strict=True):
-        z = jnp.zeros((n,), a.dtype)
-        out.append(z.at[i].add(a, mode="drop").at[j].add(b, mode="drop"))
+    for c in range(len(parts[0][2])):
+        z = jnp.zeros((n,), parts[0][2][c].dtype)
+        for i, j, rows_i, rows_j in parts:
+            z = z.at[i].add(rows_i[c], mode="drop").at[j].add(rows_j[c], mode="drop")
+        out.append(z)
     return out
 
 
@@ -152,13 +155,13 @@ def _scale_ang(s: Array, m):
 
 
 def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
-                  ) -> tuple[bondlaw.BondState, Array, Array]:
-    """Forces [n, d] and moments of all bonded pairs (bond + point contact) on the particles;
-    ``inc_dt`` turns relative velocities into the increments of this step."""
+                  ) -> tuple[bondlaw.BondState, tuple]:
+    """New bond state and the loads of all bonded pairs (bond + point contact) as
+    ``(i, j, columns on i, columns on j)`` for :func:`_scatter_pairs` (force components, then
+    moment components); ``inc_dt`` turns relative velocities into this step's increments."""
     p = st.particles
     bp = prm.bonds
     i, j = bp.i, bp.j
-    n = p.radius.shape[0]
     d = cfg.dim
     a = 0 if d == 2 else 3
     ca, cb = _gather_table([p.disp, p.vel, p.angvel, p.radius], i, j)
@@ -172,16 +175,18 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     f, mi, mj = _pair_loads(kin, ra, rb, fnorm, ftan)
     mi = _sub_ang(mi, mb)
     mj = _add_ang(mj, mb)
-    out = _scatter_pairs(n, i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d))
-    force, moment = _unpack_forces(out, d)
-    return bs, force, moment
+    return bs, (i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d))
 
 
-def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array
-                ) -> tuple[nbl.FreeContacts, Array, Array]:
-    """Forces of the unbonded point contacts (Eqs. 2–3) after a rebuild test."""
+def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array,
+                rebuild: bool = True) -> tuple[nbl.FreeContacts, tuple]:
+    """The unbonded point contacts (Eqs. 2–3): new list state and their loads as for
+    :func:`bonded_forces`, after a rebuild test unless the caller has already made it
+    (``rebuild=False``)."""
     p = st.particles
-    fc = nbl.maybe_rebuild(cfg.neighbors, st.free, x, p.radius, prm.bond_keys)
+    fc = st.free
+    if rebuild:
+        fc = nbl.maybe_rebuild(cfg.neighbors, fc, x, p.radius, prm.bond_keys)
     n = p.radius.shape[0]
     d = cfg.dim
     a = 0 if d == 2 else 3
@@ -198,27 +203,31 @@ def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array
     fn, fs = point_contact(gap, tuple(inc_dt * v for v in kin.vt), fc.shear, kin.n,
                            0.5 * (kna + knb), 0.5 * (ksa + ksb), prm.friction)
     f, mi, mj = _pair_loads(kin, ra, rb, fn, fs)
-    out = _scatter_pairs(n, i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d))
-    force, moment = _unpack_forces(out, d)
-    return fc.set(shear=fs), force, moment
+    return fc.set(shear=fs), (i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d))
 
 
-def make_step(cfg: Config):
-    """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``."""
+def make_step(cfg: Config, rebuild: bool = True):
+    """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``.
+
+    With ``rebuild=False`` the step makes no neighbor-list rebuild test; the caller rebuilds
+    with :func:`make_rebuild` when :func:`rebuild_due` says so (see ``loop.chunk_fn``).
+    """
 
     def step_fn(prm: Params, st: State) -> State:
         p = st.particles
         # increments are velocity × Δt since the previous step; the first step has none (a
         # particle's initial velocity is not motion from before the bonds existed)
         inc_dt = jnp.where(st.step > 0, prm.dt, 0.0)
-        bs, force, moment = bonded_forces(cfg, prm, st, inc_dt)
+        bs, loads = bonded_forces(cfg, prm, st, inc_dt)
+        parts = [loads]
         free = st.free
         x = None
         if cfg.neighbors is not None or cfg.walls:
             x = p.ref + p.disp
         if cfg.neighbors is not None:
-            free, f2, m2 = free_forces(cfg, prm, st, x, inc_dt)
-            force, moment = force + f2, moment + m2
+            free, loads = free_forces(cfg, prm, st, x, inc_dt, rebuild)
+            parts.append(loads)
+        force, moment = _unpack_forces(_scatter_pairs(p.radius.shape[0], parts), cfg.dim)
         walls = st.walls
         ramp = ramp_factor(st.step, prm.ramp_steps)
         if cfg.walls:
@@ -234,6 +243,23 @@ def make_step(cfg: Config):
                      bad_step=bad)
 
     return step_fn
+
+
+def rebuild_due(cfg: Config, st: State) -> Array:
+    """Whether the free-contact list must be rebuilt before the next step."""
+    p = st.particles
+    return nbl.rebuild_due(cfg.neighbors, st.free, p.ref + p.disp)
+
+
+def make_rebuild(cfg: Config):
+    """``rebuild_fn(params, state) -> state``: rebuild the free-contact list if it is due."""
+
+    def rebuild_fn(prm: Params, st: State) -> State:
+        p = st.particles
+        return st.set(free=nbl.maybe_rebuild(cfg.neighbors, st.free, p.ref + p.disp, p.radius,
+                                             prm.bond_keys))
+
+    return rebuild_fn
 
 
 def init_state(particles: Particles, bonds: bondlaw.BondState, free: nbl.FreeContacts | None,
