@@ -206,9 +206,3 @@ def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
 
     return cond
 
-
-def steps_per_chunk(cfg: Config, chunk_records: int) -> int:
-    return cfg.record_every * chunk_records
-
-
-__all__ = ["run", "RunResult", "SimulationUnstable", "load_below", "chunk_fn", "jnp"]

@@ -116,11 +116,10 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     kself_n, kself_s = contact_stiffness(material, rad, rad, dim)
 
     # critical time step from every spring acting now (bonds, touching pairs, walls)
-    arm_i = ri
-    arm_j = rj
     kt_b = np.maximum(kn_c + kn_bar * geo.area, ks_c + ks_bar * geo.area)
-    kr_bi = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * arm_i**2
-    kr_bj = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * arm_j**2
+    # rotational: bending/twist springs plus the shear springs acting at lever arm R
+    kr_bi = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * ri**2
+    kr_bj = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * rj**2
     kt, kr = node_stiffness(n, i, j, kt_b, kr_bi, kr_bj)
     touching = contact_pairs(pos, rad, 0.0)
     if len(touching):
