@@ -72,11 +72,6 @@ def cross_rf(r: Vec, f: Vec):
     return (r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0])
 
 
-def ang_norm(m) -> Array:
-    """Magnitude of an angular quantity."""
-    return jnp.abs(m) if not isinstance(m, tuple) else vnorm(m)
-
-
 def tangential(v: Vec, n: Vec) -> Vec:
     """Tangential part of ``v`` in the tangent basis: (v·t,) in 2D; v − (v·n)n in 3D."""
     if len(n) == 2:

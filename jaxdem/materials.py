@@ -62,13 +62,6 @@ def contact_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int
     return kn, kn / mat.contact_stiffness_ratio
 
 
-def wall_stiffness(mat: Material, r: np.ndarray, dim: int, factor: float
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Particle–wall K_n, K_s: ``factor`` × the point contact of the particle with its twin."""
-    kn, ks = contact_stiffness(mat, r, r, dim)
-    return factor * kn, factor * ks
-
-
 @dataclasses.dataclass(frozen=True)
 class BondGeometry:
     """Parallel-bond cross-section (§3 of MODEL.md): R̄, A, I, J per bond."""
