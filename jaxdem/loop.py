@@ -141,6 +141,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     every = cfg.record_every
     n_records_total = max(1, n_steps // every)
     st = scene.state if state is None else state
+    start_step = int(st.step)
     kept: dict[str, list[np.ndarray]] = {}
     done = 0
     compile_s = 0.0
@@ -189,8 +190,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     if bar is not None:
         bar.close()
     records = {key: np.concatenate(v) for key, v in kept.items()}
-    return RunResult(state=st, records=records, steps=int(st.step) - int(scene.state.step)
-                     if state is None else int(st.step) - int(state.step),
+    return RunResult(state=st, records=records, steps=int(st.step) - start_step,
                      wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped, scene=scene)
 
 

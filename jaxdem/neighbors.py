@@ -120,12 +120,10 @@ def rebuild_due(spec: NeighborSpec, fc: FreeContacts, x: Array) -> Array:
     return moved > (0.5 * spec.skin) ** 2
 
 
-def maybe_rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys: Array,
-                  force: Array | None = None) -> FreeContacts:
-    """Rebuild inside ``jit`` when max |x − x_build| > skin/2 (or when ``force`` is true)."""
+def maybe_rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys: Array
+                  ) -> FreeContacts:
+    """Rebuild inside ``jit`` when max |x − x_build| > skin/2."""
     need = rebuild_due(spec, fc, x)
-    if force is not None:
-        need = need | force
 
     def rebuild(fc: FreeContacts) -> FreeContacts:
         nbrs = fc.nbrs.update(x - jnp.asarray(spec.origin, x.dtype))

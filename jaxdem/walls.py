@@ -87,8 +87,8 @@ class WallParams:
 @pytree
 class WallState:
     """``origin`` [w, d] initial reference point; ``disp`` [w, d] displacement since start;
-    ``vel`` [w, d]; ``radius`` [w] (cylinders; a servo cylinder changes it); ``radius_rate``
-    [w]; ``force`` [w, d] total force of the particles on the wall; ``moment`` about the wall's
+    ``vel`` [w, d]; ``radius`` [w] (cylinders; a servo cylinder changes it);
+    ``force`` [w, d] total force of the particles on the wall; ``moment`` about the wall's
     point; ``load`` [w] compressive load P; ``shear`` per wall, the contact shear histories
     of all particles in the tangent basis (a tuple of 1 (2D) or 3 (3D) arrays [n])."""
 
@@ -96,7 +96,6 @@ class WallState:
     disp: Array
     vel: Array
     radius: Array
-    radius_rate: Array
     force: Array
     moment: Array
     load: Array
@@ -203,7 +202,7 @@ def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
                         kn_factor=f(knf), mu=f(mu))
     zeros = np.zeros((w, dim))
     state = WallState(origin=f(origin), disp=f(zeros), vel=f(zeros), radius=f(radius),
-                      radius_rate=f(np.zeros(w)), force=f(zeros),
+                      force=f(zeros),
                       moment=f(np.zeros(w) if dim == 2 else np.zeros((w, 3))),
                       load=f(np.zeros(w)),
                       shear=tuple((f(np.zeros(n_particles)),) * (1 if dim == 2 else 3)
@@ -302,5 +301,4 @@ def move_walls(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, ramp:
             vel = vel.at[k].set(speed * wp.normal[k])
         else:
             rate = rate.at[k].set(-speed if spec.inside else speed)
-    return ws.set(vel=vel, disp=ws.disp + vel * dt, radius=ws.radius + rate * dt,
-                  radius_rate=rate)
+    return ws.set(vel=vel, disp=ws.disp + vel * dt, radius=ws.radius + rate * dt)
