@@ -1,6 +1,12 @@
 """Material genesis: dense random packings of disks/spheres and bond installation.
 
-:func:`pack_box` is a geometric packer (numpy + scipy k-d tree): particles are placed at random
+:func:`make_assembly` is the procedure PFC users know (Potyondy & Cundall 2004, the thesis'
+"[98]"; MODEL.md §14.1): particles placed without overlap at reduced radii in a box, radii
+expanded to the target porosity, cycled to equilibrium against frictionless servo walls that
+install a small isotropic stress, floaters (particles with fewer than d + 1 contacts) removed,
+and parallel bonds installed at every contact and within a small gap tolerance.
+
+:func:`pack_box` is the geometric packer (numpy + scipy k-d tree): particles are placed at random
 at reduced radii in a box, the radii are grown to the target porosity while overlaps are
 relaxed by moving each pair apart along its normal, until the largest overlap is a small
 fraction of the mean radius. It makes deterministic, nearly force-free dense assemblies for the
@@ -34,13 +40,15 @@ def particle_count(size: tuple[float, ...], rmin: float, rmax: float, porosity: 
 
 def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
              porosity: float | None = None, seed: int = 0, max_iter: int = 3000,
-             grow_iter: int = 300, tol: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+             grow_iter: int = 300, tol: float = 1e-4, shrink: bool = True
+             ) -> tuple[np.ndarray, np.ndarray]:
     """Dense random packing in the box [0, size] (2D or 3D); radii uniform in [rmin, rmax].
 
     ``porosity`` defaults to 0.18 (2D) / 0.42 (3D). Returns positions [n, d] and radii [n].
     The packing is relaxed until every overlap is below ``tol`` × mean radius (or for
-    ``max_iter`` sweeps); what overlap is left is then removed by shrinking each particle by
-    half its largest overlap, so the assembly starts free of contact forces.
+    ``max_iter`` sweeps); unless ``shrink`` is false, what overlap is left is then removed by
+    shrinking each particle by half its largest overlap, so the assembly starts free of
+    contact forces.
     """
     dim = len(size)
     if dim not in (2, 3):
@@ -84,6 +92,8 @@ def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-
         x = np.clip(x, rs[:, None], box - rs[:, None])
         if s >= 1.0 and (over.size == 0 or over.max() < tol * rmean):
             break
+    if not shrink:
+        return x, r
     # remove what overlap is left by shrinking each particle by half its largest overlap
     pairs = cKDTree(x).query_pairs(2 * rmax, output_type="ndarray")
     d = np.linalg.norm(x[pairs[:, 1]] - x[pairs[:, 0]], axis=1)
@@ -108,3 +118,135 @@ def install_bonds(position: np.ndarray, radius: np.ndarray, tolerance: float | N
 def coordination(n: int, pairs: np.ndarray) -> float:
     """Mean number of bonds (or contacts) per particle."""
     return 2.0 * len(pairs) / max(n, 1)
+
+
+def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
+                  porosity: float | None = None, isotropic_stress: float = 0.5e6,
+                  seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
+                  round_steps: int = 4000, max_rounds: int = 12, tolerance: float = 0.05,
+                  material=None, progress: bool = False):
+    """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
+
+    ``porosity`` of the expansion stage (default 0.16 in 2D, 0.40 in 3D);
+    ``isotropic_stress`` [Pa] held by the servo walls while the packing is cycled to
+    equilibrium (MODEL.md: about 1 % of the expected UCS); equilibrium is reached when every
+    wall load is within ``tolerance`` of its target and the kinetic energy is below
+    ``tolerance``² × the strain energy (or after ``max_steps``). Bonds join every pair whose
+    gap is at most ``bond_tolerance`` × mean radius. Deterministic for a given ``seed``.
+    Returns an :class:`~jaxdem.assembly.Assembly` whose ``info`` records the procedure and
+    what it measured (porosity, coordination, steps, floaters removed).
+    """
+    import dataclasses as dc
+    import functools
+
+    import jax.numpy as jnp
+
+    from jaxdem.assembly import Assembly
+    from jaxdem.assembly import porosity as measured_porosity
+    from jaxdem.loop import run
+    from jaxdem.materials import Material, contact_stiffness
+    from jaxdem.particles import disk_mass, make_particles
+    from jaxdem.scene import build_scene
+    from jaxdem.walls import Wall
+
+    dim = len(size)
+    if porosity is None:
+        porosity = 0.16 if dim == 2 else 0.40
+    check_range("isotropic_stress [Pa]", isotropic_stress, 0.0, 1e9, low_open=True)
+    check_range("bond_tolerance (× mean radius)", bond_tolerance, 0.0, 0.5)
+    check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
+    mat = dc.replace(material or Material(), friction=0.0, density=density)
+    # 1–2: placement at reduced radii and expansion to the target porosity (overlaps relaxed
+    # geometrically, the last overlaps kept)
+    x, r = pack_box(tuple(size), rmin, rmax, porosity, seed, shrink=False)
+    box = np.asarray(size, float)
+    rmean = float(r.mean())
+    p = make_particles(x, r, density=density)
+    kn = float(np.max(contact_stiffness(mat, r, r, dim)[0]))
+    # the step is set for the coordination a dense packing reaches (6 in 2D, 12 in 3D)
+    dt = 0.8 * math.sqrt(float(np.min(np.asarray(p.mass))) / ((6.0 if dim == 2 else 12.0) * kn))
+    walls = []
+    faces = []
+    for ax in range(dim):
+        faces.append(float(np.prod(np.delete(box, ax))))  # 2D: length × t (t = 1 m)
+        for side in (0, 1):
+            point, normal = np.zeros(dim), np.zeros(dim)
+            point[ax] = side * box[ax]
+            normal[ax] = 1.0 - 2.0 * side
+            walls.append(Wall.plane(tuple(point), tuple(normal)))
+    faces = np.repeat(faces, 2)
+    # 3: cycled to equilibrium against fixed frictionless walls; the isotropic stress is
+    # installed as PFC does it, by scaling all radii (the stress is linear in the overlaps)
+    sc = build_scene(p, np.zeros((0, 2)), material=mat, walls=walls, dt=dt, damping=0.7,
+                     records=("wall_load", "kinetic_energy", "strain_energy"),
+                     record_every=200, free_capacity=4 * len(r) * dim)
+    st = sc.state
+    steps = 0
+    reached = False
+    stress = math.nan
+    for _ in range(max_rounds):
+        res = run(sc, round_steps, state=st, chunk_records=10, progress=progress)
+        sc, st = res.scene, res.state
+        steps += res.steps
+        load = res.records["wall_load"][-1]
+        stress = float(np.mean(load / faces))
+        ke, se = res.records["kinetic_energy"][-1], res.records["strain_energy"][-1]
+        if abs(stress - isotropic_stress) < tolerance * isotropic_stress \
+                and ke < tolerance * se:
+            reached = True
+            break
+        xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
+        re = np.asarray(st.particles.radius, np.float64)
+        pairs = contact_pairs(xe, re, 0.0)
+        over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(
+            xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
+        mean_over = float(np.mean(over))
+        if stress > 0:
+            shrink_by = 0.5 * mean_over * (1.0 - isotropic_stress / stress)
+        else:  # no contact carries load: grow by a small fraction of the mean radius
+            shrink_by = -1e-4 * rmean
+        re = re - shrink_by * re / rmean
+        mass, inertia = disk_mass(re, density, dim)
+        f = functools.partial(jnp.asarray, dtype=st.particles.radius.dtype)
+        st = st.set(particles=st.particles.set(radius=f(re), mass=f(mass), inertia=f(inertia)),
+                    step=jnp.zeros_like(st.step))
+        if dim == 3:
+            kn_s, ks_s = contact_stiffness(mat, re, re, dim)
+            sc = dc.replace(sc, params=sc.params.set(kn_self=f(kn_s), ks_self=f(ks_s)))
+    xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
+    re = np.asarray(st.particles.radius, np.float64)
+    wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
+    # 4: floaters (fewer than d + 1 contacts, walls included) removed, repeatedly
+    tol = bond_tolerance * rmean
+    keep = np.ones(len(re), bool)
+    n_floaters = 0
+    while True:
+        idx = np.nonzero(keep)[0]
+        pairs = contact_pairs(xe[idx], re[idx], tol)
+        count = np.bincount(pairs.reshape(-1), minlength=len(idx)) if len(pairs) else \
+            np.zeros(len(idx), int)
+        for ax in range(dim):
+            count += (xe[idx, ax] - re[idx] <= wall_pos[2 * ax, ax] + tol)
+            count += (xe[idx, ax] + re[idx] >= wall_pos[2 * ax + 1, ax] - tol)
+        float_now = count < dim + 1
+        if not float_now.any():
+            break
+        n_floaters += int(float_now.sum())
+        keep[idx[float_now]] = False
+    idx = np.nonzero(keep)[0]
+    # 5: bonds at every contact and within the gap tolerance
+    bonds = contact_pairs(xe[idx], re[idx], tol)
+    info = dict(procedure="pfc: placement, expansion, equilibrium against frictionless walls "
+                          "with the isotropic stress installed by radius scaling, floater "
+                          "removal, bonds", seed=seed, rmin_m=rmin, rmax_m=rmax,
+                expansion_porosity=porosity, isotropic_stress_pa=isotropic_stress,
+                isotropic_stress_reached_pa=stress, bond_tolerance_rel=bond_tolerance,
+                equilibrium_steps=steps, equilibrium_reached=reached,
+                floaters_removed=n_floaters)
+    a = Assembly(xe[idx], re[idx], bonds, density, info)
+    lo = np.array([wall_pos[2 * k, k] for k in range(dim)])
+    hi = np.array([wall_pos[2 * k + 1, k] for k in range(dim)])
+    info["box_lo_m"], info["box_hi_m"] = lo.tolist(), hi.tolist()
+    info["porosity"] = measured_porosity(a)
+    info["coordination"] = a.coordination()
+    return a

@@ -83,6 +83,8 @@ RECORDS: dict[str, str] = {
     "bond_dissipation": "energy dissipated by bonds (Eq. 40) [J]",
     "max_speed": "largest particle speed [m/s]",
     "particle_moment_max": "largest particle moment magnitude",
+    "probe_disp": "Σ_i w_gi · u_i for each probe g of the scene (displacements) [m], [g]",
+    "probe_force": "Σ_i w_gi · F_i for each probe g (contact forces; grip reactions) [N], [g]",
 }
 
 
@@ -118,6 +120,10 @@ def make_record_fn(cfg: Config) -> Callable[[Params, State], dict[str, Array]]:
             elif name == "particle_moment_max":
                 m = st.particles.moment
                 out[name] = jnp.max(jnp.abs(m) if m.ndim == 1 else norm(m))
+            elif name == "probe_disp":
+                out[name] = jnp.einsum("gnd,nd->g", prm.probes, st.particles.disp)
+            elif name == "probe_force":
+                out[name] = jnp.einsum("gnd,nd->g", prm.probes, st.particles.force)
         return out
 
     return record

@@ -74,7 +74,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 records: tuple[str, ...] = DEFAULT_RECORDS, record_every: int = 100,
                 free_contacts: bool = True, skin: float | None = None,
                 free_capacity: int | None = None, mass_scaling: bool = False,
-                softening: bool | None = None) -> Scene:
+                softening: bool | None = None, probes: np.ndarray | None = None) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -83,7 +83,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     refused); ``mass_scaling`` scales inertial masses so ``dt`` is critical everywhere (for
     quasi-static runs); ``free_contacts`` searches unbonded contacts with a jax-md neighbor list
     (skin default 0.1 × mean radius); ``softening`` forces the softening branch to be compiled
-    (default: only when β is finite).
+    (default: only when β is finite); ``probes`` [g, n, d] weights of the linear read-outs
+    recorded as ``probe_disp``/``probe_force``.
     """
     p = particles
     dtype = p.ref.dtype
@@ -98,6 +99,14 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     check_range("safety", safety, 0.0, 1.0, low_open=True)
     check_range("record_every", record_every, 1, math.inf)
     check_range("ramp_steps", ramp_steps, 0, math.inf)
+    if {"probe_disp", "probe_force"} & set(records):
+        if probes is None:
+            raise ValueError("records 'probe_disp'/'probe_force' need probes [g, n, d]")
+    if probes is not None:
+        probes = np.asarray(probes, np.float64)
+        if probes.ndim != 3 or probes.shape[1:] != (n, dim):
+            raise ValueError(f"probes must have shape [g, {n}, {dim}], got {probes.shape}")
+        check_finite("probes", probes)
     pairs = np.asarray(bond_pairs, np.int64).reshape(-1, 2)
     if pairs.size and (pairs.min() < 0 or pairs.max() >= n or np.any(pairs[:, 0] == pairs[:, 1])):
         raise ValueError("bond_pairs must index distinct particles in [0, n)")
@@ -192,6 +201,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         ramp_steps=f(ramp_steps), bonds=bp, kn_self=f(kself_n), ks_self=f(kself_s),
         bond_ref=f((pos[j] - pos[i]).T), bond_keys=jnp.asarray(keys),
         walls=wall_params if wall_list else None,
+        probes=None if probes is None else f(probes),
     )
     p = p.set(mass=f(mass), inertia=f(inertia))
     state = init_state(p, bondlaw.init_bond_state(m, dim, dtype), free,

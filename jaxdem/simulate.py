@@ -51,7 +51,9 @@ class Params:
     ``ramp_steps`` steps over which prescribed velocities ramp to their terminal value;
     ``bonds`` per-bond constants; ``kn_self``/``ks_self`` [n] point contact of each particle
     with its twin (a pair's stiffness is their mean); ``bond_ref`` [d, m] bond vectors x_j − x_i
-    at installation; ``bond_keys`` sorted bonded-pair keys; ``walls`` wall parameters.
+    at installation; ``bond_keys`` sorted bonded-pair keys; ``walls`` wall parameters;
+    ``probes`` [g, n, d] weights of linear read-outs Σ_i w_gi · u_i of the particle
+    displacements or forces (lateral strain, grip reactions; see :mod:`jaxdem.records`).
     """
 
     dt: Array
@@ -67,6 +69,7 @@ class Params:
     bond_ref: Array
     bond_keys: Array
     walls: WallParams | None
+    probes: Array | None = None
 
 
 @pytree
