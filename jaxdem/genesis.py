@@ -123,7 +123,7 @@ def coordination(n: int, pairs: np.ndarray) -> float:
 def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
                   porosity: float | None = None, isotropic_stress: float = 0.5e6,
                   seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
-                  round_steps: int = 4000, max_rounds: int = 12, tolerance: float = 0.05,
+                  round_steps: int = 3000, max_rounds: int = 24, tolerance: float = 0.05,
                   material=None, progress: bool = False):
     """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
 
@@ -202,7 +202,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
             xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
         mean_over = float(np.mean(over))
         if stress > 0:
-            shrink_by = 0.5 * mean_over * (1.0 - isotropic_stress / stress)
+            # under-relaxed: contacts lost on shrinking make the stress fall faster than linear
+            shrink_by = 0.35 * mean_over * (1.0 - isotropic_stress / stress)
         else:  # no contact carries load: grow by a small fraction of the mean radius
             shrink_by = -1e-4 * rmean
         re = re - shrink_by * re / rmean

@@ -206,3 +206,125 @@ def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
 
     return cond
 
+
+
+def _stack(trees: list):
+    return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *trees)
+
+
+def _member(tree, b: int):
+    return jax.tree_util.tree_map(lambda x: x[b], tree)
+
+
+@functools.lru_cache(maxsize=32)
+def batched_chunk_fn(cfg: Config, n_records: int):
+    """The chunk of :func:`chunk_fn` mapped over a leading batch axis of params and state."""
+    return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+
+
+def run_batch(scenes: list[Scene], n_steps: int,
+              stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
+              chunk_records: int = 50, states: list[State] | None = None,
+              progress: bool = False) -> list[RunResult]:
+    """Run scenes that share one configuration and array shapes as one batched (``vmap``)
+    program: members differing in β, bond strengths or seed compile once together.
+
+    Each member's ``stops[b]`` is checked on the host after every chunk; the batch runs until
+    every member has stopped (or ``n_steps``), and a stopped member's records end at the chunk
+    where it stopped. A free-contact overflow in any member enlarges every member's list and
+    redoes the chunk; a member that goes unstable raises :class:`SimulationUnstable`.
+    A batch of one takes the plain path (:func:`run`), which is faster than ``vmap``.
+    """
+    if len(scenes) == 1:
+        return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
+                    chunk_records=chunk_records, state=None if states is None else states[0],
+                    progress=progress)]
+    cfg = scenes[0].config
+    for b, sc in enumerate(scenes):
+        if sc.config != cfg:
+            raise ValueError(f"scene {b} has another configuration than scene 0; a batch "
+                             "shares one (same walls, records, softening branch, neighbor "
+                             "settings)")
+    stops = stops or [None] * len(scenes)
+    sts = [sc.state for sc in scenes] if states is None else list(states)
+    params = _stack([sc.params for sc in scenes])
+    st = _stack(sts)
+    every = cfg.record_every
+    n_records_total = max(1, n_steps // every)
+    final: list[State | None] = [None] * len(scenes)
+    kept: list[dict[str, list[np.ndarray]]] = [{} for _ in scenes]
+    active = np.ones(len(scenes), bool)
+    stopped_by = ["steps"] * len(scenes)
+    done, compile_s, t_run, regrow = 0, 0.0, 0.0, 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_records_total * every, unit="step", leave=False)
+    while done < n_records_total and active.any():
+        k = min(chunk_records, n_records_total - done)
+        sig = ("batch", cfg, k, jax.tree_util.tree_structure((params, st)),
+               tuple((a.shape, a.dtype) for a in jax.tree_util.tree_leaves((params, st))))
+        if sig not in _COMPILED:
+            t0 = time.perf_counter()
+            _COMPILED[sig] = batched_chunk_fn(cfg, k).lower(params, st).compile()
+            compile_s += time.perf_counter() - t0
+        fn = _COMPILED[sig]
+        t0 = time.perf_counter()
+        new, rec = fn(params, st)
+        jax.block_until_ready(new)
+        dt = time.perf_counter() - t0
+        if new.free is not None and bool(np.any(np.asarray(new.free.overflow))):
+            regrow += 1
+            if regrow > MAX_REGROW:
+                raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
+                                   "enlargements")
+            grown = [_grow_free(sc, _member(st, b), _member(new.free, b))
+                     for b, sc in enumerate(scenes)]
+            cap = max(g[0].config.neighbors.capacity for g in grown)
+            extra = max(g[0].config.neighbors.extra for g in grown)
+            spec = dataclasses.replace(cfg.neighbors, capacity=cap, extra=extra)
+            fns = nbl.neighbor_fns(spec)
+            cfg = dataclasses.replace(cfg, neighbors=spec)
+            members = []
+            for b, sc in enumerate(scenes):
+                s_b = _member(st, b)
+                p = s_b.particles
+                free = nbl.allocate(spec, fns, p.ref + p.disp, p.radius, sc.params.bond_keys,
+                                    old=s_b.free)
+                members.append(s_b.set(free=free))
+            scenes = [dataclasses.replace(sc, config=cfg, neighbor_fns=fns) for sc in scenes]
+            st = _stack(members)
+            continue
+        regrow = 0
+        t_run += dt
+        rec = {key: np.asarray(v) for key, v in rec.items()}
+        bad = np.asarray(new.bad_step)
+        for b in np.nonzero(active & (bad >= 0))[0]:
+            keep = max(0, (int(bad[b]) - int(np.asarray(st.step)[b])) // every)
+            for key, v in rec.items():
+                kept[b].setdefault(key, []).append(v[b, :keep])
+            raise SimulationUnstable(int(bad[b]), {key: np.concatenate(v)
+                                                   for key, v in kept[b].items()},
+                                     f"non-finite particle velocities in batch member {b}")
+        for b in np.nonzero(active)[0]:
+            for key, v in rec.items():
+                kept[b].setdefault(key, []).append(v[b])
+            if stops[b] is not None and stops[b]({key: np.concatenate(v)
+                                                  for key, v in kept[b].items()}):
+                active[b] = False
+                stopped_by[b] = "stop condition"
+                final[b] = _member(new, b)
+        st = new
+        done += k
+        if bar is not None:
+            bar.update(k * every)
+    if bar is not None:
+        bar.close()
+    out = []
+    for b, sc in enumerate(scenes):
+        records = {key: np.concatenate(v) for key, v in kept[b].items()}
+        n_rec = len(next(iter(records.values()))) if records else 0
+        out.append(RunResult(state=final[b] if final[b] is not None else _member(st, b),
+                             records=records, steps=n_rec * every, wall_time_s=t_run,
+                             compile_s=compile_s, stopped_by=stopped_by[b], scene=sc))
+    return out

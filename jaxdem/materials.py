@@ -21,8 +21,12 @@ class Material:
     ``contact_modulus`` E_c [Pa], ``bond_modulus`` Ē_c [Pa], stiffness ratios k_n/k_s and
     k̄_n/k̄_s [-], friction μ [-], radius multiplier λ̄ [-], density ρ [kg/m³], unloading
     factor α of Eq. 40 [-], moment contribution factor of Eq. 7 [-] (PFC's β̄, A35), and
-    ``contact_2d`` the 2D point-contact convention (A03): ``"v4"`` K_n = 2E_c t (default) or
-    ``"literal"`` K_n = 2E_c(R_A + R_B) as Eq. 1 prints it.
+    ``contact_2d`` the 2D point-contact convention (A03): ``"series"`` K_n = E_c t (default:
+    PFC2D's ball stiffness 2E_c t for each disk, the two in series at a contact), ``"v4"``
+    K_n = 2E_c t (MODEL.md's recommendation), or ``"literal"`` K_n = 2E_c(R_A + R_B) as Eq. 1
+    prints it. "series" is the default because it is the one that brings the 2D modulus of
+    Table 2.2 back (measured: E′ = 45.6 GPa against 63.6 GPa with "v4", thesis 47–51 GPa; see
+    the closing note of issue 3).
     """
 
     contact_modulus: float = 50e9
@@ -34,7 +38,7 @@ class Material:
     density: float = 2630.0
     unload_alpha: float = 1.0
     moment_factor: float = 1.0
-    contact_2d: str = "v4"
+    contact_2d: str = "series"
 
     def __post_init__(self) -> None:
         check_range("contact_modulus", self.contact_modulus, 0.0, math.inf, low_open=True)
@@ -48,15 +52,17 @@ class Material:
         check_range("density", self.density, 0.0, math.inf, low_open=True)
         check_range("unload_alpha", self.unload_alpha, 0.0, math.inf, low_open=True)
         check_range("moment_factor", self.moment_factor, 0.0, math.inf)
-        if self.contact_2d not in ("v4", "literal"):
-            raise ValueError(f"contact_2d must be 'v4' or 'literal', got {self.contact_2d!r}")
+        if self.contact_2d not in ("series", "v4", "literal"):
+            raise ValueError("contact_2d must be 'series', 'v4' or 'literal', got "
+                             f"{self.contact_2d!r}")
 
 
 def contact_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Point-contact K_n, K_s [N/m] (Eq. 1; 2D convention A03 of MODEL.md)."""
-    if dim == 2 and mat.contact_2d == "v4":
-        kn = np.full(np.shape(ra), 2.0 * mat.contact_modulus * 1.0)
+    if dim == 2 and mat.contact_2d != "literal":
+        factor = 2.0 if mat.contact_2d == "v4" else 1.0
+        kn = np.full(np.shape(ra), factor * mat.contact_modulus * 1.0)
     else:
         kn = 2.0 * mat.contact_modulus * (np.asarray(ra) + np.asarray(rb))
     return kn, kn / mat.contact_stiffness_ratio

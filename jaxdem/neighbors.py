@@ -13,6 +13,7 @@ no contact is ever dropped silently. Shear histories follow their pair across re
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -53,8 +54,10 @@ class NeighborSpec:
     extra: int = 0
 
 
+@functools.lru_cache(maxsize=32)
 def neighbor_fns(spec: NeighborSpec):
-    """jax-md ``(allocate, update)`` for free space and an ordered (i < j) sparse list."""
+    """jax-md ``(allocate, update)`` for free space and an ordered (i < j) sparse list; one
+    pair of functions per spec, so that scenes with equal specs share them (and batch)."""
     from jax_md import partition, space
 
     disp, _ = space.free()

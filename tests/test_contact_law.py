@@ -14,7 +14,8 @@ from jaxdem.particles import make_particles, prescribe
 from jaxdem.scene import build_scene
 from jaxdem.walls import Wall
 
-KN_13 = {2: 1.0e11, 3: 2.46e8}  # [N/m] K_n of MODEL.md §13 (2D: 2E_c t; 3D: 2E_c(R_A+R_B))
+KN_13 = {2: 5.0e10, 3: 2.46e8}  # [N/m] K_n (2D: E_c t, the default 'series'
+# convention; 3D: 2E_c(R_A+R_B), MODEL.md §13)
 N_FREE = 4000  # scan length of the free-contact scenes
 OVERLAP = 1e-6  # [m] initial overlap of the free pairs (one neighbor box, one compile per d)
 
@@ -107,17 +108,19 @@ def test_particle_particle_coulomb_sliding(dim, carried):
     assert np.all(f[sliding, 1] < 0)
 
 
-@pytest.mark.parametrize("dim,convention", [(2, "v4"), (3, "v4"), (2, "literal")])
+@pytest.mark.parametrize("dim,convention", [(2, "series"), (2, "v4"), (3, "series"),
+                                            (2, "literal")])
 def test_normal_stiffness_and_no_tension(dim, convention):
-    """K_n = 2E_c t (2D, PFC2D-v4) or 2E_c(R_A + R_B) (3D; 2D 'literal' Eq. 1): MODEL.md §13
-    numbers 1.0e11 / 2.46e8 N/m. F_n = K_n × overlap, and nothing once the gap opens."""
+    """K_n = E_c t (2D 'series'), 2E_c t (2D 'v4', MODEL.md §13: 1.0e11 N/m) or
+    2E_c(R_A + R_B) (3D; 2D 'literal' Eq. 1: 2.46e8 N/m). F_n = K_n × overlap, and nothing
+    once the gap opens."""
     overlap = OVERLAP
     speed = 4 * overlap / (N_FREE * 1e-7)
     mat = Material(contact_2d=convention)
     v = np.zeros(dim)
     v[0] = speed
     scene = free_pair(dim, overlap, v, material=mat, dt=1e-7)
-    kn = KN_13[dim] if convention == "v4" else KN_13[3]  # literal 2D: 2E_c(R_A+R_B) = 2.46e8
+    kn = {"series": KN_13[dim], "v4": 1.0e11, "literal": KN_13[3]}[convention]
     _, tr = scan(scene, N_FREE)
     gap = tr["gap"]
     f = tr["force1"][:, 0]

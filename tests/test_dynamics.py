@@ -18,7 +18,7 @@ from jaxdem.particles import make_particles, prescribe
 from jaxdem.scene import build_scene
 from jaxdem.simulate import make_step
 
-KN_C = {2: 1.0e11, 3: 2.46e8}  # [N/m] point-contact K_n, MODEL.md §13
+KN_C = {2: 5.0e10, 3: 2.46e8}  # [N/m] point-contact K_n (2D: E_c t, 'series'; 3D: §13)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -125,8 +125,8 @@ def test_bonded_chain_wave_speed_and_impedance():
         # the driver pushes (pulls) against the impedance √(k m): average over the late half
         late = t > 0.5 * t[-1]
         assert -np.mean(f0[late]) == pytest.approx(sign * np.sqrt(k * m) * v0, rel=0.03)
-    # the two speeds differ by √((K_n + k̄_n A)/(k̄_n A)) = √3: the contact matters
-    assert np.sqrt((KN_C[2] + k_bond) / k_bond) == pytest.approx(np.sqrt(3.0), rel=1e-3)
+    # the two speeds differ by √((K_n + k̄_n A)/(k̄_n A)) = √2: the contact matters
+    assert np.sqrt((KN_C[2] + k_bond) / k_bond) == pytest.approx(np.sqrt(2.0), rel=1e-3)
 
 
 @pytest.mark.parametrize("alpha", [0.0, 0.7])

@@ -17,7 +17,7 @@ from jaxdem.scene import build_scene
 from jaxdem.walls import Wall
 
 NEVER_BREAKS = Strength.gaussian(1e300, 0.0)  # [Pa] survives any stretch a blow-up reaches
-KN_C = {2: 1.0e11, 3: 2.46e8}  # [N/m] point-contact K_n, MODEL.md §13
+KN_C = {2: 5.0e10, 3: 2.46e8}  # [N/m] point-contact K_n (2D: E_c t, 'series'; 3D: §13)
 
 
 def two(dim=2):

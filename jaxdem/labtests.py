@@ -1,0 +1,382 @@
+"""Numerical laboratory tests of the thesis' Chapter II: unconfined compression and direct
+tension (UCS, UTS), and their confined versions (servo-controlled lateral stress).
+
+Set-ups follow MODEL.md §14.2–14.4: two frictionless rigid platens load a compression specimen
+with a velocity ramped to its terminal value; a tension specimen is pulled by grip layers
+(particles whose centres lie within two mean diameters of either end) given the opposite
+axial velocities (A17: walls cannot pull); confinement is a servo on the lateral walls (2D) or
+a cylindrical sleeve (3D), installed first (stage 1: the specimen is brought to the confining
+stress and equilibrium) and held while the specimen is loaded (stage 2).
+
+Read-outs (compression positive, SI):
+* axial stress σ = P/A, with P the mean of the two platen loads (or of the two grip
+  reactions), A = W·t (2D, t = 1 m) or πD²/4 (3D);
+* axial strain = platen approach / H (compression), or the grips' separation change / their
+  initial distance (tension; the grips are rigid, so the strain is that of the part between);
+* lateral strain = change of the specimen's width (2D: mean x-displacement of the outermost
+  particle layer on each side; 3D: mean radial displacement of the outer shell) over its
+  initial width, measured on the middle half of the height (MODEL.md §14.2).
+
+Each test returns an xarray Dataset (dimension ``record``; the crack catalog on ``crack``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem import __version__
+from jaxdem.analysis import elastic_constants, peak
+from jaxdem.assembly import Assembly
+from jaxdem.loop import RunResult, run
+from jaxdem.materials import Material, Strength, contact_stiffness, scaled_strength
+from jaxdem.particles import make_particles, prescribe
+from jaxdem.records import crack_catalog
+from jaxdem.scene import build_scene
+from jaxdem.validation import check_range
+from jaxdem.walls import Wall
+
+MODES = ("compression", "tension")
+
+# Table 2.2 (2D) and the 3D set of the issue: mean normal bond strength [Pa] per β; other β
+# are scaled from 50 MPa by Eq. 10.
+THESIS_NORMAL_STRENGTH = {0.015: 6e6, 0.1: 15e6, math.inf: 50e6}
+
+
+def thesis_strengths(beta: float) -> tuple[Strength, Strength]:
+    """Normal and shear bond strength laws of Table 2.2 for ``beta`` (Gaussian, std 10 % of the
+    mean; shear 320 ± 32 MPa); β not in the table: Eq. 10 from σ̄_c(∞) = 50 MPa."""
+    check_range("beta", beta, 0.0, math.inf, low_open=True)
+    mean = THESIS_NORMAL_STRENGTH.get(beta, scaled_strength(50e6, beta))
+    return Strength.gaussian(mean, 0.1 * mean), Strength.gaussian(320e6, 32e6)
+
+
+@dataclasses.dataclass(frozen=True)
+class Loading:
+    """How a specimen is loaded and when the test stops.
+
+    ``velocity`` [m/s] terminal speed of each platen (or grip), reached over ``ramp_steps``
+    steps (the thesis ramps 0.05 m/s in 0.005 m/s increments, MODEL.md §14.1); the test stops
+    when the stress has fallen below ``stop_fraction`` of its peak, or after ``max_steps``;
+    ``record_every`` steps between records; ``safety`` the time-step safety factor.
+    """
+
+    velocity: float = 0.05
+    ramp_steps: int = 2000
+    stop_fraction: float = 0.7
+    max_steps: int = 400_000
+    record_every: int = 100
+    safety: float = 0.8
+    confine_steps: int = 40_000
+
+    def __post_init__(self) -> None:
+        check_range("velocity [m/s]", self.velocity, 0.0, 50.0, low_open=True)
+        check_range("ramp_steps", self.ramp_steps, 0, 10**8)
+        check_range("stop_fraction", self.stop_fraction, 0.0, 1.0, high_open=True)
+        check_range("max_steps", self.max_steps, 1, 10**10)
+        check_range("record_every", self.record_every, 1, 10**6)
+        check_range("safety", self.safety, 0.0, 1.0, low_open=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class Specimen:
+    """Geometry of a specimen read from its assembly: ``axis`` the loading axis (last), ``lo``,
+    ``hi`` bounding box [m], ``height`` H, ``width`` W (2D) or diameter D (3D), ``area`` A,
+    ``centre`` of the cross-section."""
+
+    dim: int
+    lo: np.ndarray
+    hi: np.ndarray
+    height: float
+    width: float
+    area: float
+    centre: np.ndarray
+
+
+def specimen_geometry(a: Assembly) -> Specimen:
+    """Height, width (2D) or diameter (3D, a cylinder along z) and loaded area of a specimen."""
+    lo, hi = a.bounds()
+    d = a.dim
+    h = float(hi[-1] - lo[-1])
+    centre = 0.5 * (lo + hi)
+    if d == 2:
+        w = float(hi[0] - lo[0])
+        area = w * 1.0
+    else:
+        rho = np.linalg.norm(a.position[:, :2] - centre[:2], axis=1) + a.radius
+        w = 2.0 * float(rho.max())
+        area = math.pi * w**2 / 4.0
+    return Specimen(d, lo, hi, h, w, area, centre)
+
+
+def _lateral_probe(a: Assembly, g: Specimen) -> np.ndarray:
+    """Weights w [n, d] with Σ w·u = change of the specimen's width (2D) or of its radius (3D),
+    over the outermost layer on the middle half of the height."""
+    x, r = a.position, a.radius
+    layer = float(r.mean())
+    mid = np.abs(x[:, -1] - g.centre[-1]) <= 0.25 * g.height
+    w = np.zeros_like(x)
+    if g.dim == 2:
+        left = mid & (x[:, 0] - r <= g.lo[0] + layer)
+        right = mid & (x[:, 0] + r >= g.hi[0] - layer)
+        w[left, 0] = -1.0 / left.sum()
+        w[right, 0] = 1.0 / right.sum()
+        return w
+    d = x[:, :2] - g.centre[:2]
+    rho = np.linalg.norm(d, axis=1)
+    shell = mid & (rho + r >= 0.5 * g.width - layer)
+    w[shell, :2] = d[shell] / rho[shell, None] / shell.sum()
+    return w
+
+
+def _grips(a: Assembly, g: Specimen) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the bottom and top grip layers: centres within two mean diameters of an end."""
+    depth = 4.0 * float(a.radius.mean())
+    z = a.position[:, -1]
+    return z <= g.lo[-1] + depth, z >= g.hi[-1] - depth
+
+
+def _servo_gain(kn: float, face: float, rmean: float, dim: int, dt: float) -> float:
+    """Servo gain [m/(s·N)]: the wall moves at most a quarter of what its contacts absorb."""
+    n_contacts = max(face / (2.0 * rmean) ** (dim - 1), 1.0)
+    return 0.25 / (kn * n_contacts * dt)
+
+
+def _build(a: Assembly, mode: str, beta: float, material: Material, strengths, seed: int,
+           loading: Loading, confining: float, stage: int, dt: float | None, dtype):
+    """The scene of one stage: 1 brings the specimen to the confining stress, 2 loads it."""
+    g = specimen_geometry(a)
+    d = a.dim
+    p = make_particles(a.position, a.radius, density=a.density, dtype=dtype)
+    ax = np.zeros(d)
+    ax[-1] = 1.0
+    v = loading.velocity if stage == 2 else 0.0
+    rmean = float(a.radius.mean())
+    kn = float(np.max(contact_stiffness(material, a.radius, a.radius, d)[0]))
+    walls: list[Wall] = []
+    probes = [_lateral_probe(a, g)]
+    dt_guess = dt if dt is not None else 1e-7
+    if mode == "compression":
+        if stage == 1:
+            gain = _servo_gain(kn, g.area, rmean, d, dt_guess)
+            kw = dict(servo=True, target_load=confining * g.area, gain=gain, vmax=0.5)
+            walls += [Wall.plane(tuple(g.lo), tuple(ax), **kw),
+                      Wall.plane(tuple(g.hi), tuple(-ax), **kw)]
+        else:
+            walls += [Wall.plane(tuple(g.lo), tuple(ax), velocity=tuple(v * ax)),
+                      Wall.plane(tuple(g.hi), tuple(-ax), velocity=tuple(-v * ax))]
+    else:
+        bottom, top = _grips(a, g)
+        p = prescribe(p, bottom, tuple(np.where(ax > 0, -v, np.nan)))
+        p = prescribe(p, top, tuple(np.where(ax > 0, v, np.nan)))
+        grip = np.zeros_like(a.position)
+        grip[bottom, -1] = 0.5
+        grip[top, -1] = -0.5
+        disp = np.zeros_like(a.position)
+        disp[top, -1] = 1.0 / top.sum()
+        disp[bottom, -1] = -1.0 / bottom.sum()
+        probes += [grip, disp]
+    if confining > 0:
+        if d == 2:
+            face = g.height * 1.0
+            kw = dict(servo=True, target_load=confining * face,
+                      gain=_servo_gain(kn, face, rmean, d, dt_guess), vmax=0.5)
+            walls += [Wall.plane((g.lo[0], g.centre[1]), (1.0, 0.0), **kw),
+                      Wall.plane((g.hi[0], g.centre[1]), (-1.0, 0.0), **kw)]
+        else:
+            face = math.pi * g.width * g.height
+            walls += [Wall.cylinder(tuple(g.centre), 0.5 * g.width, axis=(0.0, 0.0, 1.0),
+                                    inside=True, servo=True, target_load=confining * face,
+                                    gain=_servo_gain(kn, face, rmean, d, dt_guess), vmax=0.5)]
+    normal, shear = strengths
+    records = ("step", "wall_load", "wall_position", "probe_disp", "probe_force",
+               "bond_counts", "kinetic_energy")
+    return build_scene(p, a.bonds, material=material, beta=beta, normal_strength=normal,
+                       shear_strength=shear, seed=seed, walls=walls, dt=dt,
+                       safety=loading.safety, ramp_steps=loading.ramp_steps if stage == 2 else 0,
+                       records=records if walls else tuple(r for r in records
+                                                           if not r.startswith("wall")),
+                       record_every=loading.record_every, probes=np.stack(probes),
+                       softening=not math.isinf(beta)), g
+
+
+def _curves(rec: dict, mode: str, g: Specimen, confining: float) -> dict[str, np.ndarray]:
+    """Axial stress and strains (compression positive; lateral expansion positive) and the
+    lateral stress measured on the confining walls."""
+    d = g.dim
+    out = {}
+    if mode == "compression":
+        load = 0.5 * (rec["wall_load"][:, 0] + rec["wall_load"][:, 1])
+        approach = rec["wall_position"][:, 1, d - 1] - rec["wall_position"][:, 0, d - 1]
+        out["axial_stress"] = load / g.area
+        out["axial_strain"] = (g.height - approach) / g.height
+        lateral_walls = slice(2, None)
+    else:
+        out["axial_stress"] = -rec["probe_force"][:, 1] / g.area
+        gauge0 = rec["_gauge0"]
+        out["axial_strain"] = -rec["probe_disp"][:, 2] / gauge0
+        lateral_walls = slice(0, None)
+    width0 = g.width if d == 2 else 0.5 * g.width
+    out["lateral_strain"] = rec["probe_disp"][:, 0] / width0
+    if confining > 0:
+        face = g.height if d == 2 else math.pi * g.width * g.height
+        out["lateral_stress"] = rec["wall_load"][:, lateral_walls].mean(1) / face
+    return out
+
+
+def _stop(mode: str, g: Specimen, fraction: float, gauge0: float):
+    def cond(rec: dict) -> bool:
+        rec = dict(rec, _gauge0=gauge0)
+        s = np.abs(_curves(rec, mode, g, 0.0)["axial_stress"])
+        top = s.max(initial=0.0)
+        k = int(np.argmax(s)) if s.size else 0
+        return bool(top > 0 and k < len(s) - 1 and s[-1] < fraction * top)
+
+    return cond
+
+
+def _confined(targets: np.ndarray, servo: np.ndarray, tol: float = 0.01):
+    def cond(rec: dict) -> bool:
+        load = rec["wall_load"][-1][servo]
+        return bool(np.all(np.abs(load - targets) <= tol * targets))
+
+    return cond
+
+
+def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
+             material: Material = Material(), strengths: tuple[Strength, Strength] | None = None,
+             seed: int = 0, loading: Loading = Loading(), confining: float = 0.0,
+             dt: float | None = None, dtype=jnp.float64, progress: bool = False):
+    """Unconfined (``confining = 0``) or confined compression/tension test of a specimen.
+
+    ``mode`` 'compression' (platens) or 'tension' (grips); ``beta`` the softening coefficient;
+    ``strengths`` the (normal, shear) bond strength laws (default :func:`thesis_strengths`),
+    drawn per bond from ``seed``; ``confining`` [Pa] the lateral stress held by servo walls.
+    Returns an xarray Dataset: ``axial_strain``, ``lateral_strain``, ``axial_stress`` (Pa,
+    compression positive), ``n_softening`` (bonds softening now), ``n_damaged`` (N_d),
+    ``n_broken`` (N_b) over ``record``; the crack catalog over ``crack``; attributes
+    ``peak_stress_pa`` (strength, a magnitude), ``young_modulus_pa``, ``poisson_ratio``
+    (pre-peak fit over 10–50 % of the peak, :func:`jaxdem.analysis.elastic_constants`), the
+    counts, ``steps``, ``wall_time_s``, every micro-parameter and the package version.
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    check_range("beta", beta, 0.0, math.inf, low_open=True)
+    check_range("confining [Pa]", confining, 0.0, 1e9)
+    if a.n_bonds == 0:
+        raise ValueError("the assembly has no bonds")
+    strengths = thesis_strengths(beta) if strengths is None else strengths
+    t0 = time.perf_counter()
+    sc, g = _build(a, mode, beta, material, strengths, seed, loading, confining, 2, dt, dtype)
+    if confining > 0 and dt is None:  # servo gains are set for the scene's time step
+        dt = float(sc.params.dt)
+        sc, g = _build(a, mode, beta, material, strengths, seed, loading, confining, 2, dt,
+                       dtype)
+    dt = float(sc.params.dt)
+    state = None
+    confine_steps = 0
+    if confining > 0:
+        sc1, _ = _build(a, mode, beta, material, strengths, seed, loading, confining, 1, dt,
+                        dtype)
+        walls = sc1.params.walls
+        servo = np.asarray(walls.gain) > 0
+        targets = np.asarray(walls.target)[servo]
+        r1 = run(sc1, loading.confine_steps, stop=_confined(targets, servo),
+                 chunk_records=20, progress=progress)
+        confine_steps = r1.steps
+        # stage 2 starts from stage 1's state: wall positions kept, loading ramp restarted
+        st = r1.state
+        p2 = sc.state.particles
+        state = st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
+            prescribed_vel=p2.prescribed_vel, fixed=p2.fixed, fixed_rot=p2.fixed_rot))
+    bottom, top = _grips(a, g)
+    gauge0 = float(a.position[top, -1].mean() - a.position[bottom, -1].mean()) \
+        if mode == "tension" else g.height
+    res: RunResult = run(sc, loading.max_steps, stop=_stop(mode, g, loading.stop_fraction,
+                                                           gauge0),
+                         state=state, progress=progress)
+    rec = dict(res.records, _gauge0=gauge0)
+    curves = _curves(rec, mode, g, confining)
+    return _dataset(a, res, curves, mode, beta, material, strengths, seed, loading, confining,
+                    g, confine_steps, time.perf_counter() - t0)
+
+
+def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):
+    """Confined compression (σ_3 = ``confining``) or confined tension (lateral compression
+    σ_1 = ``confining`` [Pa], axial tension by grips): :func:`uniaxial` with a servo-held
+    lateral stress."""
+    check_range("confining [Pa]", confining, 0.0, 1e9, low_open=True)
+    return uniaxial(a, mode=mode, confining=confining, **kw)
+
+
+def _dataset(a: Assembly, res: RunResult, curves: dict, mode: str, beta: float,
+             material: Material, strengths, seed: int, loading: Loading, confining: float,
+             g: Specimen, confine_steps: int, wall_time: float):
+    import xarray as xr
+
+    sign = 1.0 if mode == "compression" else -1.0
+    stress = curves["axial_stress"]
+    counts = res.records["bond_counts"]
+    data = {
+        "step": ("record", res.records["step"].astype(np.int64)),
+        "time": ("record", res.records["step"] * float(res.scene.params.dt), {"units": "s"}),
+        "axial_strain": ("record", curves["axial_strain"],
+                         {"units": "1", "long_name": "axial strain, compression positive"}),
+        "lateral_strain": ("record", curves["lateral_strain"],
+                           {"units": "1", "long_name": "lateral strain, expansion positive"}),
+        "axial_stress": ("record", stress,
+                         {"units": "Pa", "long_name": "axial stress, compression positive"}),
+        "n_softening": ("record", counts[:, 0], {"long_name": "bonds softening now"}),
+        "n_damaged": ("record", counts[:, 1], {"long_name": "bonds ever softened, N_d"}),
+        "n_broken": ("record", counts[:, 2], {"long_name": "broken bonds, N_b"}),
+        "kinetic_energy": ("record", res.records["kinetic_energy"], {"units": "J"}),
+    }
+    if "lateral_stress" in curves:
+        data["lateral_stress"] = ("record", curves["lateral_stress"],
+                                  {"units": "Pa", "long_name": "measured confining stress"})
+    cat = crack_catalog(res.scene.params, res.state)
+    axes = "xyz"[: a.dim]
+    data.update({
+        "crack_step": ("crack", cat["step"].astype(np.int64)),
+        "crack_mode": ("crack", cat["mode"].astype(np.int8),
+                       {"long_name": "1 tension, 2 shear"}),
+        "crack_position": (("crack", "axis"), cat["position"], {"units": "m"}),
+        "crack_normal": (("crack", "axis"), cat["normal"]),
+        "crack_rbar": ("crack", cat["rbar"], {"units": "m"}),
+        "crack_damage": ("crack", cat["damage"]),
+        "crack_energy": ("crack", cat["energy"], {"units": "J"}),
+    })
+    load_s = sign * stress
+    k, top = peak(load_s)
+    attrs = dict(test=f"{'confined' if confining > 0 else 'unconfined'} {mode}", mode=mode,
+                 dim=a.dim, beta=beta, seed=seed, confining_stress_pa=confining,
+                 peak_stress_pa=top, peak_index=k, strain_at_peak=float(sign *
+                                                                         curves["axial_strain"][k]),
+                 n_particles=a.n_particles, n_bonds=a.n_bonds, n_broken_at_peak=int(counts[k, 2]),
+                 n_damaged_at_peak=int(counts[k, 1]), steps=res.steps,
+                 confine_steps=confine_steps, wall_time_s=wall_time,
+                 stepping_time_s=res.wall_time_s, compile_s=res.compile_s,
+                 stopped_by=res.stopped_by, height_m=g.height,
+                 width_m=g.width, area_m2=g.area, dt_s=float(res.scene.params.dt),
+                 dt_crit_s=res.scene.dt_crit, damping=float(res.scene.params.damping),
+                 platen_velocity_m_s=loading.velocity, ramp_steps=loading.ramp_steps,
+                 stop_fraction=loading.stop_fraction, record_every=loading.record_every,
+                 normal_strength=repr(dataclasses.asdict(strengths[0])),
+                 shear_strength=repr(dataclasses.asdict(strengths[1])),
+                 jaxdem_version=__version__, thickness_2d_m=1.0,
+                 **{f"material_{key}": val for key, val in dataclasses.asdict(material).items()},
+                 **{f"assembly_{key}": (repr(val) if isinstance(val, (list, dict, tuple))
+                                        else int(val) if isinstance(val, bool) else val)
+                    for key, val in a.info.items()})
+    try:
+        el = elastic_constants(sign * curves["axial_strain"], curves["lateral_strain"], load_s,
+                               mode=mode)
+        attrs.update(young_modulus_pa=el["young_modulus"], poisson_ratio=el["poisson_ratio"],
+                     elastic_method=el["method"])
+    except ValueError as e:  # too few pre-peak records to fit
+        attrs.update(young_modulus_pa=math.nan, poisson_ratio=math.nan, elastic_method=str(e))
+    return xr.Dataset(data, coords={"axis": list(axes)}, attrs=attrs)
