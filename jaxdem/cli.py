@@ -1,4 +1,6 @@
-"""Command line: ``jaxdem demo`` (a small bonded compression run) and ``jaxdem bench``.
+"""Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
+``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem plot`` and
+``jaxdem bench``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the
 library inside is SI.
@@ -71,6 +73,112 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _assembly(args: argparse.Namespace):
+    """The specimen: read from ``--assembly`` or made by the genesis (and saved with
+    ``--save-assembly``): a W × H rectangle (2D) or a D × H cylinder carved from a prism (3D)."""
+    from jaxdem.assembly import carve_cylinder, load, save, translate_to_origin
+    from jaxdem.genesis import make_assembly
+
+    if args.assembly:
+        return load(args.assembly)
+    h = args.height_mm * 1e-3
+    if args.dim == 2:
+        a = make_assembly((args.width_mm * 1e-3, h), seed=args.seed, progress=True)
+    else:
+        d = args.diameter_mm * 1e-3
+        margin = 5e-3
+        parent = make_assembly((d + margin, d + margin, h), seed=args.seed, progress=True)
+        c = 0.5 * (d + margin)
+        a = translate_to_origin(carve_cylinder(parent, (c, c, 0.5 * h), 0.5 * d, h))
+    if args.save_assembly:
+        save(a, args.save_assembly)
+    return a
+
+
+def _loading(args: argparse.Namespace):
+    from jaxdem.labtests import Loading
+
+    return Loading(velocity=args.platen_speed_m_per_s, ramp_steps=args.ramp_steps,
+                   stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+                   record_every=args.record_every)
+
+
+def _report(ds, path: str | None) -> None:
+    from jaxdem.assembly import write_netcdf
+
+    a = ds.attrs
+    print(f"{a['test']} beta={a['beta']} seed={a['seed']}: peak {a['peak_stress_pa'] / 1e6:.2f} "
+          f"MPa, E {a['young_modulus_pa'] / 1e9:.2f} GPa, nu {a['poisson_ratio']:.3f}, "
+          f"{a['n_particles']} particles, {a['n_bonds']} bonds, {a['steps']} steps, "
+          f"{a['n_broken_at_peak']} broken at peak, {a['wall_time_s']:.1f} s")
+    if path:
+        write_netcdf(ds, path)
+        print(f"wrote {path}")
+
+
+def cmd_uniaxial(args: argparse.Namespace) -> int:
+    """Unconfined compression or direct tension (``--confining-mpa`` > 0: confined)."""
+    from jaxdem.labtests import uniaxial
+
+    ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
+                  loading=_loading(args), confining=args.confining_mpa * 1e6, progress=True)
+    _report(ds, args.out)
+    return 0
+
+
+def cmd_genesis(args: argparse.Namespace) -> int:
+    """Make a bonded specimen and save it."""
+    args.save_assembly = args.out
+    args.assembly = None
+    a = _assembly(args)
+    print(f"{a.n_particles} particles, {a.n_bonds} bonds, coordination {a.coordination():.2f}, "
+          f"porosity {a.info.get('porosity', float('nan')):.3f}; wrote {args.out}")
+    return 0
+
+
+def cmd_beta_sweep(args: argparse.Namespace) -> int:
+    """UCS and UTS for every beta x seed, one batched call per mode."""
+    from jaxdem.assembly import write_netcdf
+    from jaxdem.labtests import beta_sweep
+
+    betas = [_beta(b) for b in args.beta.split(",")]
+    summary, _ = beta_sweep(_assembly(args), betas, seeds=list(range(args.seeds)),
+                            loading=_loading(args), progress=True)
+    for b in betas:
+        ucs = summary.peak_stress.sel(mode="compression", beta=b).mean().item() / 1e6
+        uts = summary.peak_stress.sel(mode="tension", beta=b).mean().item() / 1e6
+        print(f"beta={b:<8} UCS {ucs:8.2f} MPa  UTS {uts:7.2f} MPa  ratio {ucs / uts:6.2f}")
+    if args.out:
+        write_netcdf(summary, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Stress-strain curve and micro-crack map of a test result file."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import xarray as xr
+
+    from jaxdem.plots import crack_map, save_figure, stress_strain
+
+    with xr.open_dataset(args.file, engine="netcdf4") as ds:
+        ds = ds.load()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
+    stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
+    ax1.legend()
+    if ds.sizes.get("crack", 0):
+        crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
+                  ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
+    ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
+    out = args.out or args.file.rsplit(".", 1)[0] + ".png"
+    save_figure(fig, out)
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from jaxdem.bench import pin_to_cores, run_bench
 
@@ -99,6 +207,50 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("--platen-speed-m-per-s", type=float, default=0.05)
     d.add_argument("--max-steps", type=int, default=200_000)
     d.set_defaults(func=cmd_demo)
+    def specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False) -> None:
+        q.add_argument("--dim", type=int, choices=(2, 3), default=2)
+        q.add_argument("--width-mm", type=float, default=60.0, help="2D rectangle width")
+        q.add_argument("--height-mm", type=float, default=None,
+                       help="specimen height (default 120 mm in 2D, 80 mm in 3D)")
+        q.add_argument("--diameter-mm", type=float, default=40.0, help="3D cylinder diameter")
+        q.add_argument("--seed", type=int, default=0, help="assembly and bond-strength seed")
+        if genesis_only:
+            return
+        q.add_argument("--assembly", default=None, help="read the specimen from this file")
+        q.add_argument("--save-assembly", default=None, help="save the generated specimen")
+        q.add_argument("--platen-speed-m-per-s", type=float, default=0.05)
+        q.add_argument("--ramp-steps", type=int, default=2000)
+        q.add_argument("--stop-fraction", type=float, default=0.7,
+                       help="stop once the stress has fallen below this fraction of its peak")
+        q.add_argument("--max-steps", type=int, default=400_000)
+        q.add_argument("--record-every", type=int, default=100)
+
+    for name, helptext, fn in (("uniaxial", "unconfined compression or direct tension",
+                                cmd_uniaxial),
+                               ("triaxial", "confined compression or tension (servo lateral "
+                                "stress)", cmd_uniaxial)):
+        u = sub.add_parser(name, help=helptext)
+        specimen_flags(u)
+        u.add_argument("--mode", choices=("compression", "tension"), default="compression")
+        u.add_argument("--beta", type=_beta, default=math.inf)
+        u.add_argument("--confining-mpa", type=float, default=0.0 if name == "uniaxial"
+                       else 10.0, help="lateral stress held by servo walls")
+        u.add_argument("--out", default=None, help="netCDF result file")
+        u.set_defaults(func=fn)
+    g = sub.add_parser("genesis", help="make a bonded specimen (netCDF)")
+    specimen_flags(g, genesis_only=True)
+    g.add_argument("--out", required=True)
+    g.set_defaults(func=cmd_genesis)
+    s_ = sub.add_parser("beta-sweep", help="UCS/UTS against beta as batched calls")
+    specimen_flags(s_)
+    s_.add_argument("--beta", default="0.015,0.1,1,inf", help="comma-separated list")
+    s_.add_argument("--seeds", type=int, default=1, help="bond-strength seeds per beta")
+    s_.add_argument("--out", default=None)
+    s_.set_defaults(func=cmd_beta_sweep)
+    pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")
+    pl.add_argument("file")
+    pl.add_argument("--out", default=None, help="figure file (default FILE.png)")
+    pl.set_defaults(func=cmd_plot)
     b = sub.add_parser("bench", help="engine throughput benchmark")
     b.add_argument("--quick", action="store_true", help="a few-minute subset")
     b.add_argument("--json", default=None, help="write the figures to this JSON file")
@@ -107,6 +259,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="let XLA use every core (default: one core, measured faster here)")
     b.set_defaults(func=cmd_bench)
     args = parser.parse_args(argv)
+    if getattr(args, "height_mm", 0) is None:
+        args.height_mm = 120.0 if args.dim == 2 else 80.0
+    if getattr(args, "confining_mpa", 0.0) < 0:
+        parser.error(f"--confining-mpa must be >= 0 MPa, got {args.confining_mpa}")
+    if args.command == "triaxial" and args.confining_mpa <= 0:
+        parser.error("triaxial needs --confining-mpa > 0")
     _cache()
     return args.func(args)
 

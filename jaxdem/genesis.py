@@ -2,9 +2,11 @@
 
 :func:`make_assembly` is the procedure PFC users know (Potyondy & Cundall 2004, the thesis'
 "[98]"; MODEL.md §14.1): particles placed without overlap at reduced radii in a box, radii
-expanded to the target porosity, cycled to equilibrium against frictionless servo walls that
-install a small isotropic stress, floaters (particles with fewer than d + 1 contacts) removed,
-and parallel bonds installed at every contact and within a small gap tolerance.
+expanded to the target porosity (overlaps relaxed geometrically by :func:`pack_box`), cycled
+to equilibrium with the engine against fixed frictionless walls while a small isotropic stress
+is installed by scaling the radii, floaters (particles with fewer than d + 1 contacts) grown
+until they touch d + 1 neighbours (or removed), and parallel bonds installed at every contact
+and within a small gap tolerance.
 
 :func:`pack_box` is the geometric packer (numpy + scipy k-d tree): particles are placed at random
 at reduced radii in a box, the radii are grown to the target porosity while overlaps are
@@ -120,18 +122,58 @@ def coordination(n: int, pairs: np.ndarray) -> float:
     return 2.0 * len(pairs) / max(n, 1)
 
 
+def _contact_count(x: np.ndarray, r: np.ndarray, wall_pos: np.ndarray, tol: float
+                   ) -> np.ndarray:
+    """Contacts of each particle (gap ≤ ``tol``) with the others and with the box walls
+    (``wall_pos`` [2d, d]: the lower and upper wall of each axis in turn)."""
+    pairs = contact_pairs(x, r, tol)
+    count = np.bincount(pairs.reshape(-1), minlength=len(r)) if len(pairs) else \
+        np.zeros(len(r), int)
+    for ax in range(x.shape[1]):
+        count += x[:, ax] - r <= wall_pos[2 * ax, ax] + tol
+        count += x[:, ax] + r >= wall_pos[2 * ax + 1, ax] - tol
+    return count
+
+
+def _gap_to_touch(x: np.ndarray, r: np.ndarray, wall_pos: np.ndarray, which: np.ndarray,
+                  k: int, tol: float) -> np.ndarray:
+    """Radius increase [n] that makes each particle in ``which`` touch its k nearest
+    neighbours (particles or walls); zero for the others."""
+    grow = np.zeros(len(r))
+    idx = np.nonzero(which)[0]
+    if idx.size == 0:
+        return grow
+    tree = cKDTree(x)
+    kq = min(len(r), k + 12)
+    dist, nb = tree.query(x[idx], kq)
+    gaps = dist[:, 1:] - r[idx, None] - r[nb[:, 1:]]
+    walls = []
+    for ax in range(x.shape[1]):
+        walls.append(x[idx, ax] - r[idx] - wall_pos[2 * ax, ax])
+        walls.append(wall_pos[2 * ax + 1, ax] - x[idx, ax] - r[idx])
+    gaps = np.sort(np.concatenate([gaps, np.stack(walls, 1)], 1), 1)
+    grow[idx] = np.maximum(gaps[:, k - 1], 0.0) + tol
+    return grow
+
+
 def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
                   porosity: float | None = None, isotropic_stress: float = 0.5e6,
                   seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
-                  round_steps: int = 3000, max_rounds: int = 24, tolerance: float = 0.05,
-                  material=None, progress: bool = False):
+                  round_steps: int = 3000, max_rounds: int = 40, tolerance: float = 0.05,
+                  floaters: str = "expand", max_expansions: int = 3, material=None,
+                  progress: bool = False):
     """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
 
     ``porosity`` of the expansion stage (default 0.16 in 2D, 0.40 in 3D);
-    ``isotropic_stress`` [Pa] held by the servo walls while the packing is cycled to
-    equilibrium (MODEL.md: about 1 % of the expected UCS); equilibrium is reached when every
-    wall load is within ``tolerance`` of its target and the kinetic energy is below
-    ``tolerance``² × the strain energy (or after ``max_steps``). Bonds join every pair whose
+    ``isotropic_stress`` [Pa] the stress installed on the fixed, frictionless box walls
+    (MODEL.md: about 1 % of the expected UCS). The packing is cycled ``round_steps`` at a
+    time; after each round the mean wall stress is compared with the target and all radii are
+    scaled to close the gap (the stress is linear in the overlaps), until it is within
+    ``tolerance`` of the target with the kinetic energy below ``tolerance`` × the strain
+    energy (or ``max_rounds`` rounds). ``floaters='expand'`` then grows each floater (fewer
+    than d + 1 contacts) until it touches d + 1 neighbours and cycles again (PFC's floater
+    elimination, up to ``max_expansions`` times); what floats after that (or with
+    ``floaters='remove'``) is removed. Bonds join every pair whose
     gap is at most ``bond_tolerance`` × mean radius. Deterministic for a given ``seed``.
     Returns an :class:`~jaxdem.assembly.Assembly` whose ``info`` records the procedure and
     what it measured (porosity, coordination, steps, floaters removed).
@@ -155,6 +197,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     check_range("isotropic_stress [Pa]", isotropic_stress, 0.0, 1e9, low_open=True)
     check_range("bond_tolerance (× mean radius)", bond_tolerance, 0.0, 0.5)
     check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
+    if floaters not in ("expand", "remove"):
+        raise ValueError(f"floaters must be 'expand' or 'remove', got {floaters!r}")
     mat = dc.replace(material or Material(), friction=0.0, density=density)
     # 1–2: placement at reduced radii and expansion to the target porosity (overlaps relaxed
     # geometrically, the last overlaps kept)
@@ -184,29 +228,10 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     steps = 0
     reached = False
     stress = math.nan
-    for _ in range(max_rounds):
-        res = run(sc, round_steps, state=st, chunk_records=10, progress=progress)
-        sc, st = res.scene, res.state
-        steps += res.steps
-        load = res.records["wall_load"][-1]
-        stress = float(np.mean(load / faces))
-        ke, se = res.records["kinetic_energy"][-1], res.records["strain_energy"][-1]
-        if abs(stress - isotropic_stress) < tolerance * isotropic_stress \
-                and ke < tolerance * se:
-            reached = True
-            break
-        xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
-        re = np.asarray(st.particles.radius, np.float64)
-        pairs = contact_pairs(xe, re, 0.0)
-        over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(
-            xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
-        mean_over = float(np.mean(over))
-        if stress > 0:
-            # under-relaxed: contacts lost on shrinking make the stress fall faster than linear
-            shrink_by = 0.35 * mean_over * (1.0 - isotropic_stress / stress)
-        else:  # no contact carries load: grow by a small fraction of the mean radius
-            shrink_by = -1e-4 * rmean
-        re = re - shrink_by * re / rmean
+    expansions = 0
+    tol = bond_tolerance * rmean
+
+    def set_radii(sc, st, re):
         mass, inertia = disk_mass(re, density, dim)
         f = functools.partial(jnp.asarray, dtype=st.particles.radius.dtype)
         st = st.set(particles=st.particles.set(radius=f(re), mass=f(mass), inertia=f(inertia)),
@@ -214,26 +239,61 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         if dim == 3:
             kn_s, ks_s = contact_stiffness(mat, re, re, dim)
             sc = dc.replace(sc, params=sc.params.set(kn_self=f(kn_s), ks_self=f(ks_s)))
+        return sc, st
+
+    for _ in range(max_rounds):
+        res = run(sc, round_steps, state=st, chunk_records=10, progress=progress)
+        sc, st = res.scene, res.state
+        steps += res.steps
+        load = res.records["wall_load"][-1]
+        stress = float(np.mean(load / faces))
+        if progress:
+            print(f"genesis round: stress {stress:.4g} Pa, expansions {expansions}", flush=True)
+        ke, se = res.records["kinetic_energy"][-1], res.records["strain_energy"][-1]
+        xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
+        re = np.asarray(st.particles.radius, np.float64)
+        if abs(stress - isotropic_stress) < tolerance * isotropic_stress \
+                and ke < tolerance * se:
+            wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
+            floating = _contact_count(xe, re, wall_pos, tol) < dim + 1
+            if floaters == "expand" and floating.any() and expansions < max_expansions:
+                # PFC's floater elimination: a floater grows until it touches d + 1
+                # neighbours, then the packing is cycled to equilibrium again
+                expansions += 1
+                re = re + _gap_to_touch(xe, re, wall_pos, floating, dim + 1, tol)
+                sc, st = set_radii(sc, st, re)
+                continue
+            reached = True
+            break
+        pairs = contact_pairs(xe, re, 0.0)
+        over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(
+            xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
+        mean_over = float(np.mean(over))
+        if stress > 0:
+            # under-relaxed near the target: contacts lost on shrinking make the stress fall
+            # faster than linearly there
+            relax = 0.8 if stress > 3.0 * isotropic_stress else 0.35
+            shrink_by = relax * mean_over * (1.0 - isotropic_stress / stress)
+        else:  # no contact carries load: grow by a small fraction of the mean radius
+            shrink_by = -1e-4 * rmean
+        sc, st = set_radii(sc, st, re - shrink_by * re / rmean)
     xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
     re = np.asarray(st.particles.radius, np.float64)
     wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
-    # 4: floaters (fewer than d + 1 contacts, walls included) removed, repeatedly
-    tol = bond_tolerance * rmean
+    # 4: floaters left (fewer than d + 1 contacts, walls included) removed, repeatedly
     keep = np.ones(len(re), bool)
     n_floaters = 0
     while True:
         idx = np.nonzero(keep)[0]
-        pairs = contact_pairs(xe[idx], re[idx], tol)
-        count = np.bincount(pairs.reshape(-1), minlength=len(idx)) if len(pairs) else \
-            np.zeros(len(idx), int)
-        for ax in range(dim):
-            count += (xe[idx, ax] - re[idx] <= wall_pos[2 * ax, ax] + tol)
-            count += (xe[idx, ax] + re[idx] >= wall_pos[2 * ax + 1, ax] - tol)
-        float_now = count < dim + 1
+        float_now = _contact_count(xe[idx], re[idx], wall_pos, tol) < dim + 1
         if not float_now.any():
             break
         n_floaters += int(float_now.sum())
         keep[idx[float_now]] = False
+        if keep.sum() < 0.5 * len(keep):
+            raise RuntimeError(f"genesis failed: {n_floaters} of {len(keep)} particles float "
+                               f"(stress reached {stress:.3g} Pa of {isotropic_stress:.3g}); "
+                               "raise max_rounds or lower the porosity")
     idx = np.nonzero(keep)[0]
     # 5: bonds at every contact and within the gap tolerance
     bonds = contact_pairs(xe[idx], re[idx], tol)
@@ -243,6 +303,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                 expansion_porosity=porosity, isotropic_stress_pa=isotropic_stress,
                 isotropic_stress_reached_pa=stress, bond_tolerance_rel=bond_tolerance,
                 equilibrium_steps=steps, equilibrium_reached=reached,
+                floaters=floaters, floater_expansions=expansions,
                 floaters_removed=n_floaters)
     a = Assembly(xe[idx], re[idx], bonds, density, info)
     lo = np.array([wall_pos[2 * k, k] for k in range(dim)])

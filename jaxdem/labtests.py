@@ -147,7 +147,8 @@ def _servo_gain(kn: float, face: float, rmean: float, dim: int, dt: float) -> fl
 
 
 def _build(a: Assembly, mode: str, beta: float, material: Material, strengths, seed: int,
-           loading: Loading, confining: float, stage: int, dt: float | None, dtype):
+           loading: Loading, confining: float, stage: int, dt: float | None, dtype,
+           softening: bool | None = None):
     """The scene of one stage: 1 brings the specimen to the confining stress, 2 loads it."""
     g = specimen_geometry(a)
     d = a.dim
@@ -201,7 +202,7 @@ def _build(a: Assembly, mode: str, beta: float, material: Material, strengths, s
                        records=records if walls else tuple(r for r in records
                                                            if not r.startswith("wall")),
                        record_every=loading.record_every, probes=np.stack(probes),
-                       softening=not math.isinf(beta)), g
+                       softening=not math.isinf(beta) if softening is None else softening), g
 
 
 def _curves(rec: dict, mode: str, g: Specimen, confining: float) -> dict[str, np.ndarray]:
@@ -250,12 +251,14 @@ def _confined(targets: np.ndarray, servo: np.ndarray, tol: float = 0.01):
 def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
              material: Material = Material(), strengths: tuple[Strength, Strength] | None = None,
              seed: int = 0, loading: Loading = Loading(), confining: float = 0.0,
-             dt: float | None = None, dtype=jnp.float64, progress: bool = False):
+             dt: float | None = None, dtype=jnp.float64, progress: bool = False,
+             softening: bool | None = None):
     """Unconfined (``confining = 0``) or confined compression/tension test of a specimen.
 
     ``mode`` 'compression' (platens) or 'tension' (grips); ``beta`` the softening coefficient;
     ``strengths`` the (normal, shear) bond strength laws (default :func:`thesis_strengths`),
-    drawn per bond from ``seed``; ``confining`` [Pa] the lateral stress held by servo walls.
+    drawn per bond from ``seed``; ``confining`` [Pa] the lateral stress held by servo walls;
+    ``softening`` compiles the softening branch even for β = ∞ (as a batch does).
     Returns an xarray Dataset: ``axial_strain``, ``lateral_strain``, ``axial_stress`` (Pa,
     compression positive), ``n_softening`` (bonds softening now), ``n_damaged`` (N_d),
     ``n_broken`` (N_b) over ``record``; the crack catalog over ``crack``; attributes
@@ -271,17 +274,18 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
         raise ValueError("the assembly has no bonds")
     strengths = thesis_strengths(beta) if strengths is None else strengths
     t0 = time.perf_counter()
-    sc, g = _build(a, mode, beta, material, strengths, seed, loading, confining, 2, dt, dtype)
+    sc, g = _build(a, mode, beta, material, strengths, seed, loading, confining, 2, dt, dtype,
+                   softening)
     if confining > 0 and dt is None:  # servo gains are set for the scene's time step
         dt = float(sc.params.dt)
         sc, g = _build(a, mode, beta, material, strengths, seed, loading, confining, 2, dt,
-                       dtype)
+                       dtype, softening)
     dt = float(sc.params.dt)
     state = None
     confine_steps = 0
     if confining > 0:
         sc1, _ = _build(a, mode, beta, material, strengths, seed, loading, confining, 1, dt,
-                        dtype)
+                        dtype, softening)
         walls = sc1.params.walls
         servo = np.asarray(walls.gain) > 0
         targets = np.asarray(walls.target)[servo]
@@ -293,16 +297,93 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
         p2 = sc.state.particles
         state = st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
             prescribed_vel=p2.prescribed_vel, fixed=p2.fixed, fixed_rot=p2.fixed_rot))
-    bottom, top = _grips(a, g)
-    gauge0 = float(a.position[top, -1].mean() - a.position[bottom, -1].mean()) \
-        if mode == "tension" else g.height
+    gauge0 = _gauge(a, g, mode)
     res: RunResult = run(sc, loading.max_steps, stop=_stop(mode, g, loading.stop_fraction,
                                                            gauge0),
                          state=state, progress=progress)
+    return _result(a, res, mode, beta, material, strengths, seed, loading, confining, g,
+                   gauge0, confine_steps, time.perf_counter() - t0)
+
+
+def _gauge(a: Assembly, g: Specimen, mode: str) -> float:
+    """Initial distance over which the axial strain is measured: H (platens) or the distance
+    between the grips' centroids (tension)."""
+    if mode != "tension":
+        return g.height
+    bottom, top = _grips(a, g)
+    return float(a.position[top, -1].mean() - a.position[bottom, -1].mean())
+
+
+def _result(a, res, mode, beta, material, strengths, seed, loading, confining, g, gauge0,
+            confine_steps, wall_time):
     rec = dict(res.records, _gauge0=gauge0)
     curves = _curves(rec, mode, g, confining)
     return _dataset(a, res, curves, mode, beta, material, strengths, seed, loading, confining,
-                    g, confine_steps, time.perf_counter() - t0)
+                    g, confine_steps, wall_time)
+
+
+def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
+               modes: tuple[str, ...] = MODES, material: Material = Material(),
+               loading: Loading = Loading(), dtype=jnp.float64, progress: bool = False):
+    """UCS and UTS of one specimen for every β × bond-strength seed, each mode as one batched
+    call (:func:`jaxdem.loop.run_batch`: one compiled program for all members; the softening
+    branch is compiled for all when any β is finite, and β = ∞ members run it with 1/β = 0).
+
+    Returns ``(summary, runs)``: an xarray Dataset over (``mode``, ``beta``, ``seed``) with
+    ``peak_stress``, ``young_modulus``, ``poisson_ratio``, ``n_broken_at_peak`` and
+    ``strength_ratio`` = UCS/UTS over (``beta``, ``seed``) when both modes ran; and the
+    per-member datasets of :func:`uniaxial`, keyed by ``(mode, beta, seed)``.
+    """
+    import xarray as xr
+
+    from jaxdem.loop import run_batch
+
+    betas = [float(b) for b in betas]
+    for b in betas:
+        check_range("beta", b, 0.0, math.inf, low_open=True)
+    for m in modes:
+        if m not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {m!r}")
+    soft = any(not math.isinf(b) for b in betas)
+    members = [(b, s) for b in betas for s in seeds]
+    runs = {}
+    for mode in modes:
+        t0 = time.perf_counter()
+        built = [_build(a, mode, b, material, thesis_strengths(b), s, loading, 0.0, 2, None,
+                        dtype, softening=soft) for b, s in members]
+        dt = min(float(sc.params.dt) for sc, _ in built)
+        scenes = [_build(a, mode, b, material, thesis_strengths(b), s, loading, 0.0, 2, dt,
+                         dtype, softening=soft)[0] for b, s in members]
+        g = built[0][1]
+        gauge0 = _gauge(a, g, mode)
+        stop = _stop(mode, g, loading.stop_fraction, gauge0)
+        results = run_batch(scenes, loading.max_steps, stops=[stop] * len(scenes),
+                            progress=progress)
+        wall = time.perf_counter() - t0
+        for (b, s), res in zip(members, results, strict=True):
+            runs[(mode, b, s)] = _result(a, res, mode, b, material, thesis_strengths(b), s,
+                                         loading, 0.0, g, gauge0, 0, wall)
+    shape = (len(modes), len(betas), len(seeds))
+    fields = {k: np.full(shape, np.nan) for k in ("peak_stress", "young_modulus",
+                                                  "poisson_ratio", "n_broken_at_peak")}
+    for (mode, b, s), ds in runs.items():
+        ix = (list(modes).index(mode), betas.index(b), list(seeds).index(s))
+        fields["peak_stress"][ix] = ds.attrs["peak_stress_pa"]
+        fields["young_modulus"][ix] = ds.attrs["young_modulus_pa"]
+        fields["poisson_ratio"][ix] = ds.attrs["poisson_ratio"]
+        fields["n_broken_at_peak"][ix] = ds.attrs["n_broken_at_peak"]
+    dims = ("mode", "beta", "seed")
+    units = {"peak_stress": "Pa", "young_modulus": "Pa", "poisson_ratio": "1",
+             "n_broken_at_peak": "1"}
+    summary = xr.Dataset({k: (dims, v, {"units": units[k]}) for k, v in fields.items()},
+                         coords={"mode": list(modes), "beta": betas, "seed": list(seeds)},
+                         attrs={"n_particles": a.n_particles, "n_bonds": a.n_bonds,
+                                "jaxdem_version": __version__,
+                                "batched": int(len(members) > 1)})
+    if set(modes) == set(MODES):
+        summary["strength_ratio"] = (summary.peak_stress.sel(mode="compression")
+                                     / summary.peak_stress.sel(mode="tension"))
+    return summary, runs
 
 
 def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):

@@ -209,7 +209,14 @@ def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
 
 
 def _stack(trees: list):
-    return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *trees)
+    """Stack equal-shaped pytrees along a new leading axis. The structure of the first is used
+    for all: jax-md neighbor lists carry freshly made cell-list functions as metadata, equal
+    in effect for equal specs but not equal as objects."""
+    treedef = jax.tree_util.tree_structure(trees[0])
+    leaves = [jax.tree_util.tree_leaves(t) for t in trees]
+    if any(len(lv) != len(leaves[0]) for lv in leaves):
+        raise ValueError("batch members have different state layouts")
+    return treedef.unflatten([jnp.stack(xs) for xs in zip(*leaves, strict=True)])
 
 
 def _member(tree, b: int):
