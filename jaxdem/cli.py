@@ -154,6 +154,35 @@ def cmd_beta_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_envelope(args: argparse.Namespace) -> int:
+    """Confined compression and tension at several confinements; Hoek-Brown fit (Table 2.4)."""
+    from jaxdem.assembly import write_netcdf
+    from jaxdem.labtests import Loading, failure_envelope
+
+    comp = tuple(float(c) * 1e6 for c in args.compression_confining_mpa.split(","))
+    tens = tuple(float(c) * 1e6 for c in args.tension_confining_mpa.split(","))
+    loading = Loading(velocity=args.platen_speed_m_per_s, ramp_steps=args.ramp_steps,
+                      stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+                      record_every=args.record_every)
+    summary, _ = failure_envelope(_assembly(args), beta=args.beta, compression_confining=comp,
+                                  tension_confining=tens, seed=args.seed, loading=loading,
+                                  progress=True)
+    for k in range(summary.sizes["test"]):
+        c = summary.confining.values[k] / 1e6
+        s3 = summary.sigma3.values[k] / 1e6
+        s1 = summary.sigma1.values[k] / 1e6
+        print(f"{summary['mode'].values[k]!s:12s} confining {c:6.1f} MPa: sigma3 {s3:8.2f} MPa,"
+              f" sigma1 {s1:8.2f} MPa")
+    at = summary.attrs
+    print(f"Hoek-Brown: m {at['hb_m']:.2f}, s {at['hb_s']:.3f}, "
+          f"sigma_c {at['hb_sigma_c_pa'] / 1e6:.2f} MPa; phi {at['friction_angle_deg']:.2f} deg;"
+          f" sigma_t {at['sigma_t_pa'] / 1e6:.2f} MPa; ratio {at['strength_ratio']:.2f}")
+    if args.out:
+        write_netcdf(summary, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     """Stress-strain curve and micro-crack map of a test result file."""
     import matplotlib
@@ -247,6 +276,14 @@ def main(argv: list[str] | None = None) -> int:
     s_.add_argument("--seeds", type=int, default=1, help="bond-strength seeds per beta")
     s_.add_argument("--out", default=None)
     s_.set_defaults(func=cmd_beta_sweep)
+    en = sub.add_parser("envelope", help="failure envelope and Hoek-Brown fit (Table 2.4)")
+    specimen_flags(en)
+    en.set_defaults(stop_fraction=0.85, max_steps=200_000)
+    en.add_argument("--beta", type=_beta, default=0.1)
+    en.add_argument("--compression-confining-mpa", default="0,10,20,40,60")
+    en.add_argument("--tension-confining-mpa", default="0,10,30,60")
+    en.add_argument("--out", default=None)
+    en.set_defaults(func=cmd_envelope)
     pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")
     pl.add_argument("file")
     pl.add_argument("--out", default=None, help="figure file (default FILE.png)")

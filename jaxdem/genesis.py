@@ -4,8 +4,8 @@
 "[98]"; MODEL.md §14.1): particles placed without overlap at reduced radii in a box, radii
 expanded to the target porosity (overlaps relaxed geometrically by :func:`pack_box`), cycled
 to equilibrium with the engine against fixed frictionless walls while a small isotropic stress
-is installed by scaling the radii, floaters (particles with fewer than d + 1 contacts) grown
-until they touch d + 1 neighbours (or removed), and parallel bonds installed at every contact
+is installed by scaling the radii, floaters (particles with fewer than d + 1 contacts) removed
+(or grown until they touch d + 1 neighbours), and parallel bonds installed at every contact
 and within a small gap tolerance.
 
 :func:`pack_box` is the geometric packer (numpy + scipy k-d tree): particles are placed at random
@@ -160,7 +160,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                   porosity: float | None = None, isotropic_stress: float = 0.5e6,
                   seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
                   round_steps: int = 3000, max_rounds: int = 40, tolerance: float = 0.05,
-                  floaters: str = "expand", max_expansions: int = 3, material=None,
+                  floaters: str = "remove", max_expansions: int = 3, material=None,
                   progress: bool = False):
     """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
 
@@ -168,13 +168,15 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     ``isotropic_stress`` [Pa] the stress installed on the fixed, frictionless box walls
     (MODEL.md: about 1 % of the expected UCS). The packing is cycled ``round_steps`` at a
     time; after each round the mean wall stress is compared with the target and all radii are
-    scaled to close the gap (the stress is linear in the overlaps), until it is within
+    scaled by a common factor, found by bracketing the target (the stress is about linear in
+    the factor once the packing carries load), until it is within
     ``tolerance`` of the target with the kinetic energy below ``tolerance`` × the strain
-    energy (or ``max_rounds`` rounds). ``floaters='expand'`` then grows each floater (fewer
+    energy (or ``max_rounds`` rounds). Floaters (default ``'remove'``) are removed;
+    ``floaters='expand'`` instead grows each floater (fewer
     than d + 1 contacts) until it touches d + 1 neighbours and cycles again (PFC's floater
-    elimination, up to ``max_expansions`` times); what floats after that (or with
-    ``floaters='remove'``) is removed. Bonds join every pair whose
-    gap is at most ``bond_tolerance`` × mean radius. Deterministic for a given ``seed``.
+    elimination, up to ``max_expansions`` times; denser, but on a 60 × 120 mm box it did not
+    reach equilibrium within 40 rounds) and removes what floats after that. Bonds join every
+    pair whose gap is at most ``bond_tolerance`` × mean radius. Deterministic for a given ``seed``.
     Returns an :class:`~jaxdem.assembly.Assembly` whose ``info`` records the procedure and
     what it measured (porosity, coordination, steps, floaters removed).
     """
@@ -207,6 +209,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     rmean = float(r.mean())
     p = make_particles(x, r, density=density)
     kn = float(np.max(contact_stiffness(mat, r, r, dim)[0]))
+    contact_overlap = isotropic_stress * (2.0 * rmean) ** (dim - 1) / kn
     # the step is set for the coordination a dense packing reaches (6 in 2D, 12 in 3D)
     dt = 0.8 * math.sqrt(float(np.min(np.asarray(p.mass))) / ((6.0 if dim == 2 else 12.0) * kn))
     walls = []
@@ -241,6 +244,11 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
             sc = dc.replace(sc, params=sc.params.set(kn_self=f(kn_s), ks_self=f(ks_s)))
         return sc, st
 
+    # the radii are r_base × f; f is found by bracketing the target stress: shrinking by the
+    # mean overlap from above, growing in doubling steps from below, then regula falsi
+    # (the stress is about linear in f once the packing carries load)
+    r_base = np.asarray(st.particles.radius, np.float64)
+    f, lo, hi, grow = 1.0, None, None, contact_overlap / rmean
     for _ in range(max_rounds):
         res = run(sc, round_steps, state=st, chunk_records=10, progress=progress)
         sc, st = res.scene, res.state
@@ -260,23 +268,29 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                 # PFC's floater elimination: a floater grows until it touches d + 1
                 # neighbours, then the packing is cycled to equilibrium again
                 expansions += 1
-                re = re + _gap_to_touch(xe, re, wall_pos, floating, dim + 1, tol)
-                sc, st = set_radii(sc, st, re)
+                r_base = re + _gap_to_touch(xe, re, wall_pos, floating, dim + 1, tol)
+                f, lo, hi, grow = 1.0, None, None, contact_overlap / rmean
+                sc, st = set_radii(sc, st, r_base)
                 continue
             reached = True
             break
-        pairs = contact_pairs(xe, re, 0.0)
-        over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(
-            xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
-        mean_over = float(np.mean(over))
-        if stress > 0:
-            # under-relaxed near the target: contacts lost on shrinking make the stress fall
-            # faster than linearly there
-            relax = 0.8 if stress > 3.0 * isotropic_stress else 0.35
-            shrink_by = relax * mean_over * (1.0 - isotropic_stress / stress)
-        else:  # no contact carries load: grow by a small fraction of the mean radius
-            shrink_by = -1e-4 * rmean
-        sc, st = set_radii(sc, st, re - shrink_by * re / rmean)
+        if stress > isotropic_stress:
+            hi = (f, stress)
+        else:
+            lo = (f, stress)
+        if hi is not None and lo is not None:
+            width = hi[0] - lo[0]
+            f_new = lo[0] + (isotropic_stress - lo[1]) / (hi[1] - lo[1]) * width
+            f = float(np.clip(f_new, lo[0] + 0.05 * width, hi[0] - 0.05 * width))
+        elif hi is not None:
+            pairs = contact_pairs(xe, re, 0.0)
+            over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(
+                xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
+            f *= 1.0 - 0.5 * float(np.mean(over)) * (1.0 - isotropic_stress / stress) / rmean
+        else:
+            f += grow
+            grow *= 2.0
+        sc, st = set_radii(sc, st, r_base * f)
     xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
     re = np.asarray(st.particles.radius, np.float64)
     wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
