@@ -231,9 +231,15 @@ def _curves(rec: dict, mode: str, g: Specimen, confining: float) -> dict[str, np
 
 
 def _stop(mode: str, g: Specimen, fraction: float, gauge0: float):
+    """Past the peak: the stress in the loading sense (tension positive in a tension test)
+    has fallen below ``fraction`` of its positive peak. A confined tension test starts in axial
+    compression (the lateral stress squeezes the held grips), so its stress first rises
+    through zero."""
+    sign = 1.0 if mode == "compression" else -1.0
+
     def cond(rec: dict) -> bool:
         rec = dict(rec, _gauge0=gauge0)
-        s = np.abs(_curves(rec, mode, g, 0.0)["axial_stress"])
+        s = sign * _curves(rec, mode, g, 0.0)["axial_stress"]
         top = s.max(initial=0.0)
         k = int(np.argmax(s)) if s.size else 0
         return bool(top > 0 and k < len(s) - 1 and s[-1] < fraction * top)
