@@ -246,7 +246,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
 
     # the radii are r_base × f; f is found by bracketing the target stress: shrinking by the
     # mean overlap from above, growing in doubling steps from below, then regula falsi
-    # (the stress is about linear in f once the packing carries load)
+    # (the stress is about linear in f once the packing carries load; bisection while the
+    # lower bracket is loose)
     r_base = np.asarray(st.particles.radius, np.float64)
     f, lo, hi, grow = 1.0, None, None, contact_overlap / rmean
     for _ in range(max_rounds):
@@ -280,8 +281,12 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
             lo = (f, stress)
         if hi is not None and lo is not None:
             width = hi[0] - lo[0]
-            f_new = lo[0] + (isotropic_stress - lo[1]) / (hi[1] - lo[1]) * width
-            f = float(np.clip(f_new, lo[0] + 0.05 * width, hi[0] - 0.05 * width))
+            if lo[1] < 0.2 * isotropic_stress:
+                # a loose packing's stress says nothing about the distance to jamming: bisect
+                f = lo[0] + 0.5 * width
+            else:
+                f_new = lo[0] + (isotropic_stress - lo[1]) / (hi[1] - lo[1]) * width
+                f = float(np.clip(f_new, lo[0] + 0.05 * width, hi[0] - 0.05 * width))
         elif hi is not None:
             pairs = contact_pairs(xe, re, 0.0)
             over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(

@@ -196,6 +196,7 @@ def test_failure_envelope_and_hoek_brown_fit():
     s1 = dict(zip(keys, summary.sigma1.values, strict=True))
     s3 = dict(zip(keys, summary.sigma3.values, strict=True))
     assert s1[("compression", 5e6)] > s1[("compression", 0.0)] + 5e6
+    assert s3[("tension", 5e6)] < 0  # a tensile failure, past the initial axial squeeze
     assert -s3[("tension", 5e6)] < -s3[("tension", 0.0)]  # weaker in tension when confined
     at = summary.attrs
     assert at["hb_m"] > 0 and 0.2 < at["hb_s"] < 5.0
