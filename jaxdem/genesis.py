@@ -164,7 +164,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                   progress: bool = False):
     """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
 
-    ``porosity`` of the expansion stage (default 0.16 in 2D, 0.40 in 3D);
+    ``porosity`` of the expansion stage (default 0.16 in 2D, 0.37 in 3D: just denser than
+    the packings jam at, so that the isotropic stress is approached from above);
     ``isotropic_stress`` [Pa] the stress installed on the fixed, frictionless box walls
     (MODEL.md: about 1 % of the expected UCS). The packing is cycled ``round_steps`` at a
     time; after each round the mean wall stress is compared with the target and all radii are
@@ -195,7 +196,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
 
     dim = len(size)
     if porosity is None:
-        porosity = 0.16 if dim == 2 else 0.40
+        porosity = 0.16 if dim == 2 else 0.37
     check_range("isotropic_stress [Pa]", isotropic_stress, 0.0, 1e9, low_open=True)
     check_range("bond_tolerance (× mean radius)", bond_tolerance, 0.0, 0.5)
     check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
@@ -279,6 +280,10 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
             hi = (f, stress)
         else:
             lo = (f, stress)
+        if hi is not None and lo is not None and hi[0] - lo[0] < 1e-6:
+            # the stress once measured at the upper end was a transient (the packing is
+            # loose right below it): drop that bracket and grow again
+            hi, grow = None, contact_overlap / rmean
         if hi is not None and lo is not None:
             width = hi[0] - lo[0]
             if lo[1] < 0.2 * isotropic_stress:
