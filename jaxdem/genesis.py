@@ -160,8 +160,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                   porosity: float | None = None, isotropic_stress: float = 0.5e6,
                   seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
                   round_steps: int = 3000, max_rounds: int = 40, tolerance: float = 0.05,
-                  floaters: str = "remove", max_expansions: int = 3, material=None,
-                  progress: bool = False):
+                  floaters: str = "remove", max_expansions: int = 3,
+                  kinetic_ratio: float | None = None, material=None, progress: bool = False):
     """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
 
     ``porosity`` of the expansion stage (default 0.16 in 2D, 0.37 in 3D: just denser than
@@ -171,10 +171,10 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     time; after each round the mean wall stress is compared with the target and all radii are
     scaled by a common factor, found by bracketing the target (the stress is about linear in
     the factor once the packing carries load), until it is within
-    ``tolerance`` of the target with the kinetic energy below ``tolerance`` × the strain
-    energy (or ``max_rounds`` rounds). Floaters (default ``'remove'``) are removed;
-    ``floaters='expand'`` instead grows each floater (fewer
-    than d + 1 contacts) until it touches d + 1 neighbours and cycles again (PFC's floater
+    ``tolerance`` of the target with the kinetic energy below ``kinetic_ratio`` (default
+    ``tolerance``) × the strain energy (or ``max_rounds`` rounds). Floaters (default
+    ``'remove'``) are removed; ``floaters='expand'`` instead grows each floater (fewer than
+    d + 1 contacts) until it touches d + 1 neighbours and cycles again (PFC's floater
     elimination, up to ``max_expansions`` times; denser, but on a 60 × 120 mm box it did not
     reach equilibrium within 40 rounds) and removes what floats after that. Bonds join every
     pair whose gap is at most ``bond_tolerance`` × mean radius. Deterministic for a given ``seed``.
@@ -263,7 +263,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
         re = np.asarray(st.particles.radius, np.float64)
         if abs(stress - isotropic_stress) < tolerance * isotropic_stress \
-                and ke < tolerance * se:
+                and ke < (tolerance if kinetic_ratio is None else kinetic_ratio) * se:
             wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
             floating = _contact_count(xe, re, wall_pos, tol) < dim + 1
             if floaters == "expand" and floating.any() and expansions < max_expansions:
