@@ -157,16 +157,13 @@ def cmd_beta_sweep(args: argparse.Namespace) -> int:
 def cmd_envelope(args: argparse.Namespace) -> int:
     """Confined compression and tension at several confinements; Hoek-Brown fit (Table 2.4)."""
     from jaxdem.assembly import write_netcdf
-    from jaxdem.labtests import Loading, failure_envelope
+    from jaxdem.labtests import failure_envelope
 
     comp = tuple(float(c) * 1e6 for c in args.compression_confining_mpa.split(","))
     tens = tuple(float(c) * 1e6 for c in args.tension_confining_mpa.split(","))
-    loading = Loading(velocity=args.platen_speed_m_per_s, ramp_steps=args.ramp_steps,
-                      stop_fraction=args.stop_fraction, max_steps=args.max_steps,
-                      record_every=args.record_every)
     summary, _ = failure_envelope(_assembly(args), beta=args.beta, compression_confining=comp,
-                                  tension_confining=tens, seed=args.seed, loading=loading,
-                                  progress=True)
+                                  tension_confining=tens, seed=args.seed,
+                                  loading=_loading(args), progress=True)
     for k in range(summary.sizes["test"]):
         c = summary.confining.values[k] / 1e6
         s3 = summary.sigma3.values[k] / 1e6

@@ -330,9 +330,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                 floaters=floaters, floater_expansions=expansions,
                 floaters_removed=n_floaters)
     a = Assembly(xe[idx], re[idx], bonds, density, info)
-    lo = np.array([wall_pos[2 * k, k] for k in range(dim)])
-    hi = np.array([wall_pos[2 * k + 1, k] for k in range(dim)])
-    info["box_lo_m"], info["box_hi_m"] = lo.tolist(), hi.tolist()
+    info["box_lo_m"] = [float(wall_pos[2 * k, k]) for k in range(dim)]
+    info["box_hi_m"] = [float(wall_pos[2 * k + 1, k]) for k in range(dim)]
     info["porosity"] = measured_porosity(a)
     info["coordination"] = a.coordination()
     return a

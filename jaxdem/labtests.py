@@ -206,9 +206,11 @@ def _build(a: Assembly, mode: str, beta: float, material: Material, strengths, s
                        softening=not math.isinf(beta) if softening is None else softening), g
 
 
-def _curves(rec: dict, mode: str, g: Specimen, confining: float) -> dict[str, np.ndarray]:
+def _curves(rec: dict, mode: str, g: Specimen, confining: float, gauge0: float
+            ) -> dict[str, np.ndarray]:
     """Axial stress and strains (compression positive; lateral expansion positive) and the
-    lateral stress measured on the confining walls."""
+    lateral stress measured on the confining walls; ``gauge0`` the initial grip distance of
+    a tension test (:func:`_gauge`)."""
     d = g.dim
     out = {}
     if mode == "compression":
@@ -219,7 +221,6 @@ def _curves(rec: dict, mode: str, g: Specimen, confining: float) -> dict[str, np
         lateral_walls = slice(2, None)
     else:
         out["axial_stress"] = -rec["probe_force"][:, 1] / g.area
-        gauge0 = rec["_gauge0"]
         out["axial_strain"] = -rec["probe_disp"][:, 2] / gauge0
         lateral_walls = slice(0, None)
     width0 = g.width if d == 2 else 0.5 * g.width
@@ -238,8 +239,7 @@ def _stop(mode: str, g: Specimen, fraction: float, gauge0: float):
     sign = 1.0 if mode == "compression" else -1.0
 
     def cond(rec: dict) -> bool:
-        rec = dict(rec, _gauge0=gauge0)
-        s = sign * _curves(rec, mode, g, 0.0)["axial_stress"]
+        s = sign * _curves(rec, mode, g, 0.0, gauge0)["axial_stress"]
         top = s.max(initial=0.0)
         k = int(np.argmax(s)) if s.size else 0
         return bool(top > 0 and k < len(s) - 1 and s[-1] < fraction * top)
@@ -323,8 +323,7 @@ def _gauge(a: Assembly, g: Specimen, mode: str) -> float:
 
 def _result(a, res, mode, beta, material, strengths, seed, loading, confining, g, gauge0,
             confine_steps, wall_time):
-    rec = dict(res.records, _gauge0=gauge0)
-    curves = _curves(rec, mode, g, confining)
+    curves = _curves(res.records, mode, g, confining, gauge0)
     return _dataset(a, res, curves, mode, beta, material, strengths, seed, loading, confining,
                     g, confine_steps, wall_time)
 
@@ -356,12 +355,14 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
     runs = {}
     for mode in modes:
         t0 = time.perf_counter()
-        built = [_build(a, mode, b, material, thesis_strengths(b), s, loading, 0.0, 2, None,
-                        dtype, softening=soft) for b, s in members]
-        dt = min(float(sc.params.dt) for sc, _ in built)
-        scenes = [_build(a, mode, b, material, thesis_strengths(b), s, loading, 0.0, 2, dt,
-                         dtype, softening=soft)[0] for b, s in members]
-        g = built[0][1]
+        # the time step depends on geometry and stiffness only (not on β or strengths): the
+        # first member's serves them all
+        (b0, s0), rest = members[0], members[1:]
+        first, g = _build(a, mode, b0, material, thesis_strengths(b0), s0, loading, 0.0, 2,
+                          None, dtype, softening=soft)
+        dt = float(first.params.dt)
+        scenes = [first] + [_build(a, mode, b, material, thesis_strengths(b), s, loading, 0.0,
+                                   2, dt, dtype, softening=soft)[0] for b, s in rest]
         gauge0 = _gauge(a, g, mode)
         stop = _stop(mode, g, loading.stop_fraction, gauge0)
         results = run_batch(scenes, loading.max_steps, stops=[stop] * len(scenes),

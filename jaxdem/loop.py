@@ -83,14 +83,18 @@ def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[Sta
 _COMPILED: dict = {}
 
 
-def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State):
-    """Ahead-of-time compiled chunk for these shapes, cached; returns (fn, compile seconds)."""
-    sig = (cfg, n_records, jax.tree_util.tree_structure((prm, st)),
+def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
+                   batched: bool = False):
+    """Ahead-of-time compiled chunk for these shapes (``batched``: the ``vmap``ped chunk of
+    :func:`batched_chunk_fn` over stacked params and states), cached; returns
+    (fn, compile seconds)."""
+    sig = (batched, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
            tuple((a.shape, a.dtype) for a in jax.tree_util.tree_leaves((prm, st))))
     if sig in _COMPILED:
         return _COMPILED[sig], 0.0
     t0 = time.perf_counter()
-    fn = chunk_fn(cfg, n_records).lower(prm, st).compile()
+    jitted = batched_chunk_fn(cfg, n_records) if batched else chunk_fn(cfg, n_records)
+    fn = jitted.lower(prm, st).compile()
     _COMPILED[sig] = fn
     return fn, time.perf_counter() - t0
 
@@ -112,20 +116,24 @@ class RunResult:
 MAX_REGROW = 12
 
 
-def _grow_free(scene: Scene, st: State, overflowed: nbl.FreeContacts) -> tuple[Scene, State]:
-    """Enlarge whichever buffer overflowed (jax-md's candidates, or the filtered free list)
-    and rebuild the list at the chunk's start."""
-    spec = scene.config.neighbors
+def _grown_spec(spec: nbl.NeighborSpec, overflowed: nbl.FreeContacts) -> nbl.NeighborSpec:
+    """The neighbor spec with whichever buffer overflowed enlarged (jax-md's candidates, or
+    the filtered free list)."""
     jaxmd_full = bool(overflowed.nbrs.did_buffer_overflow)
     list_full = int(overflowed.count) > spec.capacity
-    new_spec = dataclasses.replace(
+    return dataclasses.replace(
         spec, capacity=int(spec.capacity * 2) if list_full or not jaxmd_full else spec.capacity,
         extra=max(1, 2 * spec.extra) if jaxmd_full else spec.extra)
-    fns = nbl.neighbor_fns(new_spec)
+
+
+def _reallocate(scene: Scene, st: State, spec: nbl.NeighborSpec) -> tuple[Scene, State]:
+    """The scene with neighbor settings ``spec`` and the free list rebuilt for them at the
+    chunk's start (shear histories kept)."""
+    fns = nbl.neighbor_fns(spec)
     p = st.particles
-    x = p.ref + p.disp
-    free = nbl.allocate(new_spec, fns, x, p.radius, scene.params.bond_keys, old=st.free)
-    cfg = dataclasses.replace(scene.config, neighbors=new_spec)
+    free = nbl.allocate(spec, fns, p.ref + p.disp, p.radius, scene.params.bond_keys,
+                        old=st.free)
+    cfg = dataclasses.replace(scene.config, neighbors=spec)
     return dataclasses.replace(scene, config=cfg, neighbor_fns=fns), st.set(free=free)
 
 
@@ -165,7 +173,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
             if regrow > MAX_REGROW:
                 raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
                                    f"enlargements (capacity {scene.config.neighbors.capacity})")
-            scene, st = _grow_free(scene, st, new.free)
+            scene, st = _reallocate(scene, st, _grown_spec(scene.config.neighbors, new.free))
             continue
         regrow = 0
         t_run += dt
@@ -269,13 +277,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
         bar = tqdm(total=n_records_total * every, unit="step", leave=False)
     while done < n_records_total and active.any():
         k = min(chunk_records, n_records_total - done)
-        sig = ("batch", cfg, k, jax.tree_util.tree_structure((params, st)),
-               tuple((a.shape, a.dtype) for a in jax.tree_util.tree_leaves((params, st))))
-        if sig not in _COMPILED:
-            t0 = time.perf_counter()
-            _COMPILED[sig] = batched_chunk_fn(cfg, k).lower(params, st).compile()
-            compile_s += time.perf_counter() - t0
-        fn = _COMPILED[sig]
+        fn, c_s = compiled_chunk(cfg, k, params, st, batched=True)
+        compile_s += c_s
         t0 = time.perf_counter()
         new, rec = fn(params, st)
         jax.block_until_ready(new)
@@ -285,21 +288,15 @@ def run_batch(scenes: list[Scene], n_steps: int,
             if regrow > MAX_REGROW:
                 raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
                                    "enlargements")
-            grown = [_grow_free(sc, _member(st, b), _member(new.free, b))
-                     for b, sc in enumerate(scenes)]
-            cap = max(g[0].config.neighbors.capacity for g in grown)
-            extra = max(g[0].config.neighbors.extra for g in grown)
-            spec = dataclasses.replace(cfg.neighbors, capacity=cap, extra=extra)
-            fns = nbl.neighbor_fns(spec)
-            cfg = dataclasses.replace(cfg, neighbors=spec)
-            members = []
-            for b, sc in enumerate(scenes):
-                s_b = _member(st, b)
-                p = s_b.particles
-                free = nbl.allocate(spec, fns, p.ref + p.disp, p.radius, sc.params.bond_keys,
-                                    old=s_b.free)
-                members.append(s_b.set(free=free))
-            scenes = [dataclasses.replace(sc, config=cfg, neighbor_fns=fns) for sc in scenes]
+            grown = [_grown_spec(cfg.neighbors, _member(new.free, b))
+                     for b in range(len(scenes))]
+            spec = dataclasses.replace(cfg.neighbors,
+                                       capacity=max(g.capacity for g in grown),
+                                       extra=max(g.extra for g in grown))
+            pairs = [_reallocate(sc, _member(st, b), spec) for b, sc in enumerate(scenes)]
+            scenes = [sc for sc, _ in pairs]
+            members = [s_b for _, s_b in pairs]
+            cfg = scenes[0].config
             st = _stack(members)
             continue
         regrow = 0
