@@ -122,20 +122,41 @@ def coordination(n: int, pairs: np.ndarray) -> float:
     return 2.0 * len(pairs) / max(n, 1)
 
 
-def _contact_count(x: np.ndarray, r: np.ndarray, wall_pos: np.ndarray, tol: float
-                   ) -> np.ndarray:
-    """Contacts of each particle (gap ≤ ``tol``) with the others and with the box walls
-    (``wall_pos`` [2d, d]: the lower and upper wall of each axis in turn)."""
+def _box_gaps(box: np.ndarray):
+    """Gaps [n, 2d] of particles to the walls of the box [0, box] (lower, upper per axis)."""
+
+    def gaps(x: np.ndarray, r: np.ndarray) -> np.ndarray:
+        return np.stack([g for ax in range(x.shape[1])
+                         for g in (x[:, ax] - r, box[ax] - x[:, ax] - r)], 1)
+
+    return gaps
+
+
+def _disk_gaps(box: np.ndarray):
+    """Gaps [n, w] of particles to a disk container inscribed in the box [0, box]: the circle
+    (2D) or the cylinder along z and its two end planes (3D)."""
+    c = 0.5 * box[:2]
+    radius = 0.5 * box[0]
+
+    def gaps(x: np.ndarray, r: np.ndarray) -> np.ndarray:
+        g = [radius - np.linalg.norm(x[:, :2] - c, axis=1) - r]
+        if x.shape[1] == 3:
+            g += [x[:, 2] - r, box[2] - x[:, 2] - r]
+        return np.stack(g, 1)
+
+    return gaps
+
+
+def _contact_count(x: np.ndarray, r: np.ndarray, wall_gaps, tol: float) -> np.ndarray:
+    """Contacts of each particle (gap ≤ ``tol``) with the others and with the container's
+    walls (``wall_gaps(x, r)`` [n, w])."""
     pairs = contact_pairs(x, r, tol)
     count = np.bincount(pairs.reshape(-1), minlength=len(r)) if len(pairs) else \
         np.zeros(len(r), int)
-    for ax in range(x.shape[1]):
-        count += x[:, ax] - r <= wall_pos[2 * ax, ax] + tol
-        count += x[:, ax] + r >= wall_pos[2 * ax + 1, ax] - tol
-    return count
+    return count + np.sum(wall_gaps(x, r) <= tol, axis=1)
 
 
-def _gap_to_touch(x: np.ndarray, r: np.ndarray, wall_pos: np.ndarray, which: np.ndarray,
+def _gap_to_touch(x: np.ndarray, r: np.ndarray, wall_gaps, which: np.ndarray,
                   k: int, tol: float) -> np.ndarray:
     """Radius increase [n] that makes each particle in ``which`` touch its k nearest
     neighbours (particles or walls); zero for the others."""
@@ -147,11 +168,7 @@ def _gap_to_touch(x: np.ndarray, r: np.ndarray, wall_pos: np.ndarray, which: np.
     kq = min(len(r), k + 12)
     dist, nb = tree.query(x[idx], kq)
     gaps = dist[:, 1:] - r[idx, None] - r[nb[:, 1:]]
-    walls = []
-    for ax in range(x.shape[1]):
-        walls.append(x[idx, ax] - r[idx] - wall_pos[2 * ax, ax])
-        walls.append(wall_pos[2 * ax + 1, ax] - x[idx, ax] - r[idx])
-    gaps = np.sort(np.concatenate([gaps, np.stack(walls, 1)], 1), 1)
+    gaps = np.sort(np.concatenate([gaps, wall_gaps(x[idx], r[idx])], 1), 1)
     grow[idx] = np.maximum(gaps[:, k - 1], 0.0) + tol
     return grow
 
@@ -161,8 +178,13 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                   seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
                   round_steps: int = 3000, max_rounds: int = 40, tolerance: float = 0.05,
                   floaters: str = "remove", max_expansions: int = 3,
-                  kinetic_ratio: float | None = None, material=None, progress: bool = False):
-    """A bonded assembly in the box [0, size] made the PFC way (see the module docstring).
+                  kinetic_ratio: float | None = None, material=None, progress: bool = False,
+                  container: str = "box"):
+    """A bonded assembly in the box [0, size] made the PFC way (see the module docstring);
+    ``container='disk'`` makes it inside a circular wall of diameter size[0] inscribed in
+    the box (3D: a cylinder along z between the box's z faces), as PFC makes Brazilian disks:
+    the particles pack against the wall, so the disk's rim is smooth (a disk carved from a
+    box has a rim as rough as a particle, and rocks on flat walls).
 
     ``porosity`` of the expansion stage (default 0.16 in 2D, 0.37 in 3D: just denser than
     the packings jam at, so that the isotropic stress is approached from above);
@@ -200,6 +222,10 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     check_range("isotropic_stress [Pa]", isotropic_stress, 0.0, 1e9, low_open=True)
     check_range("bond_tolerance (× mean radius)", bond_tolerance, 0.0, 0.5)
     check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
+    if container not in ("box", "disk"):
+        raise ValueError(f"container must be 'box' or 'disk', got {container!r}")
+    if container == "disk" and abs(size[0] - size[1]) > 1e-12 * size[0]:
+        raise ValueError("container='disk' needs size[0] == size[1] (the diameter)")
     if floaters not in ("expand", "remove"):
         raise ValueError(f"floaters must be 'expand' or 'remove', got {floaters!r}")
     mat = dc.replace(material or Material(), friction=0.0, density=density)
@@ -207,6 +233,10 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     # geometrically, the last overlaps kept)
     x, r = pack_box(tuple(size), rmin, rmax, porosity, seed, shrink=False)
     box = np.asarray(size, float)
+    wall_gaps = _box_gaps(box) if container == "box" else _disk_gaps(box)
+    if container == "disk":  # the particles inside the circle
+        inside = wall_gaps(x, r)[:, 0] >= 0.0
+        x, r = x[inside], r[inside]
     rmean = float(r.mean())
     p = make_particles(x, r, density=density)
     kn = float(np.max(contact_stiffness(mat, r, r, dim)[0]))
@@ -215,14 +245,27 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     dt = 0.8 * math.sqrt(float(np.min(np.asarray(p.mass))) / ((6.0 if dim == 2 else 12.0) * kn))
     walls = []
     faces = []
-    for ax in range(dim):
-        faces.append(float(np.prod(np.delete(box, ax))))  # 2D: length × t (t = 1 m)
-        for side in (0, 1):
-            point, normal = np.zeros(dim), np.zeros(dim)
-            point[ax] = side * box[ax]
-            normal[ax] = 1.0 - 2.0 * side
-            walls.append(Wall.plane(tuple(point), tuple(normal)))
-    faces = np.repeat(faces, 2)
+    if container == "box":
+        for ax in range(dim):
+            face = float(np.prod(np.delete(box, ax)))  # 2D: length × t (t = 1 m)
+            for side in (0, 1):
+                point, normal = np.zeros(dim), np.zeros(dim)
+                point[ax] = side * box[ax]
+                normal[ax] = 1.0 - 2.0 * side
+                walls.append(Wall.plane(tuple(point), tuple(normal)))
+                faces.append(face)
+    else:
+        centre = 0.5 * box
+        thick = box[2] if dim == 3 else 1.0
+        walls.append(Wall.cylinder(tuple(centre), 0.5 * box[0], inside=True,
+                                   axis=(0.0, 0.0, 1.0) if dim == 3 else None))
+        faces.append(math.pi * box[0] * thick)
+        if dim == 3:
+            for side in (0, 1):
+                walls.append(Wall.plane((centre[0], centre[1], side * box[2]),
+                                        (0.0, 0.0, 1.0 - 2.0 * side)))
+                faces.append(math.pi * box[0] ** 2 / 4.0)
+    faces = np.asarray(faces)
     # 3: cycled to equilibrium against fixed frictionless walls; the isotropic stress is
     # installed as PFC does it, by scaling all radii (the stress is linear in the overlaps)
     sc = build_scene(p, np.zeros((0, 2)), material=mat, walls=walls, dt=dt, damping=0.7,
@@ -264,13 +307,12 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         re = np.asarray(st.particles.radius, np.float64)
         if abs(stress - isotropic_stress) < tolerance * isotropic_stress \
                 and ke < (tolerance if kinetic_ratio is None else kinetic_ratio) * se:
-            wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
-            floating = _contact_count(xe, re, wall_pos, tol) < dim + 1
+            floating = _contact_count(xe, re, wall_gaps, tol) < dim + 1
             if floaters == "expand" and floating.any() and expansions < max_expansions:
                 # PFC's floater elimination: a floater grows until it touches d + 1
                 # neighbours, then the packing is cycled to equilibrium again
                 expansions += 1
-                r_base = re + _gap_to_touch(xe, re, wall_pos, floating, dim + 1, tol)
+                r_base = re + _gap_to_touch(xe, re, wall_gaps, floating, dim + 1, tol)
                 f, lo, hi, grow = 1.0, None, None, contact_overlap / rmean
                 sc, st = set_radii(sc, st, r_base)
                 continue
@@ -303,13 +345,12 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         sc, st = set_radii(sc, st, r_base * f)
     xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
     re = np.asarray(st.particles.radius, np.float64)
-    wall_pos = np.asarray(st.walls.origin + st.walls.disp, np.float64)
     # 4: floaters left (fewer than d + 1 contacts, walls included) removed, repeatedly
     keep = np.ones(len(re), bool)
     n_floaters = 0
     while True:
         idx = np.nonzero(keep)[0]
-        float_now = _contact_count(xe[idx], re[idx], wall_pos, tol) < dim + 1
+        float_now = _contact_count(xe[idx], re[idx], wall_gaps, tol) < dim + 1
         if not float_now.any():
             break
         n_floaters += int(float_now.sum())
@@ -330,8 +371,9 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                 floaters=floaters, floater_expansions=expansions,
                 floaters_removed=n_floaters)
     a = Assembly(xe[idx], re[idx], bonds, density, info)
-    info["box_lo_m"] = [float(wall_pos[2 * k, k]) for k in range(dim)]
-    info["box_hi_m"] = [float(wall_pos[2 * k + 1, k]) for k in range(dim)]
+    info["container"] = container
+    info["box_lo_m"] = [0.0] * dim
+    info["box_hi_m"] = [float(v) for v in box]
     info["porosity"] = measured_porosity(a)
     info["coordination"] = a.coordination()
     return a

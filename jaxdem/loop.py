@@ -237,18 +237,70 @@ def batched_chunk_fn(cfg: Config, n_records: int):
     return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
 
 
+def _union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
+    """One neighbor spec serving every member: the union of their cell boxes, the largest
+    cutoff, capacity and extra slots, the smallest skin."""
+    lo = np.min([sp.origin for sp in specs], 0)
+    hi = np.max([np.add(sp.origin, sp.box) for sp in specs], 0)
+    return nbl.NeighborSpec(skin=min(sp.skin for sp in specs),
+                            cutoff=max(sp.cutoff for sp in specs),
+                            origin=tuple(lo.tolist()), box=tuple((hi - lo).tolist()),
+                            capacity=max(sp.capacity for sp in specs),
+                            extra=max(sp.extra for sp in specs))
+
+
+def _share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.NeighborSpec
+                     ) -> tuple[list[Scene], list[State]]:
+    """Free-contact lists of one shape for members of different packings: one spec, the
+    jax-md buffers of the member that needs the most, updated (not allocated) for the
+    others; enlarged until no member overflows. Shear histories are kept."""
+    fns = nbl.neighbor_fns(spec)
+    origin = jnp.asarray(spec.origin)
+    xs = [st.particles.ref + st.particles.disp for st in states]
+    for _ in range(MAX_REGROW):
+        allocs = [fns.allocate(x - origin.astype(x.dtype), extra_capacity=spec.extra)
+                  for x in xs]
+        template = max(allocs, key=lambda nb: (nb.idx.shape[-1], nb.cell_list_capacity or 0))
+        frees = [nbl.allocate(spec, fns, x, st.particles.radius, sc.params.bond_keys,
+                              old=st.free, template=template)
+                 for sc, st, x in zip(scenes, states, xs, strict=True)]
+        need = max(int(f.count) for f in frees)
+        if any(bool(f.nbrs.did_buffer_overflow) for f in frees):
+            spec = dataclasses.replace(spec, extra=max(1, 2 * spec.extra))
+        elif need > spec.capacity:
+            spec = dataclasses.replace(spec, capacity=2 * need)
+        else:
+            break
+        fns = nbl.neighbor_fns(spec)
+    else:
+        raise RuntimeError(f"free-contact lists still overflow after {MAX_REGROW} enlargements")
+    cfg = dataclasses.replace(scenes[0].config, neighbors=spec)
+    scenes = [dataclasses.replace(sc, config=cfg, neighbor_fns=fns) for sc in scenes]
+    return scenes, [st.set(free=f) for st, f in zip(states, frees, strict=True)]
+
+
+def _layout(tree) -> tuple:
+    return (jax.tree_util.tree_structure(tree),
+            tuple(np.shape(x) for x in jax.tree_util.tree_leaves(tree)))
+
+
 def run_batch(scenes: list[Scene], n_steps: int,
               stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
               chunk_records: int = 50, states: list[State] | None = None,
-              progress: bool = False) -> list[RunResult]:
+              progress: bool = False, compact: bool = True) -> list[RunResult]:
     """Run scenes that share one configuration and array shapes as one batched (``vmap``)
-    program: members differing in β, bond strengths or seed compile once together.
+    program: members differing in β, bond strengths, seed or packing (of equal particle and
+    bond counts; pad otherwise) compile once together.
 
-    Each member's ``stops[b]`` is checked on the host after every chunk; the batch runs until
-    every member has stopped (or ``n_steps``), and a stopped member's records end at the chunk
-    where it stopped. A free-contact overflow in any member enlarges every member's list and
-    redoes the chunk; a member that goes unstable raises :class:`SimulationUnstable`.
-    A batch of one takes the plain path (:func:`run`), which is faster than ``vmap``.
+    Members of different packings get one neighbor setting and free-contact lists of one
+    shape (:func:`_share_neighbors`). Each member's ``stops[b]`` is checked on the host after
+    every chunk; a stopped member's records end at the chunk where it stopped. With
+    ``compact``, finished members stop costing work: once the members still running fit in
+    half the batch, the batch is re-stacked with them only (one compilation per halving, at
+    most log₂ B), and a last member runs on the plain path. A free-contact overflow in any
+    member enlarges every member's list and redoes the chunk; a member that goes unstable
+    raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
+    which is faster than ``vmap``.
     """
     if len(scenes) == 1:
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
@@ -256,26 +308,57 @@ def run_batch(scenes: list[Scene], n_steps: int,
                     progress=progress)]
     cfg = scenes[0].config
     for b, sc in enumerate(scenes):
-        if sc.config != cfg:
+        if dataclasses.replace(sc.config, neighbors=cfg.neighbors) != cfg:
             raise ValueError(f"scene {b} has another configuration than scene 0; a batch "
-                             "shares one (same walls, records, softening branch, neighbor "
-                             "settings)")
+                             "shares one (same walls, records, softening branch)")
     stops = stops or [None] * len(scenes)
     sts = [sc.state for sc in scenes] if states is None else list(states)
-    params = _stack([sc.params for sc in scenes])
-    st = _stack(sts)
+    if cfg.neighbors is not None and (
+            any(sc.config.neighbors != cfg.neighbors for sc in scenes)
+            or any(_layout(st) != _layout(sts[0]) for st in sts)):
+        scenes, sts = _share_neighbors(scenes, sts,
+                                       _union_spec([sc.config.neighbors for sc in scenes]))
+        cfg = scenes[0].config
+    for b, (sc, st_b) in enumerate(zip(scenes, sts, strict=True)):
+        if _layout((sc.params, st_b)) != _layout((scenes[0].params, sts[0])):
+            raise ValueError(f"scene {b} has other array shapes than scene 0 (particle or "
+                             "bond counts differ): pad the members to one size")
     every = cfg.record_every
     n_records_total = max(1, n_steps // every)
     final: list[State | None] = [None] * len(scenes)
     kept: list[dict[str, list[np.ndarray]]] = [{} for _ in scenes]
     active = np.ones(len(scenes), bool)
     stopped_by = ["steps"] * len(scenes)
+    live = list(range(len(scenes)))  # the members stacked in the batch now
+    params = _stack([sc.params for sc in scenes])
+    st = _stack(sts)
     done, compile_s, t_run, regrow = 0, 0.0, 0.0, 0
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=n_records_total * every, unit="step", leave=False)
     while done < n_records_total and active.any():
+        running = [b for b in live if active[b]]
+        if compact and len(running) <= len(live) // 2:
+            pos = [live.index(b) for b in running]
+            params = _stack([_member(params, i) for i in pos])
+            st = _stack([_member(st, i) for i in pos])
+            live = running
+        if compact and len(live) == 1:  # the last member: the plain path is faster
+            b = live[0]
+            scenes[b] = dataclasses.replace(scenes[b], config=cfg)
+            res = run(scenes[b], (n_records_total - done) * every,
+                      stop=_continued(stops[b], kept[b]), chunk_records=chunk_records,
+                      state=_member(st, 0))
+            for key, v in res.records.items():
+                kept[b].setdefault(key, []).append(v)
+            compile_s += res.compile_s
+            t_run += res.wall_time_s
+            stopped_by[b] = res.stopped_by
+            final[b] = res.state
+            scenes[b] = res.scene
+            active[b] = False
+            break
         k = min(chunk_records, n_records_total - done)
         fn, c_s = compiled_chunk(cfg, k, params, st, batched=True)
         compile_s += c_s
@@ -288,36 +371,40 @@ def run_batch(scenes: list[Scene], n_steps: int,
             if regrow > MAX_REGROW:
                 raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
                                    "enlargements")
-            grown = [_grown_spec(cfg.neighbors, _member(new.free, b))
-                     for b in range(len(scenes))]
+            grown = [_grown_spec(cfg.neighbors, _member(new.free, i)) for i in range(len(live))]
             spec = dataclasses.replace(cfg.neighbors,
                                        capacity=max(g.capacity for g in grown),
                                        extra=max(g.extra for g in grown))
-            pairs = [_reallocate(sc, _member(st, b), spec) for b, sc in enumerate(scenes)]
-            scenes = [sc for sc, _ in pairs]
-            members = [s_b for _, s_b in pairs]
-            cfg = scenes[0].config
-            st = _stack(members)
+            members, states_b = _share_neighbors([scenes[b] for b in live],
+                                                 [_member(st, i) for i in range(len(live))],
+                                                 spec)
+            for b, sc in zip(live, members, strict=True):
+                scenes[b] = sc
+            cfg = members[0].config
+            st = _stack(states_b)
             continue
         regrow = 0
         t_run += dt
         rec = {key: np.asarray(v) for key, v in rec.items()}
         bad = np.asarray(new.bad_step)
-        for b in np.nonzero(active & (bad >= 0))[0]:
-            keep = max(0, (int(bad[b]) - int(np.asarray(st.step)[b])) // every)
+        for i, b in enumerate(live):
+            if active[b] and bad[i] >= 0:
+                keep = max(0, (int(bad[i]) - int(np.asarray(st.step)[i])) // every)
+                for key, v in rec.items():
+                    kept[b].setdefault(key, []).append(v[i, :keep])
+                raise SimulationUnstable(int(bad[i]), {key: np.concatenate(v)
+                                                       for key, v in kept[b].items()},
+                                         f"non-finite particle velocities in batch member {b}")
+        for i, b in enumerate(live):
+            if not active[b]:
+                continue
             for key, v in rec.items():
-                kept[b].setdefault(key, []).append(v[b, :keep])
-            raise SimulationUnstable(int(bad[b]), {key: np.concatenate(v)
-                                                   for key, v in kept[b].items()},
-                                     f"non-finite particle velocities in batch member {b}")
-        for b in np.nonzero(active)[0]:
-            for key, v in rec.items():
-                kept[b].setdefault(key, []).append(v[b])
+                kept[b].setdefault(key, []).append(v[i])
             if stops[b] is not None and stops[b]({key: np.concatenate(v)
                                                   for key, v in kept[b].items()}):
                 active[b] = False
                 stopped_by[b] = "stop condition"
-                final[b] = _member(new, b)
+                final[b] = _member(new, i)
         st = new
         done += k
         if bar is not None:
@@ -328,7 +415,22 @@ def run_batch(scenes: list[Scene], n_steps: int,
     for b, sc in enumerate(scenes):
         records = {key: np.concatenate(v) for key, v in kept[b].items()}
         n_rec = len(next(iter(records.values()))) if records else 0
-        out.append(RunResult(state=final[b] if final[b] is not None else _member(st, b),
-                             records=records, steps=n_rec * every, wall_time_s=t_run,
-                             compile_s=compile_s, stopped_by=stopped_by[b], scene=sc))
+        if final[b] is None:
+            final[b] = _member(st, live.index(b))
+        out.append(RunResult(state=final[b], records=records, steps=n_rec * every,
+                             wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped_by[b],
+                             scene=sc))
     return out
+
+
+def _continued(stop, kept: dict[str, list[np.ndarray]]):
+    """A stop condition that sees the records kept before as well as the new ones."""
+    if stop is None:
+        return None
+    before = {key: np.concatenate(v) for key, v in kept.items()}
+
+    def cond(rec: dict[str, np.ndarray]) -> bool:
+        return stop({key: np.concatenate([before[key], v]) if key in before else v
+                     for key, v in rec.items()})
+
+    return cond

@@ -107,9 +107,13 @@ def _filter(x: Array, radius: Array, cand_i: Array, cand_j: Array, keys: Array, 
 
 
 def allocate(spec: NeighborSpec, fns, x: Array, radius: Array, keys: Array,
-             old: FreeContacts | None = None) -> FreeContacts:
-    """Build the list outside ``jit`` (sizes the jax-md buffers); keeps ``old``'s histories."""
-    nbrs = fns.allocate(x - jnp.asarray(spec.origin, x.dtype), extra_capacity=spec.extra)
+             old: FreeContacts | None = None, template=None) -> FreeContacts:
+    """Build the list outside ``jit`` (sizes the jax-md buffers); keeps ``old``'s histories.
+    With a jax-md list ``template`` its buffer sizes are reused (an update, not an
+    allocation), so that members of a batch get lists of one shape."""
+    shifted = x - jnp.asarray(spec.origin, x.dtype)
+    nbrs = (fns.allocate(shifted, extra_capacity=spec.extra) if template is None
+            else template.update(shifted))
     pairs, shear, count = _filter(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
                                   spec.capacity, old)
     return FreeContacts(pairs=pairs, shear=shear, nbrs=nbrs, ref_position=x, count=count,

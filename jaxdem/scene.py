@@ -74,7 +74,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 records: tuple[str, ...] = DEFAULT_RECORDS, record_every: int = 100,
                 free_contacts: bool = True, skin: float | None = None,
                 free_capacity: int | None = None, mass_scaling: bool = False,
-                softening: bool | None = None, probes: np.ndarray | None = None) -> Scene:
+                softening: bool | None = None, probes: np.ndarray | None = None,
+                padded_bonds: int = 0) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -84,7 +85,9 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     quasi-static runs); ``free_contacts`` searches unbonded contacts with a jax-md neighbor list
     (skin default 0.1 × mean radius); ``softening`` forces the softening branch to be compiled
     (default: only when β is finite); ``probes`` [g, n, d] weights of the linear read-outs
-    recorded as ``probe_disp``/``probe_force``.
+    recorded as ``probe_disp``/``probe_force``; the last ``padded_bonds`` bonds are padding
+    (batch members padded to one size): strengths are drawn for the others only, as
+    without padding.
     """
     p = particles
     dtype = p.ref.dtype
@@ -115,9 +118,11 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     ri, rj = rad[i], rad[j]
     m = len(pairs)
 
+    check_range("padded_bonds", padded_bonds, 0, m)
     rng = np.random.default_rng(seed)
-    sigma_c = normal_strength.sample(rng, m)
-    tau_c = shear_strength.sample(rng, m)
+    real = m - padded_bonds
+    sigma_c = np.append(normal_strength.sample(rng, real), np.full(padded_bonds, 1e12))
+    tau_c = np.append(shear_strength.sample(rng, real), np.full(padded_bonds, 1e12))
     kn_c, ks_c = contact_stiffness(material, ri, rj, dim)
     geo = bond_geometry(material, ri, rj, dim)
     kn_bar = bond_normal_stiffness(material, ri, rj)

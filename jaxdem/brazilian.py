@@ -1,0 +1,310 @@
+"""The Brazilian test of the thesis' Chapter III (MODEL.md §14.5).
+
+A disk of diameter D (2D: unit thickness; 3D: a slice of thickness t between frictionless
+front and back walls, plane strain as Section 3.4) is compressed along y by two frictionless
+flat walls whose velocities are ramped to ±V/2. Read-outs: the wall load P (mean of the two
+walls), the walls' approach, N_d and N_b over ``record``; the nominal strength Eq. 13,
+σ_BTS = 2P/(πDt); the crack-initiation stress (:func:`jaxdem.mechanisms.crack_initiation`)
+and the failure scenario (:func:`jaxdem.mechanisms.classify_scenario`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem import __version__
+from jaxdem.assembly import Assembly
+from jaxdem.validation import check_range
+
+LOAD_AXIS = 1  # y: the loading axis in 2D and 3D (z is the 3D disk's axis)
+
+
+def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float = 0.01,
+                  rmin: float = 0.8e-3, rmax: float = 1.66e-3, **genesis) -> Assembly:
+    """A bonded disk of ``diameter`` [m] (3D: of ``thickness`` [m] along z) made by the
+    genesis inside a circular wall (:func:`jaxdem.genesis.make_assembly` with
+    ``container='disk'``), so that its rim is smooth; the thesis' particles (radii
+    ``rmin``–``rmax``) by default."""
+    from jaxdem.genesis import make_assembly
+
+    check_range("diameter [m]", diameter, 8.0 * rmax, 10.0, low_open=True)
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    if dim == 2:
+        box = (diameter, diameter)
+    else:
+        check_range("thickness [m]", thickness, 2.0 * rmax, diameter, low_open=False)
+        box = (diameter, diameter, thickness)
+        genesis.setdefault("tolerance", 0.2)
+        genesis.setdefault("kinetic_ratio", math.inf)
+    disk = make_assembly(box, rmin=rmin, rmax=rmax, seed=seed, container="disk", **genesis)
+    disk.info.update(diameter_m=diameter, thickness_m=thickness if dim == 3 else 1.0)
+    return disk
+
+
+def specimen_file(directory: str | os.PathLike, dim: int, diameter: float, seed: int) -> str:
+    """Where the sweep keeps the disk of (dim, D, seed)."""
+    return os.path.join(os.fspath(directory),
+                        f"disk{dim}d_D{round(diameter * 1e3, 3):g}mm_seed{seed}.nc")
+
+
+def cached_disk(directory: str | os.PathLike, dim: int, diameter: float, seed: int,
+                **kw) -> Assembly:
+    """The disk of :func:`disk_specimen` from ``directory``, made (and saved atomically) when
+    absent."""
+    from jaxdem.assembly import load, save
+
+    path = specimen_file(directory, dim, diameter, seed)
+    if os.path.exists(path):
+        return load(path)
+    os.makedirs(os.fspath(directory), exist_ok=True)
+    a = disk_specimen(diameter, dim=dim, seed=seed, **kw)
+    save(a, path)
+    return a
+
+
+@dataclasses.dataclass(frozen=True)
+class DiskGeometry:
+    """``centre`` [d] of the disk, ``diameter`` D [m], ``thickness`` t [m] (1 in 2D), the
+    walls' initial positions along y (``lo``, ``hi``) and along z in 3D (``zlo``, ``zhi``)."""
+
+    dim: int
+    centre: np.ndarray
+    diameter: float
+    thickness: float
+    lo: float
+    hi: float
+    zlo: float = 0.0
+    zhi: float = 0.0
+
+
+def disk_geometry(a: Assembly) -> DiskGeometry:
+    """Geometry of a disk specimen read from its particles."""
+    lo, hi = a.bounds()
+    c = 0.5 * (lo + hi)
+    rho = np.linalg.norm(a.position[:, :2] - c[:2], axis=1) + a.radius
+    d = 2.0 * float(rho.max())
+    if a.dim == 2:
+        return DiskGeometry(2, c, d, 1.0, float(lo[1]), float(hi[1]))
+    return DiskGeometry(3, c, d, float(hi[2] - lo[2]), float(lo[1]), float(hi[1]),
+                        float(lo[2]), float(hi[2]))
+
+
+def default_loading():
+    """The thesis' Brazilian loading (MODEL.md §14.5): each wall at V/2 = 0.025 m/s (V = 0.05
+    m/s), ramped over 2,000 steps; the test stops when the load has fallen to 70 % of its
+    peak."""
+    from jaxdem.labtests import Loading
+
+    return Loading(velocity=0.025, ramp_steps=2000, stop_fraction=0.7, max_steps=1_000_000)
+
+
+def build(a: Assembly, beta: float, material=None, strengths=None, seed: int = 0,
+          loading=None, dt: float | None = None, dtype=jnp.float64,
+          softening: bool | None = None, ghosts: int = 0, padded_bonds: int = 0):
+    """The scene of a Brazilian test of disk ``a``; ``ghosts`` > 0 marks the last particles
+    of ``a`` and ``padded_bonds`` its last bonds as padding (see :func:`pad`): they are held
+    fixed and touch nothing."""
+    from jaxdem.labtests import thesis_strengths
+    from jaxdem.materials import Material
+    from jaxdem.particles import make_particles, prescribe
+    from jaxdem.scene import build_scene
+    from jaxdem.walls import Wall
+
+    material = Material() if material is None else material
+    loading = default_loading() if loading is None else loading
+    normal, shear = thesis_strengths(beta) if strengths is None else strengths
+    g = disk_geometry(a.subset(np.arange(a.n_particles) < a.n_particles - ghosts)
+                      if ghosts else a)
+    d = a.dim
+    p = make_particles(a.position, a.radius, density=a.density, dtype=dtype)
+    if ghosts:
+        mask = np.arange(a.n_particles) >= a.n_particles - ghosts
+        p = prescribe(p, mask, (0.0,) * d)
+    ey = np.zeros(d)
+    ey[LOAD_AXIS] = 1.0
+    v = loading.velocity
+    bottom = g.centre.copy()
+    bottom[LOAD_AXIS] = g.lo
+    top = g.centre.copy()
+    top[LOAD_AXIS] = g.hi
+    walls = [Wall.plane(tuple(bottom), tuple(ey), velocity=tuple(v * ey)),
+             Wall.plane(tuple(top), tuple(-ey), velocity=tuple(-v * ey))]
+    if d == 3:  # plane strain: frictionless front and back walls, held
+        ez = np.array([0.0, 0.0, 1.0])
+        walls += [Wall.plane(tuple(g.centre - (g.centre[2] - g.zlo) * ez), tuple(ez)),
+                  Wall.plane(tuple(g.centre + (g.zhi - g.centre[2]) * ez), tuple(-ez))]
+    records = ("step", "wall_load", "wall_position", "bond_counts", "kinetic_energy")
+    sc = build_scene(p, a.bonds, material=material, beta=beta, normal_strength=normal,
+                     shear_strength=shear, seed=seed, walls=walls, dt=dt,
+                     safety=loading.safety, ramp_steps=loading.ramp_steps, records=records,
+                     record_every=loading.record_every,
+                     softening=not math.isinf(beta) if softening is None else softening,
+                     padded_bonds=padded_bonds)
+    return sc, g
+
+
+def curves(rec: dict, g: DiskGeometry) -> dict[str, np.ndarray]:
+    """Load P [N] (mean of the two walls; 2D: per metre of thickness), the walls' approach
+    [m] and the nominal stress 2P/(πDt) [Pa] (Eq. 13)."""
+    load = 0.5 * (rec["wall_load"][:, 0] + rec["wall_load"][:, 1])
+    gap = rec["wall_position"][:, 1, LOAD_AXIS] - rec["wall_position"][:, 0, LOAD_AXIS]
+    return {"load": load, "displacement": (g.hi - g.lo) - gap,
+            "nominal_stress": 2.0 * load / (math.pi * g.diameter * g.thickness)}
+
+
+def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int = 3):
+    """Past the peak: the load has stayed below ``fraction`` of its peak for ``persist``
+    records, with at least 1 % of the bonds (and 5) broken, so that the load's early
+    oscillations, while the first particles seat on the walls, do not end a test."""
+    min_broken = max(5, int(0.01 * n_bonds))
+
+    def cond(rec: dict) -> bool:
+        s = curves(rec, g)["load"]
+        if len(s) <= persist or rec["bond_counts"][-1, 2] < min_broken:
+            return False
+        top = s.max()
+        return bool(top > 0 and np.all(s[-persist:] < fraction * top))
+
+    return cond
+
+
+def pad(a: Assembly, n_particles: int, n_bonds: int) -> tuple[Assembly, int, int]:
+    """``a`` padded to ``n_particles`` particles and ``n_bonds`` bonds, so that disks of
+    different packings batch together: ghost particles (mean radius, held fixed by
+    :func:`build`) on a grid beside the disk, 3 r_max apart (beyond the neighbor cutoff) and
+    within ±0.3 D of the centre along y (out of the walls' reach), joined by unstretched ghost
+    bonds that never load. Returns (padded assembly, ghost particles, ghost bonds); at least
+    two ghosts are added whenever bonds need padding."""
+    ghosts = n_particles - a.n_particles
+    extra_bonds = n_bonds - a.n_bonds
+    if ghosts < 0 or extra_bonds < 0:
+        raise ValueError(f"cannot pad {a.n_particles} particles / {a.n_bonds} bonds down to "
+                         f"{n_particles} / {n_bonds}")
+    if extra_bonds and ghosts < 2:
+        raise ValueError("padding bonds needs at least two ghost particles")
+    if ghosts == 0:
+        return a, 0, 0
+    g = disk_geometry(a)
+    rmax = float(a.radius.max())
+    space = 3.0 * rmax
+    rows = max(1, int(0.6 * g.diameter // space))
+    k = np.arange(ghosts)
+    x = np.zeros((ghosts, a.dim))
+    x[:, 0] = g.centre[0] + 0.5 * g.diameter + 4.0 * rmax + space * (k // rows)
+    x[:, 1] = g.centre[1] - 0.3 * g.diameter + space * (k % rows)
+    if a.dim == 3:
+        x[:, 2] = g.centre[2]
+    first = a.n_particles
+    pairs = np.array([(first + b % ghosts, first + (b + 1) % ghosts)
+                      for b in range(extra_bonds)], np.int64).reshape(-1, 2)
+    pairs = np.sort(pairs, axis=1)
+    padded = Assembly(np.vstack([a.position, x]),
+                      np.append(a.radius, np.full(ghosts, float(a.radius.mean()))),
+                      np.vstack([a.bonds, pairs]), a.density, dict(a.info))
+    return padded, ghosts, extra_bonds
+
+
+def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None,
+              seed: int = 0, loading=None, dt: float | None = None, dtype=jnp.float64,
+              progress: bool = False, softening: bool | None = None):
+    """The Brazilian test of disk ``a`` (:func:`disk_specimen`) with softening coefficient
+    ``beta``; bond strengths (default Table 2.2 for β, :func:`jaxdem.labtests.thesis_strengths`)
+    drawn from ``seed``; ``loading`` default :func:`default_loading`.
+
+    Returns an xarray Dataset over ``record``: ``displacement`` (walls' approach, m), ``load``
+    P (N; 2D per metre of thickness), ``nominal_stress`` 2P/(πDt) (Pa, Eq. 13),
+    ``n_softening``, ``n_damaged`` (N_d), ``n_broken`` (N_b), ``nb_over_nd``; the crack
+    catalog over ``crack``; attributes ``bts_peak_pa``, ``bts_initiation_pa`` (Section 3.6.1,
+    :func:`jaxdem.mechanisms.crack_initiation`), ``scenario`` ('I', 'II', 'transition' or
+    'undetermined', :func:`jaxdem.mechanisms.classify_scenario`) and the micro-parameters.
+    """
+    from jaxdem.loop import run
+
+    check_range("beta", beta, 0.0, math.inf, low_open=True)
+    if a.n_bonds == 0:
+        raise ValueError("the assembly has no bonds")
+    loading = default_loading() if loading is None else loading
+    t0 = time.perf_counter()
+    sc, g = build(a, beta, material, strengths, seed, loading, dt, dtype, softening)
+    res = run(sc, loading.max_steps, stop=stop_condition(g, loading.stop_fraction, a.n_bonds),
+              progress=progress)
+    return result(a, res, g, beta, material, strengths, seed, loading,
+                  time.perf_counter() - t0)
+
+
+def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, seed: int,
+           loading, wall_time: float):
+    """The Dataset of one Brazilian run of disk ``a`` (see :func:`brazilian`); a padded run's
+    ghosts carry no load and never break, so its records and catalog are the disk's."""
+    import xarray as xr
+
+    from jaxdem.labtests import thesis_strengths
+    from jaxdem.materials import Material
+    from jaxdem.mechanisms import classify_scenario, crack_initiation
+    from jaxdem.records import crack_catalog
+
+    material = Material() if material is None else material
+    strengths = thesis_strengths(beta) if strengths is None else strengths
+    rec = res.records
+    c = curves(rec, g)
+    counts = rec["bond_counts"]
+    nd, nb = counts[:, 1], counts[:, 2]
+    cat = crack_catalog(res.scene.params, res.state)
+    ini = crack_initiation(rec["step"], nb, nd, c["nominal_stress"])
+    scen = classify_scenario(cat["position"], cat["step"], g.centre, g.diameter, LOAD_AXIS)
+    k = int(np.argmax(c["load"]))
+    axes = "xyz"[: a.dim]
+    data = {
+        "step": ("record", rec["step"].astype(np.int64)),
+        "time": ("record", rec["step"] * float(res.scene.params.dt), {"units": "s"}),
+        "displacement": ("record", c["displacement"],
+                         {"units": "m", "long_name": "approach of the two walls"}),
+        "load": ("record", c["load"], {"units": "N" if a.dim == 3 else "N/m",
+                                       "long_name": "wall load P (mean of the two walls)"}),
+        "nominal_stress": ("record", c["nominal_stress"],
+                           {"units": "Pa", "long_name": "2P/(pi D t), Eq. 13"}),
+        "n_softening": ("record", counts[:, 0], {"long_name": "bonds softening now"}),
+        "n_damaged": ("record", nd, {"long_name": "bonds ever softened, N_d"}),
+        "n_broken": ("record", nb, {"long_name": "broken bonds, N_b"}),
+        "nb_over_nd": ("record", nb / np.maximum(nd, 1), {"long_name": "N_b/N_d"}),
+        "kinetic_energy": ("record", rec["kinetic_energy"], {"units": "J"}),
+        "crack_step": ("crack", cat["step"].astype(np.int64)),
+        "crack_mode": ("crack", cat["mode"].astype(np.int8),
+                       {"long_name": "1 tension, 2 shear"}),
+        "crack_position": (("crack", "axis"), cat["position"], {"units": "m"}),
+        "crack_normal": (("crack", "axis"), cat["normal"]),
+        "crack_rbar": ("crack", cat["rbar"], {"units": "m"}),
+        "crack_damage": ("crack", cat["damage"]),
+        "crack_energy": ("crack", cat["energy"], {"units": "J"}),
+    }
+    attrs = dict(
+        test="brazilian", dim=a.dim, beta=beta, seed=seed, diameter_m=g.diameter,
+        thickness_m=g.thickness, centre_m=[float(v) for v in g.centre],
+        bts_peak_pa=float(c["nominal_stress"][k]), peak_index=k,
+        displacement_at_peak_m=float(c["displacement"][k]),
+        bts_initiation_pa=ini["stress"], initiation_step=ini["step"],
+        initiation_index=ini["index"], initiation_quantity=ini["quantity"],
+        initiation_segments=ini["segments"], scenario=scen["scenario"],
+        scenario_f_centre=scen["f_centre"], scenario_f_wall=scen["f_wall"],
+        scenario_cracks_used=scen["n_used"],
+        n_particles=a.n_particles, n_bonds=a.n_bonds, n_broken_at_peak=int(nb[k]),
+        n_damaged_at_peak=int(nd[k]), steps=res.steps, wall_time_s=wall_time,
+        stepping_time_s=res.wall_time_s, compile_s=res.compile_s, stopped_by=res.stopped_by,
+        dt_s=float(res.scene.params.dt), dt_crit_s=res.scene.dt_crit,
+        damping=float(res.scene.params.damping), wall_velocity_m_s=loading.velocity,
+        ramp_steps=loading.ramp_steps, stop_fraction=loading.stop_fraction,
+        record_every=loading.record_every,
+        normal_strength=repr(dataclasses.asdict(strengths[0])),
+        shear_strength=repr(dataclasses.asdict(strengths[1])), jaxdem_version=__version__,
+        **{f"material_{key}": val for key, val in dataclasses.asdict(material).items()},
+        **{f"assembly_{key}": (repr(val) if isinstance(val, (list, dict, tuple))
+                               else int(val) if isinstance(val, bool) else val)
+           for key, val in a.info.items()})
+    return xr.Dataset(data, coords={"axis": list(axes)}, attrs=attrs)

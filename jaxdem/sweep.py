@@ -1,0 +1,265 @@
+"""Batched β × D maps of the Brazilian test (Chapter III), as one xarray Dataset.
+
+A map is a set of members (β, D, seed). Members of one diameter form a size bucket: their
+disks (one packing per seed, :func:`jaxdem.brazilian.cached_disk`) are padded to the
+bucket's largest particle and bond counts (:func:`jaxdem.brazilian.pad`) and run as batched
+``vmap`` calls (:func:`jaxdem.loop.run_batch`): members differing in β, seed, packing and bond
+strengths share one compiled program, and finished members are dropped from the batch as it
+halves. Buckets, not one padded batch for all sizes: a 40 mm disk padded to a 280 mm one
+would cost 50× its own work.
+
+On a CPU one XLA process uses about one core, so the members are spread over Dask workers
+(a ``LocalCluster`` with one single-threaded worker process per core by default, or an
+existing cluster at ``scheduler``); each worker runs its share as batched calls. Every
+finished member is written at once to ``OUT.parts/`` (atomically); a sweep started again
+skips the members found there, and the map is written (atomically) when all are done.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import shutil
+import time
+from collections.abc import Iterable
+
+import numpy as np
+
+from jaxdem.validation import check_range
+
+
+@dataclasses.dataclass(frozen=True)
+class Member:
+    """One run of a map: ``beta``, ``diameter`` [m], ``seed`` (packing and bond strengths)."""
+
+    dim: int
+    beta: float
+    diameter: float
+    seed: int
+
+    @property
+    def key(self) -> str:
+        b = "inf" if math.isinf(self.beta) else f"{self.beta:g}"
+        return f"{self.dim}d_beta{b}_D{round(self.diameter * 1e3, 3):g}mm_seed{self.seed}"
+
+
+def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: Iterable[int]
+         ) -> list[Member]:
+    """The members of a map, with every value checked before any compute."""
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    betas = [float(b) for b in betas]
+    diameters = [float(d) for d in diameters]
+    seeds = [int(s) for s in seeds]
+    for b in betas:
+        check_range("beta", b, 0.0, math.inf, low_open=True)
+    for d in diameters:
+        check_range("diameter [m]", d, 0.01, 10.0)
+    for s in seeds:
+        check_range("seed", s, 0, 2**31 - 1)
+    if not (betas and diameters and seeds):
+        raise ValueError("a map needs at least one beta, one diameter and one seed")
+    return [Member(dim, b, d, s) for d in diameters for b in betas for s in seeds]
+
+
+def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
+                progress: bool = False) -> list:
+    """Run members (on this process) bucket by bucket as padded batches of at most
+    ``batch_size``; returns their Datasets (:func:`jaxdem.brazilian.result`) in order."""
+    import jax.numpy as jnp
+
+    from jaxdem.brazilian import build, cached_disk, default_loading, pad, result, stop_condition
+    from jaxdem.loop import run_batch
+
+    loading = default_loading() if loading is None else loading
+    out: dict[Member, object] = {}
+    buckets: dict[tuple[int, float], list[Member]] = {}
+    for m in members:
+        buckets.setdefault((m.dim, m.diameter), []).append(m)
+    for (dim, diameter), group in buckets.items():
+        disks = {s: cached_disk(assembly_dir, dim, diameter, s)
+                 for s in sorted({m.seed for m in group})}
+        n_max = max(a.n_particles for a in disks.values())
+        m_max = max(a.n_bonds for a in disks.values())
+        ragged = len({(a.n_particles, a.n_bonds) for a in disks.values()}) > 1
+        n_pad = n_max + (2 if ragged else 0)
+        soft = any(not math.isinf(m.beta) for m in group)
+        for lo in range(0, len(group), batch_size):
+            chunk = group[lo: lo + batch_size]
+            t0 = time.perf_counter()
+            scenes, geos = [], []
+            for m in chunk:
+                a = disks[m.seed]
+                padded, ghosts, extra = pad(a, n_pad, m_max) if ragged else (a, 0, 0)
+                sc, g = build(padded, m.beta, seed=m.seed, loading=loading, dtype=jnp.float64,
+                              softening=soft, ghosts=ghosts, padded_bonds=extra)
+                scenes.append(sc)
+                geos.append(g)
+            # one time step for the batch: the smallest member's (each is below its limit)
+            dt = min(float(sc.params.dt) for sc in scenes)
+            scenes = [dataclasses.replace(sc, params=sc.params.set(
+                dt=jnp.asarray(dt, sc.params.dt.dtype))) for sc in scenes]
+            stops = [stop_condition(g, loading.stop_fraction, disks[m.seed].n_bonds)
+                     for m, g in zip(chunk, geos, strict=True)]
+            results = run_batch(scenes, loading.max_steps, stops=stops, progress=progress)
+            wall = time.perf_counter() - t0
+            for m, g, res in zip(chunk, geos, results, strict=True):
+                ds = result(disks[m.seed], res, g, m.beta, None, None, m.seed, loading, wall)
+                ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
+                                padded_bonds=m_max)
+                out[m] = ds
+    return [out[m] for m in members]
+
+
+def _make_disk(assembly_dir: str, dim: int, diameter: float, seed: int) -> str:
+    from jaxdem.brazilian import cached_disk, specimen_file
+
+    cached_disk(assembly_dir, dim, diameter, seed)
+    return specimen_file(assembly_dir, dim, diameter, seed)
+
+
+def _shares(todo: list[Member], n: int) -> list[list[Member]]:
+    """Split each size bucket's members over ``n`` workers (round robin by seed, so a worker
+    keeps a seed's packing), biggest buckets first."""
+    shares = []
+    for d in sorted({m.diameter for m in todo}, reverse=True):
+        group = [m for m in todo if m.diameter == d]
+        seeds = sorted({m.seed for m in group})
+        k = min(n, len(group))
+        if len(seeds) >= k:
+            parts = [[m for m in group if seeds.index(m.seed) % k == i] for i in range(k)]
+        else:
+            parts = [group[i::k] for i in range(k)]
+        shares += [p for p in parts if p]
+    return shares
+
+
+def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
+          scheduler: str | None = None, loading=None, batch_size: int = 64,
+          progress: bool = False):
+    """Run a map and write it to ``out`` (netCDF); returns the map Dataset (:func:`combine`).
+
+    ``workers`` 0 runs every member in this process; N > 0 starts a Dask ``LocalCluster``
+    of N single-threaded worker processes; ``scheduler`` (an address) uses a running Dask
+    cluster instead. Finished members are kept in ``out + '.parts'`` as they arrive; members
+    found there are not run again.
+    """
+    from jaxdem.assembly import write_netcdf
+
+    check_range("workers", workers, 0, 1024)
+    check_range("batch_size", batch_size, 1, 100_000)
+    parts = out + ".parts"
+    os.makedirs(parts, exist_ok=True)
+    done = {m for m in members if os.path.exists(os.path.join(parts, m.key + ".nc"))}
+    todo = [m for m in members if m not in done]
+    t0 = time.perf_counter()
+
+    def keep(ms: list[Member], datasets: list) -> None:
+        for m, ds in zip(ms, datasets, strict=True):
+            write_netcdf(ds, os.path.join(parts, m.key + ".nc"))
+
+    if todo and workers == 0 and scheduler is None:
+        for share in _shares(todo, 1):
+            keep(share, run_members(share, assembly_dir, loading, batch_size, progress))
+    elif todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        client = Client(scheduler if scheduler is not None else cluster)
+        try:
+            n = max(1, len(client.scheduler_info()["workers"]))
+            specs = sorted({(m.dim, m.diameter, m.seed) for m in todo})
+            client.gather(client.map(_make_disk, [assembly_dir] * len(specs),
+                                     *zip(*specs, strict=True), pure=False))
+            shares = _shares(todo, n)
+            futures = {client.submit(run_members, s, assembly_dir, loading, batch_size,
+                                     pure=False): s for s in shares}
+            for fut in as_completed(futures):
+                keep(futures[fut], fut.result())
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    ds = combine([_load(os.path.join(parts, m.key + ".nc")) for m in members], members)
+    ds.attrs.update(wall_time_s=time.perf_counter() - t0, members_run=len(todo),
+                    members_resumed=len(done), workers=workers,
+                    scheduler=scheduler or ("local cluster" if workers else "in process"))
+    write_netcdf(ds, out)
+    shutil.rmtree(parts, ignore_errors=True)
+    return ds
+
+
+def _load(path: str):
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()
+
+
+SCALARS = {"bts_peak_pa": ("bts_peak", "Pa", "nominal strength 2P/(pi D t) at the peak load"),
+           "bts_initiation_pa": ("bts_initiation", "Pa", "nominal stress at crack initiation"),
+           "scenario_f_centre": ("f_centre", "1", "share of the first cracks near the centre"),
+           "scenario_f_wall": ("f_wall", "1", "share of the first cracks near the walls"),
+           "n_particles": ("n_particles", "1", "particles of the disk"),
+           "n_broken_at_peak": ("n_broken_at_peak", "1", "N_b at the peak"),
+           "steps": ("steps", "1", "steps run"),
+           "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch")}
+HISTORIES = ("displacement", "load", "nominal_stress", "n_damaged", "n_broken")
+CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
+
+
+def combine(datasets: list, members: list[Member]):
+    """One Dataset for the map: dimensions ``beta``, ``diameter``, ``seed`` (and ``record``
+    for the histories, ``crack`` for the crack catalogs, padded with NaN / −1)."""
+    import xarray as xr
+
+    from jaxdem import __version__
+
+    betas = sorted({m.beta for m in members})
+    diams = sorted({m.diameter for m in members})
+    seeds = sorted({m.seed for m in members})
+    shape = (len(betas), len(diams), len(seeds))
+    dims = ("beta", "diameter", "seed")
+    ix = {m: (betas.index(m.beta), diams.index(m.diameter), seeds.index(m.seed))
+          for m in members}
+    n_rec = max(ds.sizes["record"] for ds in datasets)
+    n_crack = max(max(ds.sizes.get("crack", 0) for ds in datasets), 1)
+    dim = members[0].dim
+    data = {}
+    for attr, (name, units, long) in SCALARS.items():
+        v = np.full(shape, np.nan)
+        for m, ds in zip(members, datasets, strict=True):
+            v[ix[m]] = ds.attrs[attr]
+        data[name] = (dims, v, {"units": units, "long_name": long})
+    scen = np.full(shape, "", dtype=object)
+    for m, ds in zip(members, datasets, strict=True):
+        scen[ix[m]] = ds.attrs["scenario"]
+    data["scenario"] = (dims, scen, {"long_name": "failure scenario: I, II, transition, "
+                                                  "undetermined (MODEL.md 14.5 rule)"})
+    for h in HISTORIES:
+        v = np.full(shape + (n_rec,), np.nan)
+        for m, ds in zip(members, datasets, strict=True):
+            v[ix[m] + (slice(0, ds.sizes["record"]),)] = ds[h].values
+        data[h] = (dims + ("record",), v, dict(datasets[0][h].attrs))
+    for c in CRACKS:
+        tail = (dim,) if c == "crack_position" else ()
+        fill = -1 if c in ("crack_step", "crack_mode") else np.nan
+        v = np.full(shape + (n_crack,) + tail, fill,
+                    dtype=np.int64 if fill == -1 else np.float64)
+        for m, ds in zip(members, datasets, strict=True):
+            if ds.sizes.get("crack", 0):
+                v[ix[m] + (slice(0, ds.sizes["crack"]),)] = ds[c].values
+        extra = ("axis",) if tail else ()
+        data[c] = (dims + ("crack",) + extra, v, dict(datasets[0][c].attrs))
+    first = datasets[0].attrs
+    attrs = {k: first[k] for k in ("dim", "thickness_m", "wall_velocity_m_s", "ramp_steps",
+                                   "stop_fraction", "record_every", "dt_s") if k in first}
+    attrs.update(jaxdem_version=__version__, n_members=len(members))
+    coords = {"beta": ("beta", np.array(betas), {"long_name": "softening coefficient"}),
+              "diameter": ("diameter", np.array(diams), {"units": "m"}),
+              "seed": ("seed", np.array(seeds)), "axis": list("xyz"[:dim])}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
