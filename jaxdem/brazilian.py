@@ -218,7 +218,7 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
     ``beta``; bond strengths (default Table 2.2 for β, :func:`jaxdem.labtests.thesis_strengths`)
     drawn from ``seed``; ``loading`` default :func:`default_loading`.
 
-    Returns an xarray Dataset over ``record``: ``displacement`` (walls' approach, m), ``load``
+    Returns an xarray Dataset over ``record``: ``displacement`` (walls' approach, m), ``force``
     P (N; 2D per metre of thickness), ``nominal_stress`` 2P/(πDt) (Pa, Eq. 13),
     ``n_softening``, ``n_damaged`` (N_d), ``n_broken`` (N_b), ``nb_over_nd``; the crack
     catalog over ``crack``; attributes ``bts_peak_pa``, ``bts_initiation_pa`` (Section 3.6.1,
@@ -266,7 +266,7 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
         "time": ("record", rec["step"] * float(res.scene.params.dt), {"units": "s"}),
         "displacement": ("record", c["displacement"],
                          {"units": "m", "long_name": "approach of the two walls"}),
-        "load": ("record", c["load"], {"units": "N" if a.dim == 3 else "N/m",
+        "force": ("record", c["load"], {"units": "N" if a.dim == 3 else "N/m",
                                        "long_name": "wall load P (mean of the two walls)"}),
         "nominal_stress": ("record", c["nominal_stress"],
                            {"units": "Pa", "long_name": "2P/(pi D t), Eq. 13"}),

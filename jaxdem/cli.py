@@ -1,6 +1,6 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
-``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem plot`` and
-``jaxdem bench``.
+``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem brazilian``,
+``jaxdem sweep brazilian`` (a β × D map), ``jaxdem plot`` and ``jaxdem bench``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the
 library inside is SI.
@@ -180,6 +180,67 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     return 0
 
 
+def _floats(text: str, name: str, scale: float = 1.0) -> list[float]:
+    try:
+        return [float(v) * scale for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise SystemExit(f"{name} must be a comma-separated list of numbers, "
+                         f"got {text!r}") from None
+
+
+def _brazilian_loading(args: argparse.Namespace):
+    from jaxdem.labtests import Loading
+
+    return Loading(velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
+                   stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+                   record_every=args.record_every)
+
+
+def cmd_brazilian(args: argparse.Namespace) -> int:
+    """One Brazilian test: a disk of --diameter-mm between two flat walls."""
+    from jaxdem.assembly import load, write_netcdf
+    from jaxdem.brazilian import brazilian, cached_disk
+
+    loading = _brazilian_loading(args)
+    a = load(args.assembly) if args.assembly else cached_disk(
+        args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed,
+        thickness=args.thickness_mm * 1e-3)
+    ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True)
+    at = ds.attrs
+    print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "
+          f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "
+          f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, "
+          f"{at['n_particles']} particles, {at['steps']} steps, {at['wall_time_s']:.1f} s")
+    if args.out:
+        write_netcdf(ds, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """A β × D map of Brazilian tests as batched calls (Dask workers on a CPU)."""
+    from jaxdem.sweep import plan, sweep
+
+    betas = _floats(args.beta, "--beta")
+    diameters = _floats(args.diameter_mm, "--diameter-mm", 1e-3)
+    if args.seeds < 1:
+        raise SystemExit(f"--seeds must be >= 1, got {args.seeds}")
+    members = plan(args.dim, betas, diameters, range(args.seeds))
+    ds = sweep(members, args.out, args.assembly_dir, workers=args.workers,
+               scheduler=args.scheduler, loading=_brazilian_loading(args),
+               batch_size=args.batch_size, progress=args.workers == 0)
+    for b in ds.beta.values:
+        for d in ds.diameter.values:
+            sel = ds.sel(beta=b, diameter=d)
+            print(f"beta={b:g} D={d * 1e3:.0f} mm: BTS peak "
+                  f"{float(sel.bts_peak.mean()) / 1e6:.2f} MPa (mean of {ds.sizes['seed']}), "
+                  f"initiation {float(sel.bts_initiation.mean()) / 1e6:.2f} MPa, scenarios "
+                  f"{' '.join(str(v) for v in sel.scenario.values)}")
+    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
+          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     """Stress-strain curve and micro-crack map of a test result file."""
     import matplotlib
@@ -193,7 +254,13 @@ def cmd_plot(args: argparse.Namespace) -> int:
     with xr.open_dataset(args.file, engine="netcdf4") as ds:
         ds = ds.load()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
-    stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
+    if ds.attrs.get("test") == "brazilian":
+        ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
+                 label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
+        ax1.set_xlabel("wall approach [mm]")
+        ax1.set_ylabel("2P/(pi D t) [MPa]")
+    else:
+        stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
     ax1.legend()
     if ds.sizes.get("crack", 0):
         crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
@@ -281,6 +348,38 @@ def main(argv: list[str] | None = None) -> int:
     en.add_argument("--tension-confining-mpa", default="0,10,30,60")
     en.add_argument("--out", default=None)
     en.set_defaults(func=cmd_envelope)
+    def brazilian_flags(q: argparse.ArgumentParser) -> None:
+        q.add_argument("--dim", type=int, choices=(2, 3), default=2)
+        q.add_argument("--thickness-mm", type=float, default=10.0, help="3D disk thickness")
+        q.add_argument("--assembly-dir", default=os.path.join("data", "disks"),
+                       help="where disks are kept (made by the genesis when absent)")
+        q.add_argument("--wall-speed-m-per-s", type=float, default=0.025,
+                       help="terminal speed of each wall (the thesis' V/2)")
+        q.add_argument("--ramp-steps", type=int, default=2000)
+        q.add_argument("--stop-fraction", type=float, default=0.7)
+        q.add_argument("--max-steps", type=int, default=1_000_000)
+        q.add_argument("--record-every", type=int, default=100)
+
+    bz = sub.add_parser("brazilian", help="Brazilian test of a disk (Chapter III)")
+    brazilian_flags(bz)
+    bz.add_argument("--diameter-mm", type=float, default=80.0)
+    bz.add_argument("--beta", type=_beta, default=0.1)
+    bz.add_argument("--seed", type=int, default=0, help="packing and bond-strength seed")
+    bz.add_argument("--assembly", default=None, help="read the disk from this file")
+    bz.add_argument("--out", default=None, help="netCDF result file")
+    bz.set_defaults(func=cmd_brazilian)
+    sw = sub.add_parser("sweep", help="batched maps: 'sweep brazilian' runs beta x D")
+    sw.add_argument("test", choices=("brazilian",))
+    brazilian_flags(sw)
+    sw.add_argument("--beta", default="0.015,0.1,inf", help="comma-separated list")
+    sw.add_argument("--diameter-mm", default="40,80", help="comma-separated list")
+    sw.add_argument("--seeds", type=int, default=1, help="packings (seeds 0 … N-1) per cell")
+    sw.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                    help="Dask LocalCluster worker processes (0: run in this process)")
+    sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    sw.add_argument("--batch-size", type=int, default=64, help="members per batched call")
+    sw.add_argument("--out", required=True, help="netCDF map file")
+    sw.set_defaults(func=cmd_sweep)
     pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")
     pl.add_argument("file")
     pl.add_argument("--out", default=None, help="figure file (default FILE.png)")

@@ -124,7 +124,7 @@ def crack_initiation(step: np.ndarray, n_broken: np.ndarray, n_damaged: np.ndarr
     x = step[k0: k_peak + 1]
     h = nb[k0: k_peak + 1] / np.maximum(nd[k0: k_peak + 1], 1.0) if soft \
         else nb[k0: k_peak + 1]
-    scale = max(float(np.ptp(h)), 1e-300)
+    scale = float(np.ptp(h)) or 1.0
     xs = (x - x[0]) / max(float(np.ptp(x)), 1.0)
     n = len(x)
     best = None
@@ -135,6 +135,8 @@ def crack_initiation(step: np.ndarray, n_broken: np.ndarray, n_damaged: np.ndarr
         bic = n * math.log(max(sse, 1e-300) / n) + (2 + 2 * (m - 1)) * math.log(n)
         if best is None or bic < best[0]:
             best = (bic, m, knots)
+    if best is None:
+        return out
     _, m, knots = best
     start = x[0] + (knots[-1] if knots else 0.0) * max(float(np.ptp(x)), 1.0)
     k = k0 + int(np.argmin(np.abs(x - start)))

@@ -120,3 +120,75 @@ def save_figure(fig: Figure, path: str | os.PathLike) -> None:
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+SCENARIO_MARKERS = {"I": ("o", "tab:blue"), "II": ("s", "tab:red"),
+                    "transition": ("^", "tab:purple"), "undetermined": ("x", "0.5")}
+
+
+def bts_size_effect(ds, ax=None, normalise: bool = True):
+    """BTS against D for each β of a map (Figures 3.14–3.17): the seed mean with its range,
+    normalised by the value at the largest D (the asymptote's estimate) when ``normalise``."""
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.gca()
+    d_mm = ds.diameter.values * 1e3
+    for b in ds.beta.values:
+        v = ds.bts_peak.sel(beta=b).values / 1e6  # [diameter, seed]
+        mean = np.nanmean(v, axis=1)
+        ref = mean[-1] if normalise else 1.0
+        ax.errorbar(d_mm, mean / ref, yerr=[(mean - np.nanmin(v, 1)) / ref,
+                                            (np.nanmax(v, 1) - mean) / ref],
+                    marker="o", capsize=3, label=f"β = {b:g}")
+    ax.set_xlabel("D [mm]")
+    ax.set_ylabel("BTS / BTS(largest D)" if normalise else "BTS [MPa]")
+    ax.legend()
+    return ax
+
+
+def failure_map(ds, ax=None):
+    """The failure-mechanism map in the β–D plane (Figure 3.3): one marker per member."""
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.gca()
+    betas = ds.beta.values
+    ypos = np.arange(len(betas))
+    seen = set()
+    for i in range(len(betas)):
+        for j, d in enumerate(ds.diameter.values):
+            for k in range(ds.sizes["seed"]):
+                scen = str(ds.scenario.values[i, j, k])
+                m, c = SCENARIO_MARKERS.get(scen, ("x", "0.5"))
+                ax.scatter(d * 1e3 * (1 + 0.03 * (k - 0.5 * (ds.sizes["seed"] - 1))),
+                           ypos[i], marker=m, color=c,
+                           label=None if scen in seen else f"Scenario {scen}")
+                seen.add(scen)
+    ax.set_yticks(ypos, [f"{b:g}" for b in betas])
+    ax.set_xscale("log")
+    ax.set_xlabel("D [mm]")
+    ax.set_ylabel("β")
+    ax.legend(loc="upper left", fontsize="small")
+    return ax
+
+
+def bts_over_uts(ds, uts: dict, ax=None):
+    """BTS/UTS against β (Figure 3.43) at each D, peak (solid) and crack initiation (dashed);
+    ``uts`` maps β to the simulated uniaxial tensile strength [Pa]."""
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.gca()
+    betas = [b for b in ds.beta.values if b in uts]
+    x = np.array([b if np.isfinite(b) else 1e3 for b in betas])
+    for d in ds.diameter.values:
+        sel = ds.sel(diameter=d)
+        peak = [float(sel.bts_peak.sel(beta=b).mean()) / uts[b] for b in betas]
+        ini = [float(sel.bts_initiation.sel(beta=b).mean()) / uts[b] for b in betas]
+        line, = ax.plot(x, peak, marker="o", label=f"peak, D = {d * 1e3:g} mm")
+        ax.plot(x, ini, marker="s", ls="--", color=line.get_color(),
+                label=f"initiation, D = {d * 1e3:g} mm")
+    ax.set_xscale("log")
+    ax.set_xlabel("β (∞ drawn at 10³)")
+    ax.set_ylabel("BTS / UTS")
+    ax.axhline(1.0, color="0.6", lw=0.8)
+    ax.legend(fontsize="small")
+    return ax

@@ -64,9 +64,13 @@ def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: It
 
 
 def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
-                progress: bool = False) -> list:
+                progress: bool = False, bucket_seeds: dict | None = None) -> list:
     """Run members (on this process) bucket by bucket as padded batches of at most
-    ``batch_size``; returns their Datasets (:func:`jaxdem.brazilian.result`) in order."""
+    ``batch_size``; returns their Datasets (:func:`jaxdem.brazilian.result`) in order.
+
+    Padding and time step are those of the whole bucket (every seed of the diameter in
+    ``bucket_seeds``, default the members' own), so a member's run does not depend on how
+    the map was split between workers."""
     import jax.numpy as jnp
 
     from jaxdem.brazilian import build, cached_disk, default_loading, pad, result, stop_condition
@@ -78,13 +82,17 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
     for m in members:
         buckets.setdefault((m.dim, m.diameter), []).append(m)
     for (dim, diameter), group in buckets.items():
+        seeds = set(bucket_seeds.get(diameter, ())) if bucket_seeds else set()
         disks = {s: cached_disk(assembly_dir, dim, diameter, s)
-                 for s in sorted({m.seed for m in group})}
+                 for s in sorted(seeds | {m.seed for m in group})}
         n_max = max(a.n_particles for a in disks.values())
         m_max = max(a.n_bonds for a in disks.values())
         ragged = len({(a.n_particles, a.n_bonds) for a in disks.values()}) > 1
         n_pad = n_max + (2 if ragged else 0)
         soft = any(not math.isinf(m.beta) for m in group)
+        # the bucket's time step: the smallest packing's (each member runs below its limit)
+        dt = min(float(build(a, math.inf, loading=loading)[0].params.dt)
+                 for a in disks.values())
         for lo in range(0, len(group), batch_size):
             chunk = group[lo: lo + batch_size]
             t0 = time.perf_counter()
@@ -92,14 +100,11 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
             for m in chunk:
                 a = disks[m.seed]
                 padded, ghosts, extra = pad(a, n_pad, m_max) if ragged else (a, 0, 0)
-                sc, g = build(padded, m.beta, seed=m.seed, loading=loading, dtype=jnp.float64,
-                              softening=soft, ghosts=ghosts, padded_bonds=extra)
+                sc, g = build(padded, m.beta, seed=m.seed, loading=loading, dt=dt,
+                              dtype=jnp.float64, softening=soft, ghosts=ghosts,
+                              padded_bonds=extra)
                 scenes.append(sc)
                 geos.append(g)
-            # one time step for the batch: the smallest member's (each is below its limit)
-            dt = min(float(sc.params.dt) for sc in scenes)
-            scenes = [dataclasses.replace(sc, params=sc.params.set(
-                dt=jnp.asarray(dt, sc.params.dt.dtype))) for sc in scenes]
             stops = [stop_condition(g, loading.stop_fraction, disks[m.seed].n_bonds)
                      for m, g in zip(chunk, geos, strict=True)]
             results = run_batch(scenes, loading.max_steps, stops=stops, progress=progress)
@@ -117,6 +122,11 @@ def _make_disk(assembly_dir: str, dim: int, diameter: float, seed: int) -> str:
 
     cached_disk(assembly_dir, dim, diameter, seed)
     return specimen_file(assembly_dir, dim, diameter, seed)
+
+
+def _bucket_seeds(members: list[Member]) -> dict[float, list[int]]:
+    return {d: sorted({m.seed for m in members if m.diameter == d})
+            for d in {m.diameter for m in members}}
 
 
 def _shares(todo: list[Member], n: int) -> list[list[Member]]:
@@ -160,8 +170,9 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
             write_netcdf(ds, os.path.join(parts, m.key + ".nc"))
 
     if todo and workers == 0 and scheduler is None:
+        seeds = _bucket_seeds(members)
         for share in _shares(todo, 1):
-            keep(share, run_members(share, assembly_dir, loading, batch_size, progress))
+            keep(share, run_members(share, assembly_dir, loading, batch_size, progress, seeds))
     elif todo:
         from dask.distributed import Client, LocalCluster, as_completed
 
@@ -176,8 +187,9 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
             client.gather(client.map(_make_disk, [assembly_dir] * len(specs),
                                      *zip(*specs, strict=True), pure=False))
             shares = _shares(todo, n)
+            seeds = _bucket_seeds(members)
             futures = {client.submit(run_members, s, assembly_dir, loading, batch_size,
-                                     pure=False): s for s in shares}
+                                     False, seeds, pure=False): s for s in shares}
             for fut in as_completed(futures):
                 keep(futures[fut], fut.result())
         finally:
@@ -208,7 +220,7 @@ SCALARS = {"bts_peak_pa": ("bts_peak", "Pa", "nominal strength 2P/(pi D t) at th
            "n_broken_at_peak": ("n_broken_at_peak", "1", "N_b at the peak"),
            "steps": ("steps", "1", "steps run"),
            "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch")}
-HISTORIES = ("displacement", "load", "nominal_stress", "n_damaged", "n_broken")
+HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken")
 CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
 
 

@@ -1,0 +1,229 @@
+"""The Brazilian test, its failure-mechanism read-outs, and batched β × D maps (issue 4)."""
+
+import math
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from jaxdem.assembly import load
+from jaxdem.mechanisms import SCENARIOS, classify_scenario, crack_initiation
+
+DISKS = os.path.join(os.path.dirname(__file__), "..", "data", "disks")
+D40 = 0.04
+
+
+def _disk(seed: int):
+    return load(os.path.join(DISKS, f"disk2d_D40mm_seed{seed}.nc"))
+
+
+# --- the scenario rule on hand-made crack catalogs ------------------------------------------
+
+def _catalog(first_xy, later_xy, d=0.28):
+    """Cracks: the ``first_xy`` points break first, then ``later_xy`` (disk centred at 0)."""
+    pos = np.vstack([first_xy, later_xy])
+    step = np.arange(len(pos))
+    return pos, step
+
+
+RNG = np.random.default_rng(0)
+D = 0.28
+
+
+def _near(point, n, spread):
+    return np.asarray(point) + RNG.normal(0.0, spread, (n, 2))
+
+
+def test_scenario_I_centre_cracks_first():
+    pos, step = _catalog(_near((0, 0), 30, 0.02), _near((0, 0.13), 270, 0.005))
+    out = classify_scenario(pos, step, np.zeros(2), D)
+    assert out["scenario"] == "I" and out["n_used"] == 30 and out["f_centre"] == 1.0
+
+
+def test_scenario_II_wall_cracks_first_and_order_matters():
+    walls = np.vstack([_near((0, 0.135), 15, 0.005), _near((0, -0.135), 15, 0.005)])
+    pos, step = _catalog(walls, _near((0, 0), 270, 0.02))
+    assert classify_scenario(pos, step, np.zeros(2), D)["scenario"] == "II"
+    # the same cracks breaking in the opposite order make a Scenario I
+    assert classify_scenario(pos, step[::-1], np.zeros(2), D)["scenario"] == "I"
+
+
+def test_scenario_transition_and_undetermined():
+    mixed = np.vstack([_near((0, 0), 15, 0.01), _near((0, 0.135), 15, 0.005)])
+    pos, step = _catalog(mixed, _near((0.05, 0.05), 270, 0.001))
+    out = classify_scenario(pos, step, np.zeros(2), D)
+    assert out["scenario"] == "transition" and 0.4 < out["f_centre"] < 0.6
+    few = classify_scenario(pos[:19], step[:19], np.zeros(2), D)
+    assert few["scenario"] == "undetermined"
+    assert set(SCENARIOS) == {"I", "II", "transition", "undetermined"}
+
+
+# --- the crack-initiation detector on synthetic histories -----------------------------------
+
+def test_initiation_at_the_change_of_slope_of_nb_over_nd():
+    step = np.arange(0, 30000, 100.0)
+    nd = 50 + step / 10.0
+    knee = 18000.0
+    ratio = np.where(step < knee, 0.02 + 1e-7 * step, 0.02 + 1e-7 * knee + 4e-6 * (step - knee))
+    nb = ratio * nd
+    nb[step < 3000] = 0.0
+    stress = 1e6 * np.minimum(step / 1000.0, 25.0) + 1e3 * step / 30000  # peak at the end
+    out = crack_initiation(step, nb, nd, stress)
+    assert out["quantity"] == "N_b/N_d"
+    assert abs(out["step"] - knee) <= 400
+    assert out["stress"] == pytest.approx(stress[out["index"]])
+
+
+def test_initiation_with_brittle_bonds_reads_nb_and_three_segments():
+    step = np.arange(0, 20000, 50.0)
+    # N_b: slow random breaks, then a kink at 8,000 (damage zones), then linear crack growth
+    # from 14,000 to the peak
+    nb = np.piecewise(step, [step < 8000, (step >= 8000) & (step < 14000), step >= 14000],
+                      [lambda s: 1e-3 * s, lambda s: 8 + 5e-3 * (s - 8000),
+                       lambda s: 38 + 3e-2 * (s - 14000)])
+    nb = np.floor(nb)
+    stress = step.copy()
+    out = crack_initiation(step, nb, np.zeros_like(nb), stress)
+    assert out["quantity"] == "N_b"
+    assert out["segments"] >= 2
+    assert abs(out["step"] - 14000) <= 500
+
+
+def test_initiation_is_undefined_without_cracks_before_the_peak():
+    step = np.arange(100.0)
+    out = crack_initiation(step, np.zeros(100), np.zeros(100), np.sin(step / 30))
+    assert out["index"] == -1 and math.isnan(out["stress"])
+
+
+# --- runs on a 40 mm disk (171 disks) ---------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def runs():
+    from jaxdem.brazilian import brazilian
+
+    a = _disk(0)
+    return {b: brazilian(a, beta=b) for b in (0.015, math.inf)}
+
+
+def test_brazilian_readouts(runs):
+    for beta, ds in runs.items():
+        at = ds.attrs
+        d, t = at["diameter_m"], at["thickness_m"]
+        assert d == pytest.approx(D40, rel=0.02) and t == 1.0
+        np.testing.assert_allclose(ds.nominal_stress, 2 * ds.force / (math.pi * d * t))
+        k = at["peak_index"]
+        assert at["bts_peak_pa"] == pytest.approx(float(ds.nominal_stress.max()))
+        assert float(ds.nominal_stress[-1]) < 0.7 * at["bts_peak_pa"]  # ran past the peak
+        assert at["stopped_by"] == "stop condition"
+        assert at["scenario"] in SCENARIOS
+        assert int(ds.n_broken[-1]) == ds.sizes["crack"] > 0
+        assert np.all(np.diff(ds.displacement.values[:k]) >= -1e-9)  # walls approach
+        if beta == math.inf:
+            assert int(ds.n_damaged.max()) == 0  # brittle bonds never soften
+
+
+def test_bts_rises_as_beta_falls(runs):
+    """Section 3.3.2: BTS increases as β decreases (13.13 > 6.45 MPa at D = 280 mm)."""
+    assert runs[0.015].attrs["bts_peak_pa"] > 1.5 * runs[math.inf].attrs["bts_peak_pa"]
+    assert int(runs[0.015].n_damaged.max()) > 0
+
+
+# --- batched, padded members; resume; Dask ---------------------------------------------------
+
+def test_padded_batch_matches_single_runs():
+    """Two packings of different particle and bond counts, padded into one batch, step as
+    each alone (same time step) to rounding: compared over the first 300 steps, before the
+    contact dynamics amplify rounding differences (summation order) past 1e-7."""
+    import jax.numpy as jnp
+
+    from jaxdem.brazilian import build, default_loading, pad
+    from jaxdem.loop import run, run_batch
+
+    disks = [_disk(0), _disk(1)]
+    assert disks[0].n_particles != disks[1].n_particles
+    n = max(a.n_particles for a in disks) + 2
+    m = max(a.n_bonds for a in disks)
+    loading = default_loading()
+    dt = 8e-8
+    singles, padded = [], []
+    for s, a in enumerate(disks):
+        singles.append(build(a, 0.1, seed=s, loading=loading, dt=dt)[0])
+        p, ghosts, extra = pad(a, n, m)
+        padded.append(build(p, 0.1, seed=s, loading=loading, dt=dt, ghosts=ghosts,
+                            padded_bonds=extra)[0])
+    batch = run_batch(padded, 300, chunk_records=3, compact=False)
+    for sc, res in zip(singles, batch, strict=True):
+        one = run(sc, 300, chunk_records=3)
+        np.testing.assert_allclose(res.records["wall_load"], one.records["wall_load"],
+                                   rtol=1e-7, atol=1e-6)
+        np.testing.assert_array_equal(res.records["bond_counts"], one.records["bond_counts"])
+    assert float(jnp.max(batch[0].records["wall_load"])) > 0
+    for a, res in zip(disks, batch, strict=True):  # the ghosts stayed put and unloaded
+        p = res.state.particles
+        assert float(jnp.max(jnp.abs(p.disp[a.n_particles:]))) == 0.0
+        assert not bool(jnp.any(res.state.bonds.break_step[a.n_bonds:] >= 0))
+
+
+def _small_loading():
+    from jaxdem.labtests import Loading
+
+    return Loading(velocity=0.1, ramp_steps=500, max_steps=3000, record_every=100)
+
+
+def test_sweep_resumes_without_redoing_finished_members(tmp_path, monkeypatch):
+    from jaxdem import sweep as sw
+
+    adir = tmp_path / "disks"
+    shutil.copytree(DISKS, adir)
+    out = str(tmp_path / "map.nc")
+    members = sw.plan(2, [math.inf, 0.1], [D40], [0])
+    # an earlier, interrupted sweep finished the first member only
+    first = sw.run_members(members[:1], str(adir), _small_loading())
+    os.makedirs(out + ".parts")
+    from jaxdem.assembly import write_netcdf
+    write_netcdf(first[0], os.path.join(out + ".parts", members[0].key + ".nc"))
+    asked = []
+    real = sw.run_members
+
+    def spy(ms, *a, **k):
+        asked.extend(ms)
+        return real(ms, *a, **k)
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    ds = sw.sweep(members, out, str(adir), loading=_small_loading())
+    assert asked == members[1:]
+    assert ds.attrs["members_resumed"] == 1 and ds.attrs["members_run"] == 1
+    assert os.path.exists(out) and not os.path.exists(out + ".parts")
+    assert ds.bts_peak.dims == ("beta", "diameter", "seed")
+    assert float(ds.bts_peak.sel(beta=math.inf, diameter=D40, seed=0)) == pytest.approx(
+        first[0].attrs["bts_peak_pa"])
+    assert not [f for f in os.listdir(tmp_path) if "partial" in f]
+
+
+def test_sweep_on_a_local_dask_cluster_matches_in_process(tmp_path):
+    from jaxdem import sweep as sw
+
+    adir = tmp_path / "disks"
+    shutil.copytree(DISKS, adir)
+    members = sw.plan(2, [math.inf], [D40], [0, 1])
+    here = sw.sweep(members, str(tmp_path / "a.nc"), str(adir), loading=_small_loading())
+    dask = sw.sweep(members, str(tmp_path / "b.nc"), str(adir), workers=2,
+                    loading=_small_loading())
+    assert dask.attrs["scheduler"] == "local cluster"
+    # same padding and time step on both sides; the workers run each member alone (the plain
+    # path) and this process both as one vmap batch, which rounds differently: the contact
+    # dynamics amplify that to ~1e-3 over 3,000 steps
+    np.testing.assert_allclose(dask.bts_peak.values, here.bts_peak.values, rtol=5e-3)
+    assert list(dask.scenario.values.ravel()) == list(here.scenario.values.ravel())
+
+
+def test_sweep_refuses_bad_members_before_compute():
+    from jaxdem.sweep import plan
+
+    with pytest.raises(ValueError, match="beta"):
+        plan(2, [0.0], [D40], [0])
+    with pytest.raises(ValueError, match="diameter"):
+        plan(2, [0.1], [-0.04], [0])
+    with pytest.raises(ValueError, match="dim"):
+        plan(4, [0.1], [D40], [0])
