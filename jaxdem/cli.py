@@ -377,7 +377,8 @@ def main(argv: list[str] | None = None) -> int:
     sw.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                     help="Dask LocalCluster worker processes (0: run in this process)")
     sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
-    sw.add_argument("--batch-size", type=int, default=64, help="members per batched call")
+    sw.add_argument("--batch-size", type=int, default=None,
+                    help="members per batched call (default 1 on a CPU, 64 on a GPU)")
     sw.add_argument("--out", required=True, help="netCDF map file")
     sw.set_defaults(func=cmd_sweep)
     pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")

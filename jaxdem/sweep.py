@@ -145,19 +145,30 @@ def _shares(todo: list[Member], n: int) -> list[list[Member]]:
     return shares
 
 
+def default_batch_size() -> int:
+    """Members per batched call: 1 on a CPU (measured here: a vmap batch of the three
+    80 mm members stepped 126 s against 8.6–16 s for each alone; one compilation serves a
+    bucket's members either way), 64 on an accelerator."""
+    import jax
+
+    return 1 if jax.default_backend() == "cpu" else 64
+
+
 def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
-          scheduler: str | None = None, loading=None, batch_size: int = 64,
+          scheduler: str | None = None, loading=None, batch_size: int | None = None,
           progress: bool = False):
     """Run a map and write it to ``out`` (netCDF); returns the map Dataset (:func:`combine`).
 
     ``workers`` 0 runs every member in this process; N > 0 starts a Dask ``LocalCluster``
     of N single-threaded worker processes; ``scheduler`` (an address) uses a running Dask
     cluster instead. Finished members are kept in ``out + '.parts'`` as they arrive; members
-    found there are not run again.
+    found there are not run again. ``batch_size`` members per batched call (default
+    :func:`default_batch_size`).
     """
     from jaxdem.assembly import write_netcdf
 
     check_range("workers", workers, 0, 1024)
+    batch_size = default_batch_size() if batch_size is None else batch_size
     check_range("batch_size", batch_size, 1, 100_000)
     parts = out + ".parts"
     os.makedirs(parts, exist_ok=True)
