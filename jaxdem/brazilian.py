@@ -27,25 +27,36 @@ LOAD_AXIS = 1  # y: the loading axis in 2D and 3D (z is the 3D disk's axis)
 
 def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float = 0.01,
                   rmin: float = 0.8e-3, rmax: float = 1.66e-3, **genesis) -> Assembly:
-    """A bonded disk of ``diameter`` [m] (3D: of ``thickness`` [m] along z) made by the
-    genesis inside a circular wall (:func:`jaxdem.genesis.make_assembly` with
-    ``container='disk'``), so that its rim is smooth; the thesis' particles (radii
-    ``rmin``–``rmax``) by default."""
+    """A bonded disk of ``diameter`` [m] (3D: of ``thickness`` [m] along z) with the thesis'
+    particles (radii ``rmin``–``rmax``) by default.
+
+    2D: the genesis runs inside a circular wall (:func:`jaxdem.genesis.make_assembly` with
+    ``container='disk'``), so the rim is smooth (a disk carved from a box has a rim as rough
+    as a particle, and rocks on flat walls). 3D: inside a cylindrical wall the genesis did
+    not reach the isotropic stress (the thin slice's stress swung between 0 and 10 kPa over
+    12 rounds), so the disk is carved from a genesis box of side D + 8 r_max and thickness t.
+    """
+    from jaxdem.assembly import carve_cylinder
     from jaxdem.genesis import make_assembly
 
     check_range("diameter [m]", diameter, 8.0 * rmax, 10.0, low_open=True)
     if dim not in (2, 3):
         raise ValueError(f"dim must be 2 or 3, got {dim!r}")
     if dim == 2:
-        box = (diameter, diameter)
-    else:
-        check_range("thickness [m]", thickness, 2.0 * rmax, diameter, low_open=False)
-        box = (diameter, diameter, thickness)
-        genesis.setdefault("tolerance", 0.2)
-        genesis.setdefault("kinetic_ratio", math.inf)
-    disk = make_assembly(box, rmin=rmin, rmax=rmax, seed=seed, container="disk", **genesis)
-    disk.info.update(diameter_m=diameter, thickness_m=thickness if dim == 3 else 1.0)
-    return disk
+        disk = make_assembly((diameter, diameter), rmin=rmin, rmax=rmax, seed=seed,
+                             container="disk", **genesis)
+        disk.info.update(diameter_m=diameter, thickness_m=1.0)
+        return disk
+    check_range("thickness [m]", thickness, 4.0 * rmax, diameter)
+    genesis.setdefault("tolerance", 0.2)
+    genesis.setdefault("kinetic_ratio", math.inf)
+    genesis.setdefault("round_steps", 2000)
+    side = diameter + 8.0 * rmax
+    parent = make_assembly((side, side, thickness), rmin=rmin, rmax=rmax, seed=seed,
+                           **genesis)
+    return carve_cylinder(parent, (0.5 * side, 0.5 * side, 0.5 * thickness), 0.5 * diameter,
+                          height=2.0 * thickness, diameter_m=diameter, thickness_m=thickness,
+                          parent_particles=parent.n_particles)
 
 
 def specimen_file(directory: str | os.PathLike, dim: int, diameter: float, seed: int) -> str:

@@ -56,8 +56,9 @@ def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-
     if dim not in (2, 3):
         raise ValueError(f"size must have 2 or 3 components, got {len(size)}")
     for k, s in enumerate(size):
-        check_range(f"size[{k}] (ten mean particle diameters at least)", s,
-                    10 * (rmin + rmax), math.inf)
+        # a side may be thin (the 3D Brazilian slice is 10 mm, about four diameters)
+        check_range(f"size[{k}] (two largest particle diameters at least)", s,
+                    4 * rmax, math.inf)
     check_range("rmin", rmin, 0.0, rmax, low_open=True)
     if porosity is None:
         porosity = 0.18 if dim == 2 else 0.42

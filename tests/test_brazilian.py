@@ -227,3 +227,21 @@ def test_sweep_refuses_bad_members_before_compute():
         plan(2, [0.1], [-0.04], [0])
     with pytest.raises(ValueError, match="dim"):
         plan(4, [0.1], [D40], [0])
+
+
+def test_3d_disk_between_plane_strain_walls():
+    """3D: a 10 mm slice (310 spheres) between the loading walls and the frictionless front
+    and back walls: the Eq. 13 read-out with t = 10 mm, cracks located in 3D."""
+    from jaxdem.brazilian import brazilian
+    from jaxdem.labtests import Loading
+
+    a = load(os.path.join(DISKS, "disk3d_D24mm_t10mm_seed0.nc"))
+    ds = brazilian(a, beta=math.inf, loading=Loading(velocity=0.025, ramp_steps=2000,
+                                                     max_steps=20_000, record_every=200))
+    at = ds.attrs
+    assert at["dim"] == 3 and at["thickness_m"] == pytest.approx(0.01, rel=0.01)
+    assert ds.crack_position.shape[-1] == 3
+    assert float(ds.nominal_stress.max()) > 0.1e6
+    np.testing.assert_allclose(ds.nominal_stress,
+                               2 * ds.force / (math.pi * at["diameter_m"] * at["thickness_m"]))
+    assert at["steps"] == 20_000 and at["stopped_by"] == "steps"
