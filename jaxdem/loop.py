@@ -84,16 +84,17 @@ _COMPILED: dict = {}
 
 
 def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
-                   batched: bool = False):
-    """Ahead-of-time compiled chunk for these shapes (``batched``: the ``vmap``ped chunk of
-    :func:`batched_chunk_fn` over stacked params and states), cached; returns
-    (fn, compile seconds)."""
-    sig = (batched, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
+                   batched: bool = False, exact: bool = False):
+    """Ahead-of-time compiled chunk for these shapes (``batched``: the chunk of
+    :func:`batched_chunk_fn`, or with ``exact`` of :func:`exact_batched_chunk_fn`, over
+    stacked params and states), cached; returns (fn, compile seconds)."""
+    sig = (batched, exact, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
            tuple((a.shape, a.dtype) for a in jax.tree_util.tree_leaves((prm, st))))
     if sig in _COMPILED:
         return _COMPILED[sig], 0.0
     t0 = time.perf_counter()
-    jitted = batched_chunk_fn(cfg, n_records) if batched else chunk_fn(cfg, n_records)
+    jitted = (chunk_fn(cfg, n_records) if not batched else exact_batched_chunk_fn(
+        cfg, n_records) if exact else batched_chunk_fn(cfg, n_records))
     fn = jitted.lower(prm, st).compile()
     _COMPILED[sig] = fn
     return fn, time.perf_counter() - t0
@@ -102,7 +103,8 @@ def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
 @dataclasses.dataclass
 class RunResult:
     """Final ``state``, ``records`` (numpy arrays with a leading record axis), ``steps`` run,
-    ``wall_time_s`` stepping time (compilation excluded), ``compile_s``, ``stopped_by``."""
+    ``wall_time_s`` stepping time (compilation excluded), ``compile_s``, ``stopped_by``,
+    ``exact_chunks`` chunks of a batch redone exactly (:func:`batched_chunk_fn`)."""
 
     state: State
     records: dict[str, np.ndarray]
@@ -111,6 +113,7 @@ class RunResult:
     compile_s: float
     stopped_by: str
     scene: Scene
+    exact_chunks: int = 0
 
 
 MAX_REGROW = 12
@@ -231,10 +234,79 @@ def _member(tree, b: int):
     return jax.tree_util.tree_map(lambda x: x[b], tree)
 
 
+def _member_axes(prm: Params):
+    return jax.tree_util.tree_map(lambda _: 0, prm)
+
+
+@functools.lru_cache(maxsize=32)
+def exact_batched_chunk_fn(cfg: Config, n_records: int):
+    """The chunk of :func:`chunk_fn` mapped whole over a leading batch axis: exact (every
+    member rebuilds its list the step it is due) but slow on a CPU, where the per-member
+    loop conditions become selects over the whole state (measured 5.7× the serial time for
+    three members with free contacts). The fallback of :func:`batched_chunk_fn`."""
+    return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+
+
 @functools.lru_cache(maxsize=32)
 def batched_chunk_fn(cfg: Config, n_records: int):
-    """The chunk of :func:`chunk_fn` mapped over a leading batch axis of params and state."""
-    return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+    """The chunk over a leading member axis, with scalar loop control: the steps of a block
+    (``record_every`` steps) are a plain loop of the ``vmap``ped step; the free-contact lists
+    are rebuilt at block starts, for the members that moved more than a quarter of the skin
+    since their last build. A member that moves more than half the skin within a block
+    (the list's validity) is flagged ``stale`` and the host redoes the chunk with
+    :func:`exact_batched_chunk_fn`. Records are [member, record, ...]."""
+    if cfg.neighbors is None:
+        return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+    spec = cfg.neighbors
+    every = cfg.record_every
+    record = make_record_fn(cfg)
+    step = make_step(cfg, rebuild=False)
+
+    def each(f):
+        return lambda prm, s: jax.vmap(f, in_axes=(_member_axes(prm), 0))(prm, s)
+
+    vstep = each(step)
+    vrecord = each(record)
+
+    def _x(s: State):
+        return s.particles.ref + s.particles.disp
+
+    vmoved = each(lambda prm, s: nbl.moved2(s.free, _x(s)))
+    vrebuild = each(lambda prm, s: s.set(free=nbl.rebuild(spec, s.free, _x(s),
+                                                          s.particles.radius,
+                                                          prm.bond_keys)))
+
+    def block(prm: Params, s: State) -> State:
+        need = vmoved(prm, s) > (0.25 * spec.skin) ** 2
+
+        def rebuild_some(s: State) -> State:
+            r = vrebuild(prm, s)
+            free = jax.tree_util.tree_map(
+                lambda a, b: jnp.where(need.reshape((-1,) + (1,) * (a.ndim - 1)), a, b),
+                r.free, s.free)
+            return s.set(free=free)
+
+        s = jax.lax.cond(jnp.any(need), rebuild_some, lambda s: s, s)
+
+        def body(_, c):
+            s, worst = c
+            s = vstep(prm, s)
+            return s, jnp.maximum(worst, vmoved(prm, s))
+
+        zero = jnp.zeros_like(need, s.particles.ref.dtype)
+        s, worst = jax.lax.fori_loop(0, every, body, (s, zero))
+        stale = worst > (0.5 * spec.skin) ** 2
+        return s.set(free=s.free.set(stale=s.free.stale | stale))
+
+    def run(prm: Params, st: State):
+        def body(s: State, _):
+            s = block(prm, s)
+            return s, vrecord(prm, s)
+
+        st, rec = jax.lax.scan(body, st, None, length=n_records)
+        return st, jax.tree_util.tree_map(lambda x: jnp.swapaxes(x, 0, 1), rec)
+
+    return jax.jit(run)
 
 
 def _union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
@@ -332,7 +404,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
     live = list(range(len(scenes)))  # the members stacked in the batch now
     params = _stack([sc.params for sc in scenes])
     st = _stack(sts)
-    done, compile_s, t_run, regrow = 0, 0.0, 0.0, 0
+    done, compile_s, t_run, regrow, exact_chunks = 0, 0.0, 0.0, 0, 0
     bar = None
     if progress:
         from tqdm import tqdm
@@ -365,6 +437,14 @@ def run_batch(scenes: list[Scene], n_steps: int,
         t0 = time.perf_counter()
         new, rec = fn(params, st)
         jax.block_until_ready(new)
+        if new.free is not None and bool(np.any(np.asarray(new.free.stale))):
+            # a member outran its list within a block: redo the chunk exactly
+            fn, c_s = compiled_chunk(cfg, k, params, st, batched=True, exact=True)
+            compile_s += c_s
+            t0 = time.perf_counter()
+            new, rec = fn(params, st)
+            jax.block_until_ready(new)
+            exact_chunks += 1
         dt = time.perf_counter() - t0
         if new.free is not None and bool(np.any(np.asarray(new.free.overflow))):
             regrow += 1
@@ -419,7 +499,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
             final[b] = _member(st, live.index(b))
         out.append(RunResult(state=final[b], records=records, steps=n_rec * every,
                              wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped_by[b],
-                             scene=sc))
+                             scene=sc, exact_chunks=exact_chunks))
     return out
 
 

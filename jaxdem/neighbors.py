@@ -28,7 +28,9 @@ class FreeContacts:
     """``pairs`` [c, 2] int32 (padded with n), ``shear`` (k arrays [c]) shear force on the second
     particle in the tangent basis (k = 1 in 2D, 3 in 3D), ``nbrs`` the jax-md neighbor list,
     ``ref_position`` [n, d] positions at the last build, ``count`` pairs found at the last
-    build, ``overflow`` set when a build did not fit, ``n_builds`` builds so far."""
+    build, ``overflow`` set when a build did not fit, ``n_builds`` builds so far, ``stale``
+    set when a batched block ran past the list's validity (see
+    :func:`jaxdem.loop.batched_chunk_fn`)."""
 
     pairs: Array
     shear: Array
@@ -37,6 +39,7 @@ class FreeContacts:
     count: Array
     overflow: Array
     n_builds: Array
+    stale: Array
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,6 +67,19 @@ def neighbor_fns(spec: NeighborSpec):
     return partition.neighbor_list(disp, jnp.asarray(spec.box), spec.cutoff,
                                    dr_threshold=spec.skin, capacity_multiplier=1.5,
                                    format=partition.OrderedSparse)
+
+
+_CELL_FNS: dict = {}
+
+
+def _canonical(spec: NeighborSpec, nbrs):
+    """The jax-md list with one cell-list function object per (box, cutoff): jax-md makes a
+    new one at every allocation, and as static metadata it would make every scene's state a
+    new pytree structure (a recompilation per scene, and no batching across scenes). The
+    function depends on the box and the cutoff only; capacities travel separately."""
+    key = (spec.box, spec.cutoff)
+    fn = _CELL_FNS.setdefault(key, nbrs.cell_list_fn)
+    return nbrs if nbrs.cell_list_fn is fn else dataclasses.replace(nbrs, cell_list_fn=fn)
 
 
 def bond_keys(i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
@@ -112,33 +128,40 @@ def allocate(spec: NeighborSpec, fns, x: Array, radius: Array, keys: Array,
     With a jax-md list ``template`` its buffer sizes are reused (an update, not an
     allocation), so that members of a batch get lists of one shape."""
     shifted = x - jnp.asarray(spec.origin, x.dtype)
-    nbrs = (fns.allocate(shifted, extra_capacity=spec.extra) if template is None
-            else template.update(shifted))
+    nbrs = _canonical(spec, fns.allocate(shifted, extra_capacity=spec.extra)
+                      if template is None else template.update(shifted))
     pairs, shear, count = _filter(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
                                   spec.capacity, old)
     return FreeContacts(pairs=pairs, shear=shear, nbrs=nbrs, ref_position=x, count=count,
                         overflow=(count > spec.capacity) | nbrs.did_buffer_overflow,
-                        n_builds=jnp.asarray(1 if old is None else old.n_builds + 1, jnp.int32))
+                        n_builds=jnp.asarray(1 if old is None else old.n_builds + 1, jnp.int32),
+                        stale=jnp.asarray(False))
 
 
 def rebuild_due(spec: NeighborSpec, fc: FreeContacts, x: Array) -> Array:
     """True once some particle has moved more than half the skin since the last build."""
-    moved = jnp.max(jnp.sum((x - fc.ref_position) ** 2, -1))
-    return moved > (0.5 * spec.skin) ** 2
+    return moved2(fc, x) > (0.5 * spec.skin) ** 2
+
+
+def moved2(fc: FreeContacts, x: Array) -> Array:
+    """Largest squared displacement of a particle since the last build."""
+    return jnp.max(jnp.sum((x - fc.ref_position) ** 2, -1))
+
+
+def rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys: Array
+            ) -> FreeContacts:
+    """Rebuild the list inside ``jit`` (buffers kept; an overflow is flagged)."""
+    nbrs = fc.nbrs.update(x - jnp.asarray(spec.origin, x.dtype))
+    pairs, shear, count = _filter(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
+                                  spec.capacity, fc)
+    return FreeContacts(pairs=pairs, shear=shear, nbrs=nbrs, ref_position=x, count=count,
+                        overflow=fc.overflow | (count > spec.capacity)
+                        | nbrs.did_buffer_overflow,
+                        n_builds=fc.n_builds + 1, stale=fc.stale)
 
 
 def maybe_rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys: Array
                   ) -> FreeContacts:
     """Rebuild inside ``jit`` when max |x − x_build| > skin/2."""
-    need = rebuild_due(spec, fc, x)
-
-    def rebuild(fc: FreeContacts) -> FreeContacts:
-        nbrs = fc.nbrs.update(x - jnp.asarray(spec.origin, x.dtype))
-        pairs, shear, count = _filter(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
-                                      spec.capacity, fc)
-        return FreeContacts(pairs=pairs, shear=shear, nbrs=nbrs, ref_position=x, count=count,
-                            overflow=fc.overflow | (count > spec.capacity)
-                            | nbrs.did_buffer_overflow,
-                            n_builds=fc.n_builds + 1)
-
-    return jax.lax.cond(need, rebuild, lambda fc: fc, fc)
+    return jax.lax.cond(rebuild_due(spec, fc, x),
+                        lambda fc: rebuild(spec, fc, x, radius, keys), lambda fc: fc, fc)

@@ -74,7 +74,7 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
     import jax.numpy as jnp
 
     from jaxdem.brazilian import build, cached_disk, default_loading, pad, result, stop_condition
-    from jaxdem.loop import run_batch
+    from jaxdem.loop import _share_neighbors, _union_spec, run_batch
 
     loading = default_loading() if loading is None else loading
     out: dict[Member, object] = {}
@@ -93,23 +93,31 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         # the bucket's time step: the smallest packing's (each member runs below its limit)
         dt = min(float(build(a, math.inf, loading=loading)[0].params.dt)
                  for a in disks.values())
+        scenes, geos = [], []
+        for m in group:
+            a = disks[m.seed]
+            padded, ghosts, extra = pad(a, n_pad, m_max) if ragged else (a, 0, 0)
+            sc, g = build(padded, m.beta, seed=m.seed, loading=loading, dt=dt,
+                          dtype=jnp.float64, softening=soft, ghosts=ghosts, padded_bonds=extra)
+            scenes.append(sc)
+            geos.append(g)
+        states = [sc.state for sc in scenes]
+        if scenes[0].config.neighbors is not None:
+            # one neighbor setting and list shape for the bucket: one compilation serves
+            # every member, batched or not
+            scenes, states = _share_neighbors(scenes, states,
+                                              _union_spec([sc.config.neighbors
+                                                           for sc in scenes]))
         for lo in range(0, len(group), batch_size):
-            chunk = group[lo: lo + batch_size]
+            part = slice(lo, lo + batch_size)
+            chunk = group[part]
             t0 = time.perf_counter()
-            scenes, geos = [], []
-            for m in chunk:
-                a = disks[m.seed]
-                padded, ghosts, extra = pad(a, n_pad, m_max) if ragged else (a, 0, 0)
-                sc, g = build(padded, m.beta, seed=m.seed, loading=loading, dt=dt,
-                              dtype=jnp.float64, softening=soft, ghosts=ghosts,
-                              padded_bonds=extra)
-                scenes.append(sc)
-                geos.append(g)
             stops = [stop_condition(g, loading.stop_fraction, disks[m.seed].n_bonds)
-                     for m, g in zip(chunk, geos, strict=True)]
-            results = run_batch(scenes, loading.max_steps, stops=stops, progress=progress)
+                     for m, g in zip(chunk, geos[part], strict=True)]
+            results = run_batch(scenes[part], loading.max_steps, stops=stops,
+                                states=states[part], progress=progress)
             wall = time.perf_counter() - t0
-            for m, g, res in zip(chunk, geos, results, strict=True):
+            for m, g, res in zip(chunk, geos[part], results, strict=True):
                 ds = result(disks[m.seed], res, g, m.beta, None, None, m.seed, loading, wall)
                 ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
                                 padded_bonds=m_max)
@@ -146,9 +154,10 @@ def _shares(todo: list[Member], n: int) -> list[list[Member]]:
 
 
 def default_batch_size() -> int:
-    """Members per batched call: 1 on a CPU (measured here: a vmap batch of the three
-    80 mm members stepped 126 s against 8.6–16 s for each alone; one compilation serves a
-    bucket's members either way), 64 on an accelerator."""
+    """Members per batched call: 1 on a CPU, where a batch buys no throughput (three 80 mm
+    members batched stepped in 0.96–1.22× the time of the three in series) and finished
+    members keep costing until the batch halves; 64 on an accelerator. One compilation
+    serves a bucket's members either way."""
     import jax
 
     return 1 if jax.default_backend() == "cpu" else 64

@@ -245,3 +245,17 @@ def test_3d_disk_between_plane_strain_walls():
     np.testing.assert_allclose(ds.nominal_stress,
                                2 * ds.force / (math.pi * at["diameter_m"] * at["thickness_m"]))
     assert at["steps"] == 20_000 and at["stopped_by"] == "steps"
+
+
+def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
+    """Members of one diameter, two packings (171 and 146 disks) × two β, run one at a time:
+    one neighbor setting and list shape for the bucket, so only the first compiles."""
+    from jaxdem import sweep as sw
+
+    adir = tmp_path / "disks"
+    shutil.copytree(DISKS, adir)
+    members = sw.plan(2, [math.inf, 0.1], [D40], [0, 1])
+    datasets = sw.run_members(members, str(adir), _small_loading(), batch_size=1)
+    compiles = [ds.attrs["compile_s"] for ds in datasets]
+    assert sum(c > 0 for c in compiles) <= 1
+    assert len({ds.attrs["n_particles"] for ds in datasets}) == 2

@@ -87,3 +87,28 @@ def test_overflow_in_a_batch_enlarges_every_member():
         pairs = np.asarray(res.state.free.pairs)
         assert len(touching) > 10
         assert touching <= {tuple(t) for t in pairs[pairs[:, 0] < len(g)].tolist()}
+
+
+def test_batch_redoes_a_chunk_whose_block_outran_the_list():
+    """Batched blocks rebuild lists only at block starts; with blocks of 2,000 steps the
+    squeezed particles move more than half the skin within one, the chunk is flagged stale
+    and redone exactly: the batch then matches the plain run and lists every contact."""
+    from jaxdem.loop import run_batch
+
+    k = 6
+    g = np.stack(np.meshgrid(np.arange(k), np.arange(k)), -1).reshape(-1, 2) * (2.2 * R)
+    p = make_particles(g, np.full(len(g), R))
+    p = prescribe(p, np.ones(len(g), bool), -(g - g.mean(0)) * 1500.0)
+    scenes = [build_scene(p, np.zeros((0, 2)), skin=0.2 * R, records=("step", "max_speed"),
+                          record_every=2000, dt=2e-8) for _ in range(2)]
+    results = run_batch(scenes, 4000, chunk_records=1)
+    single = run(scenes[0], 4000, chunk_records=1)
+    assert results[0].exact_chunks > 0
+    for res in results:
+        np.testing.assert_allclose(np.asarray(res.state.particles.position),
+                                   np.asarray(single.state.particles.position), rtol=1e-9)
+        x = np.asarray(res.state.particles.position)
+        touching = {tuple(t) for t in contact_pairs(x, np.full(len(g), R), 0.0).tolist()}
+        pairs = np.asarray(res.state.free.pairs)
+        assert len(touching) > 10
+        assert touching <= {tuple(t) for t in pairs[pairs[:, 0] < len(g)].tolist()}
