@@ -10,8 +10,9 @@ would cost 50× its own work.
 
 On a CPU one XLA process uses about one core, so the members are spread over Dask workers
 (a ``LocalCluster`` with one single-threaded worker process per core by default, or an
-existing cluster at ``scheduler``); each worker runs its share as batched calls. Every
-finished member is written at once to ``OUT.parts/`` (atomically); a sweep started again
+existing cluster at ``scheduler``); the map is cut into tasks of one bucket's members, a
+batch each, which the workers take as they come free. Every finished member is written
+at once to ``OUT.parts/`` (atomically); a sweep started again
 skips the members found there, and the map is written (atomically) when all are done.
 """
 
@@ -64,13 +65,15 @@ def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: It
 
 
 def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
-                progress: bool = False, bucket_seeds: dict | None = None) -> list:
+                progress: bool = False, bucket_seeds: dict | None = None,
+                on_done=None) -> list:
     """Run members (on this process) bucket by bucket as padded batches of at most
     ``batch_size``; returns their Datasets (:func:`jaxdem.brazilian.result`) in order.
 
-    Padding and time step are those of the whole bucket (every seed of the diameter in
-    ``bucket_seeds``, default the members' own), so a member's run does not depend on how
-    the map was split between workers."""
+    Padding, time step and neighbor setting are those of the whole bucket (every seed of the
+    diameter in ``bucket_seeds``, default the members' own), so a member's run does not
+    depend on how the map was split between workers. ``on_done(member, dataset)`` is called
+    as each batch finishes."""
     import jax.numpy as jnp
 
     from jaxdem.brazilian import build, cached_disk, default_loading, pad, result, stop_condition
@@ -90,24 +93,26 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         ragged = len({(a.n_particles, a.n_bonds) for a in disks.values()}) > 1
         n_pad = n_max + (2 if ragged else 0)
         soft = any(not math.isinf(m.beta) for m in group)
-        # the bucket's time step: the smallest packing's (each member runs below its limit)
-        dt = min(float(build(a, math.inf, loading=loading)[0].params.dt)
-                 for a in disks.values())
+        padded = {s: pad(a, n_pad, m_max) if ragged else (a, 0, 0) for s, a in disks.items()}
+        # the bucket's time step (the smallest packing's: each member runs below its limit)
+        # and neighbor setting (the union of the packings')
+        probe = [build(p, math.inf, loading=loading, ghosts=gh, padded_bonds=ex)[0]
+                 for p, gh, ex in padded.values()]
+        dt = min(float(sc.params.dt) for sc in probe)
+        spec = None if probe[0].config.neighbors is None else _union_spec(
+            [sc.config.neighbors for sc in probe])
         scenes, geos = [], []
         for m in group:
-            a = disks[m.seed]
-            padded, ghosts, extra = pad(a, n_pad, m_max) if ragged else (a, 0, 0)
-            sc, g = build(padded, m.beta, seed=m.seed, loading=loading, dt=dt,
-                          dtype=jnp.float64, softening=soft, ghosts=ghosts, padded_bonds=extra)
+            p, ghosts, extra = padded[m.seed]
+            sc, g = build(p, m.beta, seed=m.seed, loading=loading, dt=dt, dtype=jnp.float64,
+                          softening=soft, ghosts=ghosts, padded_bonds=extra)
             scenes.append(sc)
             geos.append(g)
         states = [sc.state for sc in scenes]
-        if scenes[0].config.neighbors is not None:
-            # one neighbor setting and list shape for the bucket: one compilation serves
-            # every member, batched or not
-            scenes, states = _share_neighbors(scenes, states,
-                                              _union_spec([sc.config.neighbors
-                                                           for sc in scenes]))
+        if spec is not None:
+            # one neighbor setting and list shape for the members: one compilation serves
+            # them all, batched or not
+            scenes, states = _share_neighbors(scenes, states, spec)
         for lo in range(0, len(group), batch_size):
             part = slice(lo, lo + batch_size)
             chunk = group[part]
@@ -122,6 +127,8 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
                 ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
                                 padded_bonds=m_max)
                 out[m] = ds
+                if on_done is not None:
+                    on_done(m, ds)
     return [out[m] for m in members]
 
 
@@ -137,19 +144,13 @@ def _bucket_seeds(members: list[Member]) -> dict[float, list[int]]:
             for d in {m.diameter for m in members}}
 
 
-def _shares(todo: list[Member], n: int) -> list[list[Member]]:
-    """Split each size bucket's members over ``n`` workers (round robin by seed, so a worker
-    keeps a seed's packing), biggest buckets first."""
+def _shares(todo: list[Member], batch_size: int) -> list[list[Member]]:
+    """The tasks of a map: each size bucket's members in batches of ``batch_size``, biggest
+    buckets first (a finished batch is written at once)."""
     shares = []
     for d in sorted({m.diameter for m in todo}, reverse=True):
         group = [m for m in todo if m.diameter == d]
-        seeds = sorted({m.seed for m in group})
-        k = min(n, len(group))
-        if len(seeds) >= k:
-            parts = [[m for m in group if seeds.index(m.seed) % k == i] for i in range(k)]
-        else:
-            parts = [group[i::k] for i in range(k)]
-        shares += [p for p in parts if p]
+        shares += [group[k: k + batch_size] for k in range(0, len(group), batch_size)]
     return shares
 
 
@@ -185,14 +186,14 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
     todo = [m for m in members if m not in done]
     t0 = time.perf_counter()
 
-    def keep(ms: list[Member], datasets: list) -> None:
-        for m, ds in zip(ms, datasets, strict=True):
-            write_netcdf(ds, os.path.join(parts, m.key + ".nc"))
+    def keep(m: Member, ds) -> None:
+        write_netcdf(ds, os.path.join(parts, m.key + ".nc"))
 
+    seeds = _bucket_seeds(members)
     if todo and workers == 0 and scheduler is None:
-        seeds = _bucket_seeds(members)
-        for share in _shares(todo, 1):
-            keep(share, run_members(share, assembly_dir, loading, batch_size, progress, seeds))
+        for d in sorted({m.diameter for m in todo}, reverse=True):
+            run_members([m for m in todo if m.diameter == d], assembly_dir, loading,
+                        batch_size, progress, seeds, on_done=keep)
     elif todo:
         from dask.distributed import Client, LocalCluster, as_completed
 
@@ -202,16 +203,15 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
                                    dashboard_address=None)
         client = Client(scheduler if scheduler is not None else cluster)
         try:
-            n = max(1, len(client.scheduler_info()["workers"]))
             specs = sorted({(m.dim, m.diameter, m.seed) for m in todo})
             client.gather(client.map(_make_disk, [assembly_dir] * len(specs),
                                      *zip(*specs, strict=True), pure=False))
-            shares = _shares(todo, n)
-            seeds = _bucket_seeds(members)
+            shares = _shares(todo, batch_size)
             futures = {client.submit(run_members, s, assembly_dir, loading, batch_size,
                                      False, seeds, pure=False): s for s in shares}
             for fut in as_completed(futures):
-                keep(futures[fut], fut.result())
+                for m, ds in zip(futures[fut], fut.result(), strict=True):
+                    keep(m, ds)
         finally:
             client.close()
             if cluster is not None:

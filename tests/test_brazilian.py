@@ -259,3 +259,21 @@ def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
     compiles = [ds.attrs["compile_s"] for ds in datasets]
     assert sum(c > 0 for c in compiles) <= 1
     assert len({ds.attrs["n_particles"] for ds in datasets}) == 2
+
+
+def test_cli_brazilian_writes_the_attributes_users_read(tmp_path):
+    import xarray as xr
+
+    from jaxdem.cli import main
+
+    out = tmp_path / "disk.nc"
+    rc = main(["brazilian", "--dim", "2", "--beta", "inf", "--assembly",
+               os.path.join(DISKS, "disk2d_D40mm_seed0.nc"), "--max-steps", "3000",
+               "--wall-speed-m-per-s", "0.1", "--out", str(out)])
+    assert rc == 0
+    with xr.open_dataset(out, engine="netcdf4") as ds:
+        assert ds.attrs["scenario"] in SCENARIOS
+        assert ds.attrs["bts_peak_pa"] > 0 and "bts_initiation_pa" in ds.attrs
+        assert {"displacement", "force", "nominal_stress", "n_damaged", "n_broken"} <= set(ds)
+    with pytest.raises(SystemExit):
+        main(["sweep", "brazilian", "--beta", "0.1,x", "--out", str(tmp_path / "m.nc")])
