@@ -256,10 +256,10 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
     ghosts carry no load and never break, so its records and catalog are the disk's."""
     import xarray as xr
 
-    from jaxdem.labtests import thesis_strengths
+    from jaxdem.labtests import provenance_attrs, thesis_strengths
     from jaxdem.materials import Material
     from jaxdem.mechanisms import classify_scenario, crack_initiation
-    from jaxdem.records import crack_catalog
+    from jaxdem.records import crack_catalog, crack_variables
 
     material = Material() if material is None else material
     strengths = thesis_strengths(beta) if strengths is None else strengths
@@ -286,15 +286,8 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
         "n_broken": ("record", nb, {"long_name": "broken bonds, N_b"}),
         "nb_over_nd": ("record", nb / np.maximum(nd, 1), {"long_name": "N_b/N_d"}),
         "kinetic_energy": ("record", rec["kinetic_energy"], {"units": "J"}),
-        "crack_step": ("crack", cat["step"].astype(np.int64)),
-        "crack_mode": ("crack", cat["mode"].astype(np.int8),
-                       {"long_name": "1 tension, 2 shear"}),
-        "crack_position": (("crack", "axis"), cat["position"], {"units": "m"}),
-        "crack_normal": (("crack", "axis"), cat["normal"]),
-        "crack_rbar": ("crack", cat["rbar"], {"units": "m"}),
-        "crack_damage": ("crack", cat["damage"]),
-        "crack_energy": ("crack", cat["energy"], {"units": "J"}),
     }
+    data.update(crack_variables(cat))
     attrs = dict(
         test="brazilian", dim=a.dim, beta=beta, seed=seed, diameter_m=g.diameter,
         thickness_m=g.thickness, centre_m=[float(v) for v in g.centre],
@@ -314,8 +307,5 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
         record_every=loading.record_every,
         normal_strength=repr(dataclasses.asdict(strengths[0])),
         shear_strength=repr(dataclasses.asdict(strengths[1])), jaxdem_version=__version__,
-        **{f"material_{key}": val for key, val in dataclasses.asdict(material).items()},
-        **{f"assembly_{key}": (repr(val) if isinstance(val, (list, dict, tuple))
-                               else int(val) if isinstance(val, bool) else val)
-           for key, val in a.info.items()})
+        **provenance_attrs(material, a))
     return xr.Dataset(data, coords={"axis": list(axes)}, attrs=attrs)

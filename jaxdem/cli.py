@@ -103,17 +103,22 @@ def _loading(args: argparse.Namespace):
                    record_every=args.record_every)
 
 
-def _report(ds, path: str | None) -> None:
+def _write(ds, path: str | None) -> None:
+    """Write a result (atomically) when a path was given, and say so."""
     from jaxdem.assembly import write_netcdf
 
+    if path:
+        write_netcdf(ds, path)
+        print(f"wrote {path}")
+
+
+def _report(ds, path: str | None) -> None:
     a = ds.attrs
     print(f"{a['test']} beta={a['beta']} seed={a['seed']}: peak {a['peak_stress_pa'] / 1e6:.2f} "
           f"MPa, E {a['young_modulus_pa'] / 1e9:.2f} GPa, nu {a['poisson_ratio']:.3f}, "
           f"{a['n_particles']} particles, {a['n_bonds']} bonds, {a['steps']} steps, "
           f"{a['n_broken_at_peak']} broken at peak, {a['wall_time_s']:.1f} s")
-    if path:
-        write_netcdf(ds, path)
-        print(f"wrote {path}")
+    _write(ds, path)
 
 
 def cmd_uniaxial(args: argparse.Namespace) -> int:
@@ -138,7 +143,6 @@ def cmd_genesis(args: argparse.Namespace) -> int:
 
 def cmd_beta_sweep(args: argparse.Namespace) -> int:
     """UCS and UTS for every beta x seed, one batched call per mode."""
-    from jaxdem.assembly import write_netcdf
     from jaxdem.labtests import beta_sweep
 
     betas = [_beta(b) for b in args.beta.split(",")]
@@ -148,15 +152,12 @@ def cmd_beta_sweep(args: argparse.Namespace) -> int:
         ucs = summary.peak_stress.sel(mode="compression", beta=b).mean().item() / 1e6
         uts = summary.peak_stress.sel(mode="tension", beta=b).mean().item() / 1e6
         print(f"beta={b:<8} UCS {ucs:8.2f} MPa  UTS {uts:7.2f} MPa  ratio {ucs / uts:6.2f}")
-    if args.out:
-        write_netcdf(summary, args.out)
-        print(f"wrote {args.out}")
+    _write(summary, args.out)
     return 0
 
 
 def cmd_envelope(args: argparse.Namespace) -> int:
     """Confined compression and tension at several confinements; Hoek-Brown fit (Table 2.4)."""
-    from jaxdem.assembly import write_netcdf
     from jaxdem.labtests import failure_envelope
 
     comp = tuple(float(c) * 1e6 for c in args.compression_confining_mpa.split(","))
@@ -174,9 +175,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     print(f"Hoek-Brown: m {at['hb_m']:.2f}, s {at['hb_s']:.3f}, "
           f"sigma_c {at['hb_sigma_c_pa'] / 1e6:.2f} MPa; phi {at['friction_angle_deg']:.2f} deg;"
           f" sigma_t {at['sigma_t_pa'] / 1e6:.2f} MPa; ratio {at['strength_ratio']:.2f}")
-    if args.out:
-        write_netcdf(summary, args.out)
-        print(f"wrote {args.out}")
+    _write(summary, args.out)
     return 0
 
 
@@ -198,7 +197,7 @@ def _brazilian_loading(args: argparse.Namespace):
 
 def cmd_brazilian(args: argparse.Namespace) -> int:
     """One Brazilian test: a disk of --diameter-mm between two flat walls."""
-    from jaxdem.assembly import load, write_netcdf
+    from jaxdem.assembly import load
     from jaxdem.brazilian import brazilian, cached_disk
 
     loading = _brazilian_loading(args)
@@ -211,9 +210,7 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
           f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "
           f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, "
           f"{at['n_particles']} particles, {at['steps']} steps, {at['wall_time_s']:.1f} s")
-    if args.out:
-        write_netcdf(ds, args.out)
-        print(f"wrote {args.out}")
+    _write(ds, args.out)
     return 0
 
 

@@ -35,7 +35,7 @@ from jaxdem.assembly import Assembly
 from jaxdem.loop import RunResult, run
 from jaxdem.materials import Material, Strength, contact_stiffness, scaled_strength
 from jaxdem.particles import make_particles, prescribe
-from jaxdem.records import crack_catalog
+from jaxdem.records import crack_catalog, crack_variables
 from jaxdem.scene import build_scene
 from jaxdem.validation import check_range
 from jaxdem.walls import Wall
@@ -402,6 +402,15 @@ def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):
     return uniaxial(a, mode=mode, confining=confining, **kw)
 
 
+def provenance_attrs(material: Material, a: Assembly) -> dict:
+    """Result attributes naming every micro-parameter (``material_*``) and how the assembly
+    was made (``assembly_*``), in types netCDF stores."""
+    return {**{f"material_{key}": val for key, val in dataclasses.asdict(material).items()},
+            **{f"assembly_{key}": (repr(val) if isinstance(val, (list, dict, tuple))
+                                   else int(val) if isinstance(val, bool) else val)
+               for key, val in a.info.items()}}
+
+
 def _dataset(a: Assembly, res: RunResult, curves: dict, mode: str, beta: float,
              material: Material, strengths, seed: int, loading: Loading, confining: float,
              g: Specimen, confine_steps: int, wall_time: float):
@@ -429,16 +438,7 @@ def _dataset(a: Assembly, res: RunResult, curves: dict, mode: str, beta: float,
                                   {"units": "Pa", "long_name": "measured confining stress"})
     cat = crack_catalog(res.scene.params, res.state)
     axes = "xyz"[: a.dim]
-    data.update({
-        "crack_step": ("crack", cat["step"].astype(np.int64)),
-        "crack_mode": ("crack", cat["mode"].astype(np.int8),
-                       {"long_name": "1 tension, 2 shear"}),
-        "crack_position": (("crack", "axis"), cat["position"], {"units": "m"}),
-        "crack_normal": (("crack", "axis"), cat["normal"]),
-        "crack_rbar": ("crack", cat["rbar"], {"units": "m"}),
-        "crack_damage": ("crack", cat["damage"]),
-        "crack_energy": ("crack", cat["energy"], {"units": "J"}),
-    })
+    data.update(crack_variables(cat))
     load_s = sign * stress
     k, top = peak(load_s)
     attrs = dict(test=f"{'confined' if confining > 0 else 'unconfined'} {mode}", mode=mode,
@@ -457,10 +457,7 @@ def _dataset(a: Assembly, res: RunResult, curves: dict, mode: str, beta: float,
                  normal_strength=repr(dataclasses.asdict(strengths[0])),
                  shear_strength=repr(dataclasses.asdict(strengths[1])),
                  jaxdem_version=__version__, thickness_2d_m=1.0,
-                 **{f"material_{key}": val for key, val in dataclasses.asdict(material).items()},
-                 **{f"assembly_{key}": (repr(val) if isinstance(val, (list, dict, tuple))
-                                        else int(val) if isinstance(val, bool) else val)
-                    for key, val in a.info.items()})
+                 **provenance_attrs(material, a))
     try:
         el = elastic_constants(sign * curves["axial_strain"], curves["lateral_strain"], load_s,
                                mode=mode)

@@ -162,3 +162,17 @@ def crack_catalog(prm: Params, st: State) -> dict[str, np.ndarray]:
                 position=ref_i + np.stack([np.asarray(c) for c in b.break_position], 1)[idx],
                 normal=np.stack([np.asarray(c) for c in b.break_normal], 1)[idx],
                 rbar=np.asarray(prm.bonds.rbar)[idx], damage=xi, energy=energy)
+
+
+def crack_variables(cat: dict[str, np.ndarray]) -> dict[str, tuple]:
+    """The crack catalog of :func:`crack_catalog` as xarray variables over ``crack``."""
+    return {
+        "crack_step": ("crack", cat["step"].astype(np.int64)),
+        "crack_mode": ("crack", cat["mode"].astype(np.int8),
+                       {"long_name": "1 tension, 2 shear"}),
+        "crack_position": (("crack", "axis"), cat["position"], {"units": "m"}),
+        "crack_normal": (("crack", "axis"), cat["normal"]),
+        "crack_rbar": ("crack", cat["rbar"], {"units": "m"}),
+        "crack_damage": ("crack", cat["damage"]),
+        "crack_energy": ("crack", cat["energy"], {"units": "J"}),
+    }
