@@ -109,19 +109,48 @@ def disk_geometry(a: Assembly) -> DiskGeometry:
 
 def default_loading():
     """The thesis' Brazilian loading (MODEL.md §14.5): each wall at V/2 = 0.025 m/s (V = 0.05
-    m/s), ramped over 2,000 steps; the test stops when the load has fallen to 70 % of its
-    peak."""
+    m/s), ramped over 2,000 steps, after the disk is seated at 0.02 MPa (see :func:`build`);
+    the test stops when the load has fallen to 70 % of its peak.
+
+    The loading walls have the particles' friction, μ_w = 0.5 (Table 2.1's μ; the thesis does
+    not state the platens' friction, and MODEL.md A16 recommends frictionless walls). Where we
+    depart from A16, and why: between frictionless walls nothing holds a disk's rotation,
+    and a disk touching each wall at one rim particle off the axis is in unstable
+    equilibrium. Measured on the 40 mm disk (171 particles, β = ∞): its spin grew about 3×
+    every 2,000 steps, to 72 rad/s, and the load fell from 3.5 MPa to 0.1 MPa with no bond
+    broken, then rose again. With friction the contacts hold the rotation: the contact
+    points cannot slip. ``Loading(wall_friction=0)`` restores frictionless walls."""
     from jaxdem.labtests import Loading
 
-    return Loading(velocity=0.025, ramp_steps=2000, stop_fraction=0.7, max_steps=1_000_000)
+    return Loading(velocity=0.025, ramp_steps=2000, stop_fraction=0.7, max_steps=1_000_000,
+                   seating_stress=0.02e6, confine_steps=200_000, wall_friction=0.5)
+
+
+SEAT_SPEED = 4.0  # the seating servo's speed limit, in terminal wall velocities
+SEAT_TOLERANCE = 0.25  # seated: both walls within ±25 % of the seating load ...
+SEAT_PERSIST = 5  # ... for this many records
+
+
+def seating_load(g: DiskGeometry, stress: float) -> float:
+    """The wall load P [N] (2D: per metre) at which the nominal stress 2P/(πDt) is ``stress``."""
+    return 0.5 * stress * math.pi * g.diameter * g.thickness
 
 
 def build(a: Assembly, beta: float, material=None, strengths=None, seed: int = 0,
           loading=None, dt: float | None = None, dtype=jnp.float64,
-          softening: bool | None = None, ghosts: int = 0, padded_bonds: int = 0):
+          softening: bool | None = None, ghosts: int = 0, padded_bonds: int = 0,
+          stage: int = 2):
     """The scene of a Brazilian test of disk ``a``; ``ghosts`` > 0 marks the last particles
     of ``a`` and ``padded_bonds`` its last bonds as padding (see :func:`pad`): they are held
-    fixed and touch nothing."""
+    fixed and touch nothing.
+
+    ``stage`` 2 loads the disk (walls at ±V/2). ``stage`` 1 seats it, as a laboratory test
+    brings its platens to a small seating load first: both loading walls are servos on the
+    load of ``loading.seating_stress`` (speed at most SEAT_SPEED × V/2, gain half of what
+    one particle contact absorbs per step). Without it, the first touch of a wall at V/2 on
+    a single rim particle (at D = 280 mm the rim is flat to within a particle over ±20 mm of
+    the axis) kicked a 282 mm disk into free flight at 0.036 m/s, which local damping does
+    not damp: over 300,000 steps the walls closed 1.15 mm and the load stayed near zero."""
     from jaxdem.labtests import thesis_strengths
     from jaxdem.materials import Material
     from jaxdem.particles import make_particles, prescribe
@@ -145,8 +174,15 @@ def build(a: Assembly, beta: float, material=None, strengths=None, seed: int = 0
     bottom[LOAD_AXIS] = g.lo
     top = g.centre.copy()
     top[LOAD_AXIS] = g.hi
-    walls = [Wall.plane(tuple(bottom), tuple(ey), velocity=tuple(v * ey)),
-             Wall.plane(tuple(top), tuple(-ey), velocity=tuple(-v * ey))]
+    mu = loading.wall_friction
+    if stage == 1:
+        seat = dict(servo=True, target_load=seating_load(g, loading.seating_stress), gain=1.0,
+                    vmax=SEAT_SPEED * v, friction=mu)
+        walls = [Wall.plane(tuple(bottom), tuple(ey), **seat),
+                 Wall.plane(tuple(top), tuple(-ey), **seat)]
+    else:
+        walls = [Wall.plane(tuple(bottom), tuple(ey), velocity=tuple(v * ey), friction=mu),
+                 Wall.plane(tuple(top), tuple(-ey), velocity=tuple(-v * ey), friction=mu)]
     if d == 3:  # plane strain: frictionless front and back walls, held
         ez = np.array([0.0, 0.0, 1.0])
         walls += [Wall.plane(tuple(g.centre - (g.centre[2] - g.zlo) * ez), tuple(ez)),
@@ -158,7 +194,70 @@ def build(a: Assembly, beta: float, material=None, strengths=None, seed: int = 0
                      record_every=loading.record_every,
                      softening=not math.isinf(beta) if softening is None else softening,
                      padded_bonds=padded_bonds)
+    if stage == 1:  # the servo gain needs the scene's time step and contact stiffness
+        prm = sc.params
+        gain = 0.5 / (float(jnp.max(prm.kn_self)) * float(prm.dt))
+        wp = prm.walls.set(gain=prm.walls.gain.at[:2].set(gain))
+        sc = dataclasses.replace(sc, params=prm.set(walls=wp))
     return sc, g
+
+
+def seated(seat, load_scene, g: DiskGeometry):
+    """The loading stage's start from a seating run (a :class:`jaxdem.loop.RunResult`) for the
+    loading scene ``load_scene``: the seated particles, bonds, free
+    contacts and wall positions, the step counter and the velocity ramp restarted; the
+    geometry's wall positions moved to the seated ones (the approach is measured from
+    there). Returns (state, geometry)."""
+    st = seat.state
+    p2 = load_scene.state.particles
+    state = st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
+        prescribed_vel=p2.prescribed_vel, fixed=p2.fixed, fixed_rot=p2.fixed_rot))
+    y = np.asarray(st.walls.origin[:2, LOAD_AXIS] + st.walls.disp[:2, LOAD_AXIS])
+    return state, dataclasses.replace(g, lo=float(y[0]), hi=float(y[1]))
+
+
+def seating_stop(g: DiskGeometry, stress: float):
+    """Seated: both loading walls within ±SEAT_TOLERANCE of the seating load for
+    SEAT_PERSIST records."""
+    target = seating_load(g, stress)
+
+    def cond(rec: dict) -> bool:
+        w = rec["wall_load"][-SEAT_PERSIST:, :2]
+        return bool(len(w) == SEAT_PERSIST
+                    and np.all(np.abs(w - target) <= SEAT_TOLERANCE * target))
+
+    return cond
+
+
+def run_tests(seats: list, loads: list, geos: list[DiskGeometry], n_bonds: list[int], loading,
+              states: list | None = None, progress: bool = False, devices: int = 1):
+    """Seat (when ``loading.seating_stress`` > 0) and load disks as batched calls
+    (:func:`jaxdem.loop.run_batch`; one member takes the plain path). ``seats``/``loads`` the
+    stage-1/stage-2 scenes of each member, ``geos`` their geometries. Returns a list of
+    (RunResult, geometry from the seated walls, seating steps)."""
+    from jaxdem.loop import run_batch
+
+    steps = [0] * len(loads)
+    if loading.seating_stress > 0:
+        stops = [seating_stop(g, loading.seating_stress) for g in geos]
+        res1 = run_batch(seats, loading.confine_steps, stops=stops, states=states,
+                         progress=progress, devices=devices)
+        for b, r in enumerate(res1):
+            if r.stopped_by != "stop condition":
+                raise RuntimeError(f"member {b}: the disk was not seated within "
+                                   f"{loading.confine_steps} steps (confine_steps)")
+        pairs = [seated(r, sc, g) for r, sc, g in zip(res1, loads, geos, strict=True)]
+        states = [p[0] for p in pairs]
+        geos = [p[1] for p in pairs]
+        steps = [r.steps for r in res1]
+        loads = [dataclasses.replace(sc, config=dataclasses.replace(
+            sc.config, neighbors=r.scene.config.neighbors)) for sc, r in
+            zip(loads, res1, strict=True)]
+    stops = [stop_condition(g, loading.stop_fraction, m) for g, m in zip(geos, n_bonds,
+                                                                        strict=True)]
+    res2 = run_batch(loads, loading.max_steps, stops=stops, states=states, progress=progress,
+                     devices=devices)
+    return list(zip(res2, geos, steps, strict=True))
 
 
 def curves(rec: dict, g: DiskGeometry) -> dict[str, np.ndarray]:
@@ -172,16 +271,23 @@ def curves(rec: dict, g: DiskGeometry) -> dict[str, np.ndarray]:
 
 def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int = 3):
     """Past the peak: the load has stayed below ``fraction`` of its peak for ``persist``
-    records, with at least 1 % of the bonds (and 5) broken, so that the load's early
-    oscillations, while the first particles seat on the walls, do not end a test."""
-    min_broken = max(5, int(0.01 * n_bonds))
+    records, with at least 1 % of the bonds and 20 broken (enough cracks for
+    :func:`jaxdem.mechanisms.classify_scenario`, and the load's early oscillations while
+    the disk seats do not end a test); or, whatever broke, below half of ``fraction`` (a
+    softening disk whose bonds soften long before they break is then well past its peak)."""
+    least = max(20, int(0.01 * n_bonds))
 
     def cond(rec: dict) -> bool:
         s = curves(rec, g)["load"]
-        if len(s) <= persist or rec["bond_counts"][-1, 2] < min_broken:
+        if len(s) <= persist:
             return False
         top = s.max()
-        return bool(top > 0 and np.all(s[-persist:] < fraction * top))
+        low = s[-persist:]
+        if top <= 0:
+            return False
+        if np.all(low < 0.5 * fraction * top):
+            return True
+        return bool(rec["bond_counts"][-1, 2] >= least and np.all(low < fraction * top))
 
     return cond
 
@@ -236,22 +342,24 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
     :func:`jaxdem.mechanisms.crack_initiation`), ``scenario`` ('I', 'II', 'transition' or
     'undetermined', :func:`jaxdem.mechanisms.classify_scenario`) and the micro-parameters.
     """
-    from jaxdem.loop import run
-
     check_range("beta", beta, 0.0, math.inf, low_open=True)
     if a.n_bonds == 0:
         raise ValueError("the assembly has no bonds")
     loading = default_loading() if loading is None else loading
     t0 = time.perf_counter()
     sc, g = build(a, beta, material, strengths, seed, loading, dt, dtype, softening)
-    res = run(sc, loading.max_steps, stop=stop_condition(g, loading.stop_fraction, a.n_bonds),
-              progress=progress)
+    seat = None
+    if loading.seating_stress > 0:
+        seat, _ = build(a, beta, material, strengths, seed, loading, float(sc.params.dt),
+                        dtype, softening, stage=1)
+    ((res, g, seat_steps),) = run_tests([seat], [sc], [g], [a.n_bonds], loading,
+                                         progress=progress)
     return result(a, res, g, beta, material, strengths, seed, loading,
-                  time.perf_counter() - t0)
+                  time.perf_counter() - t0, seat_steps)
 
 
 def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, seed: int,
-           loading, wall_time: float):
+           loading, wall_time: float, seating_steps: int = 0):
     """The Dataset of one Brazilian run of disk ``a`` (see :func:`brazilian`); a padded run's
     ghosts carry no load and never break, so its records and catalog are the disk's."""
     import xarray as xr
@@ -304,7 +412,8 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
         dt_s=float(res.scene.params.dt), dt_crit_s=res.scene.dt_crit,
         damping=float(res.scene.params.damping), wall_velocity_m_s=loading.velocity,
         ramp_steps=loading.ramp_steps, stop_fraction=loading.stop_fraction,
-        record_every=loading.record_every,
+        record_every=loading.record_every, seating_stress_pa=loading.seating_stress,
+        seating_steps=seating_steps,
         normal_strength=repr(dataclasses.asdict(strengths[0])),
         shear_strength=repr(dataclasses.asdict(strengths[1])), jaxdem_version=__version__,
         **provenance_attrs(material, a))

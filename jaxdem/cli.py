@@ -188,11 +188,15 @@ def _floats(text: str, name: str, scale: float = 1.0) -> list[float]:
 
 
 def _brazilian_loading(args: argparse.Namespace):
-    from jaxdem.labtests import Loading
+    import dataclasses
 
-    return Loading(velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
-                   stop_fraction=args.stop_fraction, max_steps=args.max_steps,
-                   record_every=args.record_every)
+    from jaxdem.brazilian import default_loading
+
+    return dataclasses.replace(
+        default_loading(), velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
+        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+        record_every=args.record_every, seating_stress=args.seating_stress_mpa * 1e6,
+        confine_steps=args.seating_max_steps, wall_friction=args.wall_friction)
 
 
 def cmd_brazilian(args: argparse.Namespace) -> int:
@@ -356,6 +360,11 @@ def main(argv: list[str] | None = None) -> int:
         q.add_argument("--stop-fraction", type=float, default=0.7)
         q.add_argument("--max-steps", type=int, default=1_000_000)
         q.add_argument("--record-every", type=int, default=100)
+        q.add_argument("--seating-stress-mpa", type=float, default=0.02,
+                       help="nominal stress the disk is first seated at (0: no seating)")
+        q.add_argument("--seating-max-steps", type=int, default=200_000)
+        q.add_argument("--wall-friction", type=float, default=0.5,
+                       help="friction of the loading walls (0: frictionless, MODEL.md A16)")
 
     bz = sub.add_parser("brazilian", help="Brazilian test of a disk (Chapter III)")
     brazilian_flags(bz)

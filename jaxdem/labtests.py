@@ -62,7 +62,11 @@ class Loading:
     ``velocity`` [m/s] terminal speed of each platen (or grip), reached over ``ramp_steps``
     steps (the thesis ramps 0.05 m/s in 0.005 m/s increments, MODEL.md §14.1); the test stops
     when the stress has fallen below ``stop_fraction`` of its peak, or after ``max_steps``;
-    ``record_every`` steps between records; ``safety`` the time-step safety factor.
+    ``record_every`` steps between records; ``safety`` the time-step safety factor;
+    ``confine_steps`` the most steps of a first stage (confinement, or a Brazilian disk's
+    seating); ``seating_stress`` [Pa] the nominal stress a Brazilian disk is first seated at
+    between servo-held walls (0: no seating stage); ``wall_friction`` μ_w of the Brazilian
+    loading walls (the platens of the uniaxial tests are frictionless, A16).
     """
 
     velocity: float = 0.05
@@ -72,6 +76,8 @@ class Loading:
     record_every: int = 100
     safety: float = 0.8
     confine_steps: int = 40_000
+    seating_stress: float = 0.0
+    wall_friction: float = 0.0
 
     def __post_init__(self) -> None:
         check_range("velocity [m/s]", self.velocity, 0.0, 50.0, low_open=True)
@@ -80,6 +86,9 @@ class Loading:
         check_range("max_steps", self.max_steps, 1, 10**10)
         check_range("record_every", self.record_every, 1, 10**6)
         check_range("safety", self.safety, 0.0, 1.0, low_open=True)
+        check_range("confine_steps", self.confine_steps, 1, 10**10)
+        check_range("seating_stress [Pa]", self.seating_stress, 0.0, 1e8)
+        check_range("wall_friction", self.wall_friction, 0.0, 10.0)
 
 
 @dataclasses.dataclass(frozen=True)

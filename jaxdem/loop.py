@@ -88,8 +88,11 @@ def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
     """Ahead-of-time compiled chunk for these shapes (``batched``: the chunk of
     :func:`batched_chunk_fn`, or with ``exact`` of :func:`exact_batched_chunk_fn`, over
     stacked params and states), cached; returns (fn, compile seconds)."""
+    leaves = jax.tree_util.tree_leaves((prm, st))
     sig = (batched, exact, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
-           tuple((a.shape, a.dtype) for a in jax.tree_util.tree_leaves((prm, st))))
+           tuple((a.shape, a.dtype) for a in leaves),
+           len(getattr(leaves[0], "sharding", None).device_set)
+           if hasattr(leaves[0], "sharding") else 1)
     if sig in _COMPILED:
         return _COMPILED[sig], 0.0
     t0 = time.perf_counter()
@@ -234,6 +237,28 @@ def _member(tree, b: int):
     return jax.tree_util.tree_map(lambda x: x[b], tree)
 
 
+def batch_devices() -> int:
+    """How many devices a batch is sharded over: every local device of the default backend
+    (on a CPU as many as ``jax_num_cpu_devices`` was set to before JAX started; 1 unless set)."""
+    return jax.local_device_count()
+
+
+def _place(tree, devices: int):
+    """Shard a stacked pytree's leading member axis over ``devices`` devices (a 1-D mesh with
+    ``AxisType.Auto``, so XLA propagates the sharding through the vmapped chunk); left as it
+    is when ``devices`` is 1 or does not divide the batch."""
+    if devices <= 1:
+        return tree
+    size = jax.tree_util.tree_leaves(tree)[0].shape[0]
+    if size % devices:
+        return tree
+    from jax.sharding import AxisType, NamedSharding, PartitionSpec
+
+    mesh = jax.make_mesh((devices,), ("member",), axis_types=(AxisType.Auto,),
+                         devices=jax.local_devices()[:devices])
+    return jax.device_put(tree, NamedSharding(mesh, PartitionSpec("member")))
+
+
 def _member_axes(prm: Params):
     return jax.tree_util.tree_map(lambda _: 0, prm)
 
@@ -359,7 +384,8 @@ def _layout(tree) -> tuple:
 def run_batch(scenes: list[Scene], n_steps: int,
               stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
               chunk_records: int = 50, states: list[State] | None = None,
-              progress: bool = False, compact: bool = True) -> list[RunResult]:
+              progress: bool = False, compact: bool = True,
+              devices: int = 1) -> list[RunResult]:
     """Run scenes that share one configuration and array shapes as one batched (``vmap``)
     program: members differing in β, bond strengths, seed or packing (of equal particle and
     bond counts; pad otherwise) compile once together.
@@ -372,7 +398,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
     most log₂ B), and a last member runs on the plain path. A free-contact overflow in any
     member enlarges every member's list and redoes the chunk; a member that goes unstable
     raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
-    which is faster than ``vmap``.
+    which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
+    many local devices (:func:`_place`) whenever they divide the members stacked.
     """
     if len(scenes) == 1:
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
@@ -402,8 +429,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
     active = np.ones(len(scenes), bool)
     stopped_by = ["steps"] * len(scenes)
     live = list(range(len(scenes)))  # the members stacked in the batch now
-    params = _stack([sc.params for sc in scenes])
-    st = _stack(sts)
+    params = _place(_stack([sc.params for sc in scenes]), devices)
+    st = _place(_stack(sts), devices)
     done, compile_s, t_run, regrow, exact_chunks = 0, 0.0, 0.0, 0, 0
     bar = None
     if progress:
@@ -413,8 +440,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
         running = [b for b in live if active[b]]
         if compact and len(running) <= len(live) // 2:
             pos = [live.index(b) for b in running]
-            params = _stack([_member(params, i) for i in pos])
-            st = _stack([_member(st, i) for i in pos])
+            params = _place(_stack([_member(params, i) for i in pos]), devices)
+            st = _place(_stack([_member(st, i) for i in pos]), devices)
             live = running
         if compact and len(live) == 1:  # the last member: the plain path is faster
             b = live[0]
@@ -461,7 +488,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
             for b, sc in zip(live, members, strict=True):
                 scenes[b] = sc
             cfg = members[0].config
-            st = _stack(states_b)
+            st = _place(_stack(states_b), devices)
             continue
         regrow = 0
         t_run += dt

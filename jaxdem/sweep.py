@@ -66,18 +66,19 @@ def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: It
 
 def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
                 progress: bool = False, bucket_seeds: dict | None = None,
-                on_done=None) -> list:
+                on_done=None, devices: int = 1) -> list:
     """Run members (on this process) bucket by bucket as padded batches of at most
     ``batch_size``; returns their Datasets (:func:`jaxdem.brazilian.result`) in order.
 
     Padding, time step and neighbor setting are those of the whole bucket (every seed of the
     diameter in ``bucket_seeds``, default the members' own), so a member's run does not
     depend on how the map was split between workers. ``on_done(member, dataset)`` is called
-    as each batch finishes."""
+    as each batch finishes. ``devices`` > 1 shards each batch over that many local devices
+    (:func:`jaxdem.loop.run_batch`)."""
     import jax.numpy as jnp
 
-    from jaxdem.brazilian import build, cached_disk, default_loading, pad, result, stop_condition
-    from jaxdem.loop import _share_neighbors, _union_spec, run_batch
+    from jaxdem.brazilian import build, cached_disk, default_loading, pad, result, run_tests
+    from jaxdem.loop import _share_neighbors, _union_spec
 
     loading = default_loading() if loading is None else loading
     out: dict[Member, object] = {}
@@ -101,29 +102,37 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         dt = min(float(sc.params.dt) for sc in probe)
         spec = None if probe[0].config.neighbors is None else _union_spec(
             [sc.config.neighbors for sc in probe])
-        scenes, geos = [], []
+        scenes, seats, geos = [], [], []
         for m in group:
             p, ghosts, extra = padded[m.seed]
-            sc, g = build(p, m.beta, seed=m.seed, loading=loading, dt=dt, dtype=jnp.float64,
-                          softening=soft, ghosts=ghosts, padded_bonds=extra)
+            kw = dict(seed=m.seed, loading=loading, dt=dt, dtype=jnp.float64, softening=soft,
+                      ghosts=ghosts, padded_bonds=extra)
+            sc, g = build(p, m.beta, **kw)
             scenes.append(sc)
+            seats.append(build(p, m.beta, stage=1, **kw)[0] if loading.seating_stress > 0
+                         else None)
             geos.append(g)
-        states = [sc.state for sc in scenes]
+        first = seats if loading.seating_stress > 0 else scenes
+        states = [sc.state for sc in first]
         if spec is not None:
             # one neighbor setting and list shape for the members: one compilation serves
             # them all, batched or not
-            scenes, states = _share_neighbors(scenes, states, spec)
+            first, states = _share_neighbors(first, states, spec)
+            if loading.seating_stress > 0:
+                seats = first
+            else:
+                scenes = first
         for lo in range(0, len(group), batch_size):
             part = slice(lo, lo + batch_size)
             chunk = group[part]
             t0 = time.perf_counter()
-            stops = [stop_condition(g, loading.stop_fraction, disks[m.seed].n_bonds)
-                     for m, g in zip(chunk, geos[part], strict=True)]
-            results = run_batch(scenes[part], loading.max_steps, stops=stops,
-                                states=states[part], progress=progress)
+            runs = run_tests(seats[part], scenes[part], geos[part],
+                             [disks[m.seed].n_bonds for m in chunk], loading,
+                             states=states[part], progress=progress, devices=devices)
             wall = time.perf_counter() - t0
-            for m, g, res in zip(chunk, geos[part], results, strict=True):
-                ds = result(disks[m.seed], res, g, m.beta, None, None, m.seed, loading, wall)
+            for m, (res, g, seat_steps) in zip(chunk, runs, strict=True):
+                ds = result(disks[m.seed], res, g, m.beta, None, None, m.seed, loading, wall,
+                            seat_steps)
                 ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
                                 padded_bonds=m_max)
                 out[m] = ds

@@ -1,5 +1,6 @@
 """The Brazilian test, its failure-mechanism read-outs, and batched β × D maps (issue 4)."""
 
+import dataclasses
 import math
 import os
 import shutil
@@ -232,12 +233,11 @@ def test_sweep_refuses_bad_members_before_compute():
 def test_3d_disk_between_plane_strain_walls():
     """3D: a 10 mm slice (310 spheres) between the loading walls and the frictionless front
     and back walls: the Eq. 13 read-out with t = 10 mm, cracks located in 3D."""
-    from jaxdem.brazilian import brazilian
-    from jaxdem.labtests import Loading
+    from jaxdem.brazilian import brazilian, default_loading
 
     a = load(os.path.join(DISKS, "disk3d_D24mm_t10mm_seed0.nc"))
-    ds = brazilian(a, beta=math.inf, loading=Loading(velocity=0.025, ramp_steps=2000,
-                                                     max_steps=20_000, record_every=200))
+    ds = brazilian(a, beta=math.inf, loading=dataclasses.replace(
+        default_loading(), max_steps=20_000, record_every=200))
     at = ds.attrs
     assert at["dim"] == 3 and at["thickness_m"] == pytest.approx(0.01, rel=0.01)
     assert ds.crack_position.shape[-1] == 3
