@@ -20,15 +20,26 @@ import numpy as np
 
 from jaxdem import __version__
 from jaxdem.assembly import Assembly
+from jaxdem.assembly import porosity as measured_porosity
 from jaxdem.validation import check_range
 
 LOAD_AXIS = 1  # y: the loading axis in 2D and 3D (z is the 3D disk's axis)
 
 
+PACKINGS = ("genesis", "pack")
+
+
 def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float = 0.01,
-                  rmin: float = 0.8e-3, rmax: float = 1.66e-3, **genesis) -> Assembly:
+                  rmin: float = 0.8e-3, rmax: float = 1.66e-3, packing: str = "genesis",
+                  **genesis) -> Assembly:
     """A bonded disk of ``diameter`` [m] (3D: of ``thickness`` [m] along z) with the thesis'
     particles (radii ``rmin``–``rmax``) by default.
+
+    ``packing`` 'pack' carves the disk from a dense random packing of a square
+    (:func:`jaxdem.genesis.pack_box`, geometric overlap relaxation, porosity 0.18 in 2D) and
+    bonds every contact, dropping particles with fewer than two bonds until none is left: a
+    280 mm disk in 52 s here (10,246 disks), where the genesis below ran at about 70
+    steps/s, some two hours for the rounds it needs. 'genesis' (default) is PFC's procedure:
 
     2D: the genesis runs inside a circular wall (:func:`jaxdem.genesis.make_assembly` with
     ``container='disk'``), so the rim is smooth (a disk carved from a box has a rim as rough
@@ -42,7 +53,12 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
     check_range("diameter [m]", diameter, 8.0 * rmax, 10.0, low_open=True)
     if dim not in (2, 3):
         raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    if packing not in PACKINGS:
+        raise ValueError(f"packing must be one of {PACKINGS}, got {packing!r}")
+    if packing == "pack":
+        return _packed_disk(diameter, dim, seed, thickness, rmin, rmax)
     if dim == 2:
+        genesis.setdefault("round_steps", disk_round_steps(diameter))
         disk = make_assembly((diameter, diameter), rmin=rmin, rmax=rmax, seed=seed,
                              container="disk", **genesis)
         disk.info.update(diameter_m=diameter, thickness_m=1.0)
@@ -59,23 +75,62 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
                           parent_particles=parent.n_particles)
 
 
-def specimen_file(directory: str | os.PathLike, dim: int, diameter: float, seed: int) -> str:
-    """Where the sweep keeps the disk of (dim, D, seed)."""
+def _packed_disk(diameter: float, dim: int, seed: int, thickness: float, rmin: float,
+                 rmax: float) -> Assembly:
+    from jaxdem.genesis import install_bonds, pack_box
+
+    side = diameter + 4.0 * rmax
+    size = (side, side) if dim == 2 else (side, side, thickness)
+    x, r = pack_box(size, rmin=rmin, rmax=rmax, seed=seed)
+    centre = np.full(2, 0.5 * side)
+    keep = np.linalg.norm(x[:, :2] - centre, axis=1) + r <= 0.5 * diameter
+    x, r = x[keep], r[keep]
+    dropped = 0
+    while True:
+        bonds = install_bonds(x, r)
+        deg = np.bincount(bonds.ravel(), minlength=len(r))
+        if np.all(deg >= 2):
+            break
+        dropped += int(np.sum(deg < 2))
+        x, r = x[deg >= 2], r[deg >= 2]
+    a = Assembly(x, r, bonds, 2630.0, dict(
+        procedure="pack_box (dense random packing, overlaps relaxed), disk carved, bonds at "
+                  "every contact, particles with fewer than 2 bonds dropped",
+        seed=seed, rmin_m=rmin, rmax_m=rmax, dropped_particles=dropped,
+        diameter_m=diameter, thickness_m=1.0 if dim == 2 else thickness, packing="pack"))
+    a.info["porosity"] = measured_porosity(a)
+    a.info["coordination"] = a.coordination()
+    return a
+
+
+def disk_round_steps(diameter: float) -> int:
+    """Steps of each equilibrium round of a 2D disk's genesis: 125 per mm of diameter, at
+    least 3,000 and at most 20,000. A round must outlast the disk's settling, which grows
+    with its size; measured: with 3,000-step rounds an 80 mm disk ended its 40 rounds at
+    0.077 MPa of the 0.5 MPa isotropic stress (porosity 0.34, 157 floaters removed), and
+    with 10,000 it reached 0.51 MPa in 33 rounds (porosity 0.25, 37 floaters)."""
+    return int(min(20_000, max(3_000, 125 * diameter * 1e3)))
+
+
+def specimen_file(directory: str | os.PathLike, dim: int, diameter: float, seed: int,
+                  packing: str = "genesis") -> str:
+    """Where the sweep keeps the disk of (dim, D, seed, packing)."""
+    tail = "" if packing == "genesis" else f"_{packing}"
     return os.path.join(os.fspath(directory),
-                        f"disk{dim}d_D{round(diameter * 1e3, 3):g}mm_seed{seed}.nc")
+                        f"disk{dim}d_D{round(diameter * 1e3, 3):g}mm_seed{seed}{tail}.nc")
 
 
 def cached_disk(directory: str | os.PathLike, dim: int, diameter: float, seed: int,
-                **kw) -> Assembly:
+                packing: str = "genesis", **kw) -> Assembly:
     """The disk of :func:`disk_specimen` from ``directory``, made (and saved atomically) when
     absent."""
     from jaxdem.assembly import load, save
 
-    path = specimen_file(directory, dim, diameter, seed)
+    path = specimen_file(directory, dim, diameter, seed, packing)
     if os.path.exists(path):
         return load(path)
     os.makedirs(os.fspath(directory), exist_ok=True)
-    a = disk_specimen(diameter, dim=dim, seed=seed, **kw)
+    a = disk_specimen(diameter, dim=dim, seed=seed, packing=packing, **kw)
     save(a, path)
     return a
 

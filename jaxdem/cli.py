@@ -206,7 +206,7 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
 
     loading = _brazilian_loading(args)
     a = load(args.assembly) if args.assembly else cached_disk(
-        args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed,
+        args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed, args.packing,
         thickness=args.thickness_mm * 1e-3)
     ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True)
     at = ds.attrs
@@ -220,6 +220,16 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """A β × D map of Brazilian tests as batched calls (Dask workers on a CPU)."""
+    if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
+        import jax
+
+        # one XLA CPU device per core, before JAX starts: the batch is sharded over them
+        try:
+            jax.config.update("jax_num_cpu_devices", args.cpu_devices)
+        except RuntimeError:  # JAX already started in this process (called from Python)
+            print(f"jaxdem: JAX is already running; the batch is sharded over its "
+                  f"{jax.local_device_count()} device(s), not {args.cpu_devices}",
+                  file=sys.stderr)
     from jaxdem.sweep import plan, sweep
 
     betas = _floats(args.beta, "--beta")
@@ -229,7 +239,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     members = plan(args.dim, betas, diameters, range(args.seeds))
     ds = sweep(members, args.out, args.assembly_dir, workers=args.workers,
                scheduler=args.scheduler, loading=_brazilian_loading(args),
-               batch_size=args.batch_size, progress=args.workers == 0)
+               batch_size=args.batch_size, progress=args.workers == 0, packing=args.packing)
     for b in ds.beta.values:
         for d in ds.diameter.values:
             sel = ds.sel(beta=b, diameter=d)
@@ -360,6 +370,9 @@ def main(argv: list[str] | None = None) -> int:
         q.add_argument("--stop-fraction", type=float, default=0.7)
         q.add_argument("--max-steps", type=int, default=1_000_000)
         q.add_argument("--record-every", type=int, default=100)
+        q.add_argument("--packing", choices=("genesis", "pack"), default="genesis",
+                       help="how a missing disk is made: PFC's genesis, or carved from a "
+                            "dense random packing (fast for large disks)")
         q.add_argument("--seating-stress-mpa", type=float, default=0.02,
                        help="nominal stress the disk is first seated at (0: no seating)")
         q.add_argument("--seating-max-steps", type=int, default=200_000)
@@ -380,8 +393,11 @@ def main(argv: list[str] | None = None) -> int:
     sw.add_argument("--beta", default="0.015,0.1,inf", help="comma-separated list")
     sw.add_argument("--diameter-mm", default="40,80", help="comma-separated list")
     sw.add_argument("--seeds", type=int, default=1, help="packings (seeds 0 … N-1) per cell")
-    sw.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+    sw.add_argument("--workers", type=int, default=0,
                     help="Dask LocalCluster worker processes (0: run in this process)")
+    sw.add_argument("--cpu-devices", type=int, default=len(os.sched_getaffinity(0)),
+                    help="in this process on a CPU: XLA CPU devices the batch is sharded "
+                         "over (default: one per usable core)")
     sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     sw.add_argument("--batch-size", type=int, default=None,
                     help="members per batched call (default 1 on a CPU, 64 on a GPU)")

@@ -66,7 +66,7 @@ def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: It
 
 def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
                 progress: bool = False, bucket_seeds: dict | None = None,
-                on_done=None, devices: int = 1) -> list:
+                on_done=None, devices: int = 1, packing: str = "genesis") -> list:
     """Run members (on this process) bucket by bucket as padded batches of at most
     ``batch_size``; returns their Datasets (:func:`jaxdem.brazilian.result`) in order.
 
@@ -87,7 +87,7 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         buckets.setdefault((m.dim, m.diameter), []).append(m)
     for (dim, diameter), group in buckets.items():
         seeds = set(bucket_seeds.get(diameter, ())) if bucket_seeds else set()
-        disks = {s: cached_disk(assembly_dir, dim, diameter, s)
+        disks = {s: cached_disk(assembly_dir, dim, diameter, s, packing)
                  for s in sorted(seeds | {m.seed for m in group})}
         n_max = max(a.n_particles for a in disks.values())
         m_max = max(a.n_bonds for a in disks.values())
@@ -141,11 +141,12 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
     return [out[m] for m in members]
 
 
-def _make_disk(assembly_dir: str, dim: int, diameter: float, seed: int) -> str:
+def _make_disk(assembly_dir: str, dim: int, diameter: float, seed: int,
+               packing: str = "genesis") -> str:
     from jaxdem.brazilian import cached_disk, specimen_file
 
-    cached_disk(assembly_dir, dim, diameter, seed)
-    return specimen_file(assembly_dir, dim, diameter, seed)
+    cached_disk(assembly_dir, dim, diameter, seed, packing)
+    return specimen_file(assembly_dir, dim, diameter, seed, packing)
 
 
 def _bucket_seeds(members: list[Member]) -> dict[float, list[int]]:
@@ -164,26 +165,31 @@ def _shares(todo: list[Member], batch_size: int) -> list[list[Member]]:
 
 
 def default_batch_size() -> int:
-    """Members per batched call: 1 on a CPU, where a batch buys no throughput (three 80 mm
-    members batched stepped in 0.96–1.22× the time of the three in series) and finished
-    members keep costing until the batch halves; 64 on an accelerator. One compilation
-    serves a bucket's members either way."""
+    """Members per batched call: on a CPU one per local device (1 unless the process was
+    started with ``jax_num_cpu_devices`` > 1; then the batch is sharded over them, one
+    member per core: a batch on one core buys no throughput, three 80 mm members batched
+    stepped in 0.96–1.22× the time of the three in series); 64 on an accelerator. One
+    compilation serves a bucket's members either way."""
     import jax
 
-    return 1 if jax.default_backend() == "cpu" else 64
+    return jax.local_device_count() if jax.default_backend() == "cpu" else 64
 
 
 def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
           scheduler: str | None = None, loading=None, batch_size: int | None = None,
-          progress: bool = False):
+          progress: bool = False, devices: int | None = None, packing: str = "genesis"):
     """Run a map and write it to ``out`` (netCDF); returns the map Dataset (:func:`combine`).
 
     ``workers`` 0 runs every member in this process; N > 0 starts a Dask ``LocalCluster``
     of N single-threaded worker processes; ``scheduler`` (an address) uses a running Dask
     cluster instead. Finished members are kept in ``out + '.parts'`` as they arrive; members
     found there are not run again. ``batch_size`` members per batched call (default
-    :func:`default_batch_size`).
+    :func:`default_batch_size`). In this process each batch is sharded over ``devices``
+    local devices (default: all of them; on a CPU as many as ``jax_num_cpu_devices``).
+    ``packing`` how missing disks are made (:func:`jaxdem.brazilian.disk_specimen`).
     """
+    import jax
+
     from jaxdem.assembly import write_netcdf
 
     check_range("workers", workers, 0, 1024)
@@ -202,7 +208,9 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
     if todo and workers == 0 and scheduler is None:
         for d in sorted({m.diameter for m in todo}, reverse=True):
             run_members([m for m in todo if m.diameter == d], assembly_dir, loading,
-                        batch_size, progress, seeds, on_done=keep)
+                        batch_size, progress, seeds, on_done=keep,
+                        devices=jax.local_device_count() if devices is None else devices,
+                        packing=packing)
     elif todo:
         from dask.distributed import Client, LocalCluster, as_completed
 
@@ -214,10 +222,12 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
         try:
             specs = sorted({(m.dim, m.diameter, m.seed) for m in todo})
             client.gather(client.map(_make_disk, [assembly_dir] * len(specs),
-                                     *zip(*specs, strict=True), pure=False))
+                                     *zip(*specs, strict=True), [packing] * len(specs),
+                                     pure=False))
             shares = _shares(todo, batch_size)
             futures = {client.submit(run_members, s, assembly_dir, loading, batch_size,
-                                     False, seeds, pure=False): s for s in shares}
+                                     False, seeds, packing=packing, pure=False): s
+                       for s in shares}
             for fut in as_completed(futures):
                 for m, ds in zip(futures[fut], fut.result(), strict=True):
                     keep(m, ds)
@@ -226,7 +236,7 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
             if cluster is not None:
                 cluster.close()
     ds = combine([_load(os.path.join(parts, m.key + ".nc")) for m in members], members)
-    ds.attrs.update(wall_time_s=time.perf_counter() - t0, members_run=len(todo),
+    ds.attrs.update(wall_time_s=time.perf_counter() - t0, members_run=len(todo), packing=packing,
                     members_resumed=len(done), workers=workers,
                     scheduler=scheduler or ("local cluster" if workers else "in process"))
     write_netcdf(ds, out)

@@ -70,7 +70,7 @@ def one(layout: str, diameter_mm: float, steps: int, disks: str) -> dict:
                     else float(res[0].attrs["stepping_time_s"]))
     wall = time.perf_counter() - t0
     return dict(layout=layout, members=len(members), diameter_mm=diameter_mm, steps=steps,
-                cores=len(cores), devices=jax.local_device_count(), wall_s=wall,
+                cores=len(os.sched_getaffinity(0)), devices=jax.local_device_count(), wall_s=wall,
                 stepping_s=stepping)
 
 

@@ -122,12 +122,81 @@ def test_brazilian_readouts(runs):
         assert np.all(np.diff(ds.displacement.values[:k]) >= -1e-9)  # walls approach
         if beta == math.inf:
             assert int(ds.n_damaged.max()) == 0  # brittle bonds never soften
+        # seated first: the loading starts from the seating stress, 0.02 MPa (±25 %)
+        assert at["seating_steps"] > 0 and at["seating_stress_pa"] == 0.02e6
+        assert float(ds.nominal_stress[0]) == pytest.approx(0.02e6, rel=0.3)
 
 
 def test_bts_rises_as_beta_falls(runs):
     """Section 3.3.2: BTS increases as β decreases (13.13 > 6.45 MPa at D = 280 mm)."""
     assert runs[0.015].attrs["bts_peak_pa"] > 1.5 * runs[math.inf].attrs["bts_peak_pa"]
     assert int(runs[0.015].n_damaged.max()) > 0
+
+
+def test_frictionless_walls_let_the_disk_spin_and_lose_its_load():
+    """Why the loading walls have friction (brazilian.default_loading): between frictionless
+    walls the 40 mm disk spins up and its load falls far below what it carried, with no
+    bond broken; with friction 0.5 the same disk fails by cracking."""
+    from jaxdem.brazilian import brazilian, default_loading
+
+    a = _disk(0)
+    free = brazilian(a, beta=math.inf, loading=dataclasses.replace(default_loading(),
+                                                                    wall_friction=0.0))
+    assert int(free.n_broken[-1]) == 0
+    assert float(free.nominal_stress[-1]) < 0.35 * free.attrs["bts_peak_pa"]
+
+
+def test_packed_disk_is_bonded_round_and_reproducible():
+    from jaxdem.brazilian import disk_geometry, disk_specimen
+
+    a = disk_specimen(D40, packing="pack", seed=3)
+    b = disk_specimen(D40, packing="pack", seed=3)
+    np.testing.assert_array_equal(a.position, b.position)
+    deg = np.bincount(a.bonds.ravel(), minlength=a.n_particles)
+    assert deg.min() >= 2 and a.coordination() > 3.5
+    g = disk_geometry(a)
+    rho = np.linalg.norm(a.position - g.centre, axis=1) + a.radius
+    assert rho.max() <= 0.5 * D40 * (1 + 1e-9) and g.diameter > 0.95 * D40
+    assert 0.15 < a.info["porosity"] < 0.3
+    with pytest.raises(ValueError, match="packing"):
+        disk_specimen(D40, packing="hexagonal")
+
+
+SHARDED = """
+import jax
+jax.config.update("jax_num_cpu_devices", 2)
+jax.config.update("jax_enable_x64", True)
+import numpy as np
+from jaxdem.assembly import load
+from jaxdem.brazilian import build, default_loading
+from jaxdem.loop import run_batch
+a = load({path!r})
+L = default_loading()
+scs = [build(a, b, seed=s, loading=L, dt=8e-8)[0] for s, b in ((0, 0.1), (1, 0.1))]
+out = []
+for devices in (1, 2):
+    res = run_batch(scs, 600, chunk_records=3, compact=False, devices=devices)
+    out.append(np.stack([r.records["wall_load"] for r in res]))
+    leaf = res[0].state.particles.disp
+print("DEVICES", jax.local_device_count())
+print("DIFF", float(np.max(np.abs(out[0] - out[1]))), float(np.max(np.abs(out[0]))))
+"""
+
+
+def test_batch_sharded_over_two_cpu_devices_matches_one_device():
+    """The member axis sharded over two XLA CPU devices (a fresh process: the device count is
+    set before JAX starts) gives each member the records it has on one device."""
+    import subprocess
+    import sys
+
+    code = SHARDED.format(path=os.path.join(DISKS, "disk2d_D40mm_seed0.nc"))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=False, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lines = dict(line.split(" ", 1) for line in r.stdout.splitlines() if " " in line)
+    assert lines["DEVICES"].strip() == "2"
+    diff, top = (float(v) for v in lines["DIFF"].split())
+    assert top > 0 and diff <= 1e-9 * top
 
 
 # --- batched, padded members; resume; Dask ---------------------------------------------------
