@@ -182,7 +182,7 @@ def default_loading():
 
 
 SEAT_SPEED = 4.0  # the seating servo's speed limit, in terminal wall velocities
-SEAT_TOLERANCE = 0.25  # seated: both walls within ±25 % of the seating load ...
+SEAT_TOLERANCE = 0.25  # seated: both servo walls within ±25 % of the seating load ...
 SEAT_PERSIST = 5  # ... for this many records
 
 
@@ -259,29 +259,15 @@ def build(a: Assembly, beta: float, material=None, strengths=None, seed: int = 0
 
 def seated(seat, load_scene, g: DiskGeometry):
     """The loading stage's start from a seating run (a :class:`jaxdem.loop.RunResult`) for the
-    loading scene ``load_scene``: the seated particles, bonds, free
-    contacts and wall positions, the step counter and the velocity ramp restarted; the
-    geometry's wall positions moved to the seated ones (the approach is measured from
-    there). Returns (state, geometry)."""
+    loading scene ``load_scene`` (:func:`jaxdem.loop.restarted`: seated particles, bonds,
+    free contacts and walls, the step counter and the velocity ramp restarted), and the
+    geometry with the seated wall positions (the approach is measured from there). Returns
+    (state, geometry)."""
+    from jaxdem.loop import restarted
+
     st = seat.state
-    p2 = load_scene.state.particles
-    state = st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
-        prescribed_vel=p2.prescribed_vel, fixed=p2.fixed, fixed_rot=p2.fixed_rot))
     y = np.asarray(st.walls.origin[:2, LOAD_AXIS] + st.walls.disp[:2, LOAD_AXIS])
-    return state, dataclasses.replace(g, lo=float(y[0]), hi=float(y[1]))
-
-
-def seating_stop(g: DiskGeometry, stress: float):
-    """Seated: both loading walls within ±SEAT_TOLERANCE of the seating load for
-    SEAT_PERSIST records."""
-    target = seating_load(g, stress)
-
-    def cond(rec: dict) -> bool:
-        w = rec["wall_load"][-SEAT_PERSIST:, :2]
-        return bool(len(w) == SEAT_PERSIST
-                    and np.all(np.abs(w - target) <= SEAT_TOLERANCE * target))
-
-    return cond
+    return restarted(st, load_scene), dataclasses.replace(g, lo=float(y[0]), hi=float(y[1]))
 
 
 def run_tests(seats: list, loads: list, geos: list[DiskGeometry], n_bonds: list[int], loading,
@@ -290,11 +276,14 @@ def run_tests(seats: list, loads: list, geos: list[DiskGeometry], n_bonds: list[
     (:func:`jaxdem.loop.run_batch`; one member takes the plain path). ``seats``/``loads`` the
     stage-1/stage-2 scenes of each member, ``geos`` their geometries. Returns a list of
     (RunResult, geometry from the seated walls, seating steps)."""
+    from jaxdem.labtests import servo_settled
     from jaxdem.loop import run_batch
 
     steps = [0] * len(loads)
     if loading.seating_stress > 0:
-        stops = [seating_stop(g, loading.seating_stress) for g in geos]
+        # seated: both loading walls (the servos) within ±SEAT_TOLERANCE of the seating
+        # load for SEAT_PERSIST records
+        stops = [servo_settled(sc.params.walls, SEAT_TOLERANCE, SEAT_PERSIST) for sc in seats]
         res1 = run_batch(seats, loading.confine_steps, stops=stops, states=states,
                          progress=progress, devices=devices)
         for b, r in enumerate(res1):

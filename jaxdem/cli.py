@@ -219,7 +219,8 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """A β × D map of Brazilian tests as batched calls (Dask workers on a CPU)."""
+    """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
+    Dask workers with --workers/--scheduler)."""
     if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
         import jax
 
@@ -400,7 +401,8 @@ def main(argv: list[str] | None = None) -> int:
                          "over (default: one per usable core)")
     sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     sw.add_argument("--batch-size", type=int, default=None,
-                    help="members per batched call (default 1 on a CPU, 64 on a GPU)")
+                    help="members per batched call (default one per CPU device, 64 on a "
+                         "GPU)")
     sw.add_argument("--out", required=True, help="netCDF map file")
     sw.set_defaults(func=cmd_sweep)
     pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")

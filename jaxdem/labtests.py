@@ -32,7 +32,7 @@ import numpy as np
 from jaxdem import __version__
 from jaxdem.analysis import elastic_constants, peak
 from jaxdem.assembly import Assembly
-from jaxdem.loop import RunResult, run
+from jaxdem.loop import RunResult, restarted, run
 from jaxdem.materials import Material, Strength, contact_stiffness, scaled_strength
 from jaxdem.particles import make_particles, prescribe
 from jaxdem.records import crack_catalog, crack_variables
@@ -256,10 +256,15 @@ def _stop(mode: str, g: Specimen, fraction: float, gauge0: float):
     return cond
 
 
-def _confined(targets: np.ndarray, servo: np.ndarray, tol: float = 0.01):
+def servo_settled(walls, tol: float = 0.01, persist: int = 1):
+    """Stop condition of a first stage: every servo wall of the wall parameters ``walls``
+    (gain > 0) within ``tol`` of its target load for the last ``persist`` records."""
+    servo = np.asarray(walls.gain) > 0
+    targets = np.asarray(walls.target)[servo]
+
     def cond(rec: dict) -> bool:
-        load = rec["wall_load"][-1][servo]
-        return bool(np.all(np.abs(load - targets) <= tol * targets))
+        load = rec["wall_load"][-persist:][:, servo]
+        return bool(len(load) == persist and np.all(np.abs(load - targets) <= tol * targets))
 
     return cond
 
@@ -302,17 +307,11 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
     if confining > 0:
         sc1, _ = _build(a, mode, beta, material, strengths, seed, loading, confining, 1, dt,
                         dtype, softening)
-        walls = sc1.params.walls
-        servo = np.asarray(walls.gain) > 0
-        targets = np.asarray(walls.target)[servo]
-        r1 = run(sc1, loading.confine_steps, stop=_confined(targets, servo),
+        r1 = run(sc1, loading.confine_steps, stop=servo_settled(sc1.params.walls),
                  chunk_records=20, progress=progress)
         confine_steps = r1.steps
         # stage 2 starts from stage 1's state: wall positions kept, loading ramp restarted
-        st = r1.state
-        p2 = sc.state.particles
-        state = st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
-            prescribed_vel=p2.prescribed_vel, fixed=p2.fixed, fixed_rot=p2.fixed_rot))
+        state = restarted(r1.state, sc)
     gauge0 = _gauge(a, g, mode)
     res: RunResult = run(sc, loading.max_steps, stop=_stop(mode, g, loading.stop_fraction,
                                                            gauge0),

@@ -89,10 +89,10 @@ def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
     :func:`batched_chunk_fn`, or with ``exact`` of :func:`exact_batched_chunk_fn`, over
     stacked params and states), cached; returns (fn, compile seconds)."""
     leaves = jax.tree_util.tree_leaves((prm, st))
+    sharding = getattr(leaves[0], "sharding", None)  # a batch sharded over devices
     sig = (batched, exact, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
            tuple((a.shape, a.dtype) for a in leaves),
-           len(getattr(leaves[0], "sharding", None).device_set)
-           if hasattr(leaves[0], "sharding") else 1)
+           1 if sharding is None else len(sharding.device_set))
     if sig in _COMPILED:
         return _COMPILED[sig], 0.0
     t0 = time.perf_counter()
@@ -208,6 +208,15 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
                      wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped, scene=scene)
 
 
+def restarted(st: State, scene: Scene) -> State:
+    """A first stage's final state as the start of ``scene`` (the next stage: confinement →
+    loading, seating → loading): the step counter, and with it the velocity ramp, restarted;
+    the particles' kinematic constraints (fixed, prescribed velocities) those of ``scene``."""
+    p = scene.state.particles
+    return st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
+        prescribed_vel=p.prescribed_vel, fixed=p.fixed, fixed_rot=p.fixed_rot))
+
+
 def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
                min_peak: float = 0.0) -> Callable[[dict[str, np.ndarray]], bool]:
     """Stop condition: the load has fallen below ``fraction`` of its peak (after a peak above
@@ -235,12 +244,6 @@ def _stack(trees: list):
 
 def _member(tree, b: int):
     return jax.tree_util.tree_map(lambda x: x[b], tree)
-
-
-def batch_devices() -> int:
-    """How many devices a batch is sharded over: every local device of the default backend
-    (on a CPU as many as ``jax_num_cpu_devices`` was set to before JAX started; 1 unless set)."""
-    return jax.local_device_count()
 
 
 def _place(tree, devices: int):

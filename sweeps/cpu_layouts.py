@@ -5,7 +5,7 @@
 - ``sharded``: one process on all cores with ``jax_num_cpu_devices`` = cores, the batch's
   member axis sharded over the devices (``jaxdem.loop.run_batch(devices=...)``);
 - ``dask``:    ``jaxdem.sweep.sweep`` on a Dask ``LocalCluster`` of one single-threaded
-  worker per core, each member a task of one (the sweep's CPU default).
+  worker per core, each member a task of one (``jaxdem sweep --workers N``).
 
 Every member runs a fixed number of steps (no stop condition), so each layout does the same
 work. Prints a table and writes JSON records (``--json``). Each layout runs in its own
@@ -47,10 +47,10 @@ def one(layout: str, diameter_mm: float, steps: int, disks: str) -> dict:
     cores = sorted(os.sched_getaffinity(0))
     if layout in ("serial", "vmap"):
         os.sched_setaffinity(0, {cores[0]})
-    if layout == "sharded":
-        import jax
-        jax.config.update("jax_num_cpu_devices", len(cores))
     import jax
+
+    if layout == "sharded":
+        jax.config.update("jax_num_cpu_devices", len(cores))
     jax.config.update("jax_enable_x64", True)
     from jaxdem.sweep import run_members, sweep
 

@@ -177,7 +177,6 @@ out = []
 for devices in (1, 2):
     res = run_batch(scs, 600, chunk_records=3, compact=False, devices=devices)
     out.append(np.stack([r.records["wall_load"] for r in res]))
-    leaf = res[0].state.particles.disp
 print("DEVICES", jax.local_device_count())
 print("DIFF", float(np.max(np.abs(out[0] - out[1]))), float(np.max(np.abs(out[0]))))
 """
