@@ -249,3 +249,28 @@ def triangle_energy(sigma_c: np.ndarray, area: np.ndarray, kn_bar: np.ndarray,
     """E_oAB = σ̄_c² A (1+β)/(2 k̄_n β): the nominal energy of one bond breakage (§9)."""
     factor = 1.0 if np.isinf(beta) else (1.0 + beta) / beta
     return sigma_c**2 * area * factor / (2.0 * kn_bar)
+
+
+def break_release(bp: BondParams, old: BondState, new: BondState, kin: PairKinematics,
+                  dt: Array) -> Array:
+    """Shear, bending (and twist) energy [J] released by each bond that broke in this step
+    (zero for the others): what breakage releases beside the normal work of Eq. 40
+    (:func:`dissipated_energy` leaves these terms out, MODEL.md A13). For each spring, the
+    energy it held before the step, F²/(2k), plus the work of this step's increment with the
+    mean of the old force and the zero it is set to, −½F·Δ (as :func:`jaxdem.contacts.
+    slip_loss` counts a contact). ``old``/``new`` the states before and after the step,
+    ``kin`` and ``dt`` as given to :func:`bond_step`."""
+    breaking = (old.break_step < 0) & (new.break_step >= 0)
+    n = kin.n
+    shear = turn_shear(old.shear, n)
+    e = 0.5 * vdot(shear, shear) / bp.ks_a - 0.5 * dt * vdot(shear, kin.vt)
+    if len(n) == 2:
+        e = e + 0.5 * old.moment**2 / bp.kn_i - 0.5 * dt * old.moment * kin.dw
+    else:
+        dwn = vdot(kin.dw, n)
+        bend = vsub(kin.dw, vscale(dwn, n))
+        moment = turn_shear(old.moment, n)
+        e = e + 0.5 * vdot(moment, moment) / bp.kn_i - 0.5 * dt * vdot(moment, bend)
+        e = e + (0.5 * old.twist**2 / jnp.where(bp.ks_j > 0, bp.ks_j, 1.0)
+                 - 0.5 * dt * old.twist * dwn)
+    return jnp.where(breaking, e, 0.0)

@@ -73,3 +73,34 @@ def point_contact(gap: Array, slip: Vec, shear_old: Vec, n: Vec, kn: Array, ks: 
     scale = jnp.where(mag2 > limit * limit, limit * jnp.sqrt(1.0 / jnp.maximum(mag2, 1e-300)),
                       1.0)
     return fn, vwhere(touching, vscale(scale, fs), 0.0)
+
+
+# The deepest overlap a contact may reach, as a fraction of the smaller radius of its pair (a
+# particle's radius at a wall): beyond it the linear contact law no longer describes the
+# contact, and a centre is about to cross a wall or another particle (which flips the contact
+# normal). Scenes are refused (scene.build_scene) and runs stopped (loop.SimulationUnstable)
+# where an overlap passes it.
+MAX_OVERLAP = 0.5
+
+
+def flag_deep(fn: Array, gap: Array, rmin: Array) -> Array:
+    """The normal force ``fn`` set to the largest float where a contact overlaps by more than
+    :data:`MAX_OVERLAP` × ``rmin``: its square overflows in the step's finiteness test of the
+    forces, which stops the run at once (an elementwise select costs the step little, about
+    1–2 % on the 2D benchmark block; a reduction over every contact cost 5 %, and +inf in the
+    select more)."""
+    return jnp.where(gap < -MAX_OVERLAP * rmin, jnp.finfo(fn.dtype).max, fn)
+
+
+def slip_loss(slip: Vec, shear_old: Vec, n: Vec, ks: Array, shear_new: Vec) -> Array:
+    """Energy [J] each point contact dissipated in this step, from the shear increment
+    ``slip`` and the stored shear forces before and after it (tangent basis; ``shear_new``
+    the result of :func:`point_contact`): the work the increment did on the contact with the
+    mean force, −½(F_s,old + F_s)·Δδ_s, less the change of the shear spring's energy,
+    (|F_s|² − |F_s,old|²)/(2K_s). That is −F̄_s·Δδ_slip, Δδ_slip the part of the increment the
+    spring did not take: zero while the contact sticks, the Coulomb slip work (Eq. 3) while
+    it slides, and when the contact opens the shear energy it forgets (with the last work)."""
+    old = turn_shear(shear_old, n)
+    work = -0.5 * vdot(vadd(old, shear_new), slip)
+    stored = (vdot(shear_new, shear_new) - vdot(old, old)) * 0.5 / jnp.where(ks > 0, ks, 1.0)
+    return work - stored

@@ -59,3 +59,31 @@ def density_scaling(mass: np.ndarray, inertia: np.ndarray, k_trans: np.ndarray,
     """Scale the inertial masses (never down) so that ``dt`` equals every particle's
     critical step: m_i ≥ k_t,i Δt², I_i ≥ k_r,i Δt² (quasi-static runs only: it slows waves)."""
     return np.maximum(mass, k_trans * dt**2), np.maximum(inertia, k_rot * dt**2)
+
+
+def step_work(old: Particles, new: Particles, dt: Array, damping: Array
+              ) -> tuple[Array, Array]:
+    """Energy [J] of one :func:`integrate` step from ``old`` to ``new``: (damping loss, driver
+    work).
+
+    For a free component the central-difference identity ½m(v₊² − v₋²) = (F + F_d)·v̄ Δt,
+    v̄ = (v₋ + v₊)/2, holds exactly, so local damping removes −F_d·v̄ Δt ≥ 0
+    (F_d = −α|F| sign(v₋)). A prescribed component (a grip, a fixed particle) is driven: what
+    the driver puts in is its kinetic-energy change less the work of the contact forces on
+    it, ½m(v₊² − v₋²) − F·v̄ Δt. Rotations alike."""
+    f, v0, v1 = new.force, old.vel, new.vel
+    vbar = 0.5 * (v0 + v1)
+    fd = -damping * jnp.abs(f) * jnp.sign(v0)
+    free = ~new.fixed
+    m = new.mass[:, None]
+    loss = -jnp.sum(jnp.where(free, fd * vbar, 0.0)) * dt
+    drive = jnp.sum(jnp.where(free, 0.0, 0.5 * m * (v1 * v1 - v0 * v0) - f * vbar * dt))
+    mo, w0, w1 = new.moment, old.angvel, new.angvel
+    wbar = 0.5 * (w0 + w1)
+    md = -damping * jnp.abs(mo) * jnp.sign(w0)
+    held = new.fixed_rot if w0.ndim == 1 else new.fixed_rot[:, None]
+    inertia = new.inertia if w0.ndim == 1 else new.inertia[:, None]
+    loss = loss - jnp.sum(jnp.where(held, 0.0, md * wbar)) * dt
+    drive = drive + jnp.sum(jnp.where(held, 0.5 * inertia * (w1 * w1 - w0 * w0) - mo * wbar * dt,
+                                      0.0))
+    return loss, drive

@@ -3,8 +3,10 @@ host loop over chunks that checks overflow, stability and stop conditions withou
 recompiling.
 
 A chunk whose free-contact list overflowed is redone from its start with a larger list (the
-only case that recompiles). A chunk in which the velocities became non-finite stops the run
-with :class:`SimulationUnstable`, naming the step and carrying the records kept so far.
+only case that recompiles). A chunk in which the velocities became non-finite, or a contact
+overlapped by more than half the smaller radius (``contacts.MAX_OVERLAP``), stops the run with
+:class:`SimulationUnstable`, naming the step and the cause and carrying the records kept so
+far (all from before that step).
 """
 
 from __future__ import annotations
@@ -21,18 +23,28 @@ import numpy as np
 from jaxdem import neighbors as nbl
 from jaxdem.records import make_record_fn
 from jaxdem.scene import Scene
-from jaxdem.simulate import Config, Params, State, make_rebuild, make_step, rebuild_due
+from jaxdem.simulate import CAUSES, Config, Params, State, make_rebuild, make_step, rebuild_due
 
 
 class SimulationUnstable(RuntimeError):
-    """Raised when a run goes numerically unstable; ``step`` is the first bad step and
-    ``records`` what was recorded before it."""
+    """Raised when a run goes numerically unstable; ``step`` is the first bad step, ``cause``
+    what went wrong there (a sentence of :data:`jaxdem.simulate.CAUSES`) and ``records`` what
+    was recorded before it."""
 
     def __init__(self, step: int, records: dict[str, np.ndarray], cause: str):
         super().__init__(f"simulation became unstable at step {step}: {cause}; "
                          f"{len(next(iter(records.values()), []))} records kept")
         self.step = step
+        self.cause = cause
         self.records = records
+
+
+def _cause(code: int) -> str:
+    what = CAUSES.get(int(code), f"cause code {int(code)}")
+    if int(code) > 1:
+        what += (" (particles interpenetrate: an impact or a wall faster than the particles "
+                 "can follow, or too large a time step)")
+    return what
 
 
 @functools.lru_cache(maxsize=64)
@@ -191,7 +203,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
             for key, v in rec.items():
                 kept.setdefault(key, []).append(v[:keep])
             raise SimulationUnstable(bad, {key: np.concatenate(v) for key, v in kept.items()},
-                                     "non-finite particle velocities")
+                                     _cause(new.bad_cause))
         for key, v in rec.items():
             kept.setdefault(key, []).append(v)
         st = new
@@ -211,10 +223,13 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
 def restarted(st: State, scene: Scene) -> State:
     """A first stage's final state as the start of ``scene`` (the next stage: confinement →
     loading, seating → loading): the step counter, and with it the velocity ramp, restarted;
-    the particles' kinematic constraints (fixed, prescribed velocities) those of ``scene``."""
+    the particles' kinematic constraints (fixed, prescribed velocities) those of ``scene``;
+    the energy ledger carried on where both stages keep one, else that of ``scene``."""
     p = scene.state.particles
+    ledger = st.ledger if st.ledger is not None and scene.state.ledger is not None \
+        else scene.state.ledger
     return st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
-        prescribed_vel=p.prescribed_vel, fixed=p.fixed, fixed_rot=p.fixed_rot))
+        prescribed_vel=p.prescribed_vel, fixed=p.fixed, fixed_rot=p.fixed_rot), ledger=ledger)
 
 
 def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
@@ -504,7 +519,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
                     kept[b].setdefault(key, []).append(v[i, :keep])
                 raise SimulationUnstable(int(bad[i]), {key: np.concatenate(v)
                                                        for key, v in kept[b].items()},
-                                         f"non-finite particle velocities in batch member {b}")
+                                         f"{_cause(np.asarray(new.bad_cause)[i])} in batch "
+                                         f"member {b}")
         for i, b in enumerate(live):
             if not active[b]:
                 continue

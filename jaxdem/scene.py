@@ -14,6 +14,7 @@ from scipy.spatial import cKDTree
 
 from jaxdem import bonds as bondlaw
 from jaxdem import neighbors as nbl
+from jaxdem.contacts import MAX_OVERLAP
 from jaxdem.integrator import critical_time_step, density_scaling, node_stiffness
 from jaxdem.materials import (
     Material,
@@ -25,7 +26,7 @@ from jaxdem.materials import (
 from jaxdem.particles import Particles
 from jaxdem.simulate import Config, Params, State, init_state
 from jaxdem.validation import check_finite, check_range
-from jaxdem.walls import Wall, build_walls
+from jaxdem.walls import Wall, build_walls, wall_geometry
 
 DEFAULT_RECORDS = ("step", "wall_load", "wall_position", "kinetic_energy", "bond_counts")
 
@@ -75,19 +76,37 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 free_contacts: bool = True, skin: float | None = None,
                 free_capacity: int | None = None, mass_scaling: bool = False,
                 softening: bool | None = None, probes: np.ndarray | None = None,
-                padded_bonds: int = 0) -> Scene:
+                padded_bonds: int = 0, density_scale: float = 1.0,
+                rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
     drawn per bond from ``normal_strength``/``shear_strength`` with ``seed``; ``dt`` [s] the
     time step (default ``safety`` × the critical step; a ``dt`` above the critical step is
     refused); ``mass_scaling`` scales inertial masses so ``dt`` is critical everywhere (for
-    quasi-static runs); ``free_contacts`` searches unbonded contacts with a jax-md neighbor list
-    (skin default 0.1 × mean radius); ``softening`` forces the softening branch to be compiled
+    quasi-static runs); ``density_scale`` s ≥ 1 is density scaling relative to the scene's own
+    critical step (quasi-static runs; 1, the default, scales nothing): inertial masses are
+    raised, never lowered (:func:`jaxdem.integrator.density_scaling`), so that every
+    particle's critical step is at least s × the unscaled critical step, and the default
+    ``dt`` (``safety`` × the critical step) grows s-fold; ``free_contacts`` searches unbonded
+    contacts with a jax-md neighbor list (skin default 0.1 × mean radius; rebuilt once a
+    particle has moved ``rebuild_at`` × skin, :class:`jaxdem.neighbors.NeighborSpec`);
+    ``softening`` forces the softening branch to be compiled
     (default: only when β is finite); ``probes`` [g, n, d] weights of the linear read-outs
     recorded as ``probe_disp``/``probe_force``; the last ``padded_bonds`` bonds are padding
     (batch members padded to one size): strengths are drawn for the others only, as
-    without padding.
+    without padding; ``stiffness_factor`` [n] (> 0, default all 1) multiplies the moduli
+    E_c and Ē_c of each particle (a stiff inclusion or layer): a particle's point contact
+    with its twin (and walls) is scaled by its own factor, a pair's point contact is the
+    mean of its two particles' (as free contacts are), and a bond's k̄_n by the mean of the
+    two factors; the critical time step follows.
+
+    Refused before any compute, besides parameters out of range: particles that overlap by
+    more than ``contacts.MAX_OVERLAP`` of the smaller radius (a particle overlapping a wall
+    by more than that of its radius), and a wall that would move more than that of the
+    smallest radius in one step (at its velocity, or a servo's ``vmax``): particles cannot
+    follow it. A run in which such an overlap develops stops with
+    :class:`jaxdem.loop.SimulationUnstable`.
     """
     p = particles
     dtype = p.ref.dtype
@@ -102,6 +121,10 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     check_range("safety", safety, 0.0, 1.0, low_open=True)
     check_range("record_every", record_every, 1, math.inf)
     check_range("ramp_steps", ramp_steps, 0, math.inf)
+    check_range("density_scale", density_scale, 1.0, 1e4)
+    check_range("rebuild_at", rebuild_at, 0.0, 1.0, low_open=True)
+    if mass_scaling and density_scale != 1.0:
+        raise ValueError("mass_scaling and density_scale both scale the masses; give one")
     if {"probe_disp", "probe_force"} & set(records):
         if probes is None:
             raise ValueError("records 'probe_disp'/'probe_force' need probes [g, n, d]")
@@ -128,6 +151,16 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     kn_bar = bond_normal_stiffness(material, ri, rj)
     ks_bar = kn_bar / material.bond_stiffness_ratio
     kself_n, kself_s = contact_stiffness(material, rad, rad, dim)
+    if stiffness_factor is not None:
+        fac = np.broadcast_to(np.asarray(stiffness_factor, np.float64), (n,))
+        check_finite("stiffness_factor", fac)
+        if np.any(fac <= 0):
+            raise ValueError(f"stiffness_factor must be > 0; particle {int(np.argmin(fac))} "
+                             f"has {fac.min()!r}")
+        kself_n, kself_s = kself_n * fac, kself_s * fac
+        kn_c, ks_c = 0.5 * (kself_n[i] + kself_n[j]), 0.5 * (kself_s[i] + kself_s[j])
+        kn_bar = kn_bar * 0.5 * (fac[i] + fac[j])
+        ks_bar = kn_bar / material.bond_stiffness_ratio
 
     # critical time step from every spring acting now (bonds, touching pairs, walls)
     kt_b = np.maximum(kn_c + kn_bar * geo.area, ks_c + ks_bar * geo.area)
@@ -137,6 +170,15 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     kt, kr = node_stiffness(n, i, j, kt_b, kr_bi, kr_bj)
     touching = contact_pairs(pos, rad, 0.0)
     if len(touching):
+        ti, tj = touching[:, 0], touching[:, 1]
+        over = rad[ti] + rad[tj] - np.linalg.norm(pos[tj] - pos[ti], axis=1)
+        depth = over / np.minimum(rad[ti], rad[tj])
+        k = int(np.argmax(depth))
+        if depth[k] > MAX_OVERLAP:
+            raise ValueError(f"particles {ti[k]} and {tj[k]} overlap by {over[k]!r} m, "
+                             f"{depth[k]:.3g} of the smaller radius; at most {MAX_OVERLAP} is "
+                             "allowed (beyond it the linear contact law does not hold and the "
+                             "contact normal is ill-defined)")
         keys = set(map(tuple, pairs.tolist()))
         free_now = np.array([t not in keys for t in map(tuple, touching.tolist())], bool)
         fi, fj = touching[free_now, 0], touching[free_now, 1]
@@ -155,6 +197,11 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         if dt is None:
             raise ValueError("mass_scaling needs an explicit dt [s]")
         mass, inertia = density_scaling(mass, inertia, kt, kr, dt)
+    if density_scale != 1.0:
+        dt0 = critical_time_step(mass, inertia, kt, kr)
+        if not np.isfinite(dt0):
+            raise ValueError("density_scale needs a scene with springs")
+        mass, inertia = density_scaling(mass, inertia, kt, kr, density_scale * dt0)
     dt_crit = critical_time_step(mass, inertia, kt, kr)
     if not np.isfinite(dt_crit):
         dt_crit = math.inf
@@ -162,9 +209,27 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         if not np.isfinite(dt_crit):
             raise ValueError("dt must be given for a scene without any spring")
         dt = safety * dt_crit
+    if float(dt) > dt_crit:
+        raise ValueError(f"dt = {dt!r} s is above the critical time step {dt_crit!r} s "
+                         "(PFC's estimate min √(m/Σk), integrator.critical_time_step); "
+                         f"allowed (0, {dt_crit!r}]")
     check_range("dt", dt, 0.0, dt_crit, low_open=True)
 
     wall_specs, wall_params, wall_state = build_walls(wall_list, n, dim, dtype)
+    xc = tuple(jnp.asarray(pos[:, c]) for c in range(dim))
+    for k, w in enumerate(wall_list):
+        speed = float(w.vmax) if w.servo else float(np.linalg.norm(w.velocity or 0.0))
+        if speed * dt > MAX_OVERLAP * rad.min():
+            raise ValueError(f"wall {k} would move {speed * dt!r} m in a step of {dt!r} s at "
+                             f"{speed!r} m/s (its {'vmax' if w.servo else 'velocity'}), more "
+                             f"than {MAX_OVERLAP} of the smallest radius {rad.min()!r} m: the "
+                             "particles cannot follow it; lower the wall speed or dt")
+        g = np.asarray(wall_geometry(wall_specs[k], k, wall_params, wall_state, xc,
+                                     jnp.asarray(rad))[0])
+        q = int(np.argmin(g / rad))
+        if g[q] < -MAX_OVERLAP * rad[q]:
+            raise ValueError(f"particle {q} overlaps wall {k} by {-g[q]!r} m, more than "
+                             f"{MAX_OVERLAP} of its radius {rad[q]!r} m")
     if softening is None:
         softening = not math.isinf(beta)
     if not softening and not math.isinf(beta):
@@ -189,7 +254,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         cap = max(64, n // 10) if free_capacity is None else free_capacity
         neighbor_spec = nbl.NeighborSpec(skin=float(skin), cutoff=2.0 * float(rad.max()),
                                          origin=tuple(lo.tolist()),
-                                         box=tuple(size.tolist()), capacity=int(cap))
+                                         box=tuple(size.tolist()), capacity=int(cap),
+                                         rebuild_at=float(rebuild_at))
         fns = nbl.neighbor_fns(neighbor_spec)
         free = nbl.allocate(neighbor_spec, fns, f(pos), f(rad), jnp.asarray(keys))
         need = int(free.count)
@@ -210,9 +276,10 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     )
     p = p.set(mass=f(mass), inertia=f(inertia))
     state = init_state(p, bondlaw.init_bond_state(m, dim, dtype), free,
-                       wall_state if wall_list else None)
+                       wall_state if wall_list else None, ledger=config.ledger)
     info = dict(dataclasses.asdict(material), beta=beta, seed=seed, dt=dt, dt_crit=dt_crit,
                 damping=damping, normal_strength=dataclasses.asdict(normal_strength),
-                shear_strength=dataclasses.asdict(shear_strength), mass_scaling=mass_scaling)
+                shear_strength=dataclasses.asdict(shear_strength), mass_scaling=mass_scaling,
+                density_scale=density_scale)
     return Scene(config=config, params=params, state=state, dt_crit=dt_crit,
                  neighbor_fns=fns, info=info)

@@ -16,12 +16,30 @@ from jax import Array
 
 from jaxdem import bonds as bondlaw
 from jaxdem import neighbors as nbl
-from jaxdem.contacts import pair_kinematics, point_contact
+from jaxdem.contacts import flag_deep, pair_kinematics, point_contact, slip_loss
 from jaxdem.geometry import normal_cross, shear_vector
-from jaxdem.integrator import integrate
+from jaxdem.integrator import integrate, step_work
 from jaxdem.particles import Particles
 from jaxdem.struct import materialize, pytree
-from jaxdem.walls import WallParams, WallSpec, WallState, move_walls, wall_forces
+from jaxdem.walls import WallParams, WallSpec, WallState, move_walls, wall_forces, wall_work
+
+# The records that read the energy ledger (:class:`Ledger`); a scene that asks for none of
+# them carries no ledger and computes none of its terms.
+LEDGER_RECORDS = ("wall_work", "driver_work", "damping_work", "friction_work",
+                  "bond_break_energy")
+
+# Why a run was stopped: the codes of ``State.bad_cause`` (what :class:`jaxdem.loop.
+# SimulationUnstable` reports). An overlap deeper than ``contacts.MAX_OVERLAP`` of the smaller
+# radius (for a bond slot: of the bond radius R̄ = λ̄ min(R_A, R_B), the same for λ̄ = 1) gives
+# its contact the largest float as force (contacts.flag_deep), so that the velocities
+# overflow; in that step only, the pair forces and the wall forces are tested for it. (A
+# particle whose every velocity component is prescribed is not tested.)
+CAUSE_NONFINITE, CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP = 1, 2, 3
+CAUSES = {
+    CAUSE_NONFINITE: "non-finite particle velocities",
+    CAUSE_PAIR_OVERLAP: "two particles overlap by more than half the smaller radius",
+    CAUSE_WALL_OVERLAP: "a particle overlaps a wall by more than half its radius",
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,7 +49,8 @@ class Config:
     ``dim`` 2 or 3; ``softening`` compile the softening branch (some bond has finite β);
     ``neighbors`` settings of the free-contact list (None: no free contacts are searched);
     ``walls`` one :class:`WallSpec` per wall; ``records`` names of the quantities recorded
-    every ``record_every`` steps (see :mod:`jaxdem.records`).
+    every ``record_every`` steps (see :mod:`jaxdem.records`); a scene that records any of
+    :data:`LEDGER_RECORDS` carries the energy :class:`Ledger` (:attr:`ledger`).
     """
 
     dim: int
@@ -40,6 +59,11 @@ class Config:
     walls: tuple[WallSpec, ...] = ()
     records: tuple[str, ...] = ()
     record_every: int = 100
+
+    @property
+    def ledger(self) -> bool:
+        """Whether the step keeps the energy ledger (some record reads it)."""
+        return any(name in LEDGER_RECORDS for name in self.records)
 
 
 @pytree
@@ -73,9 +97,48 @@ class Params:
 
 
 @pytree
+class Ledger:
+    """Energies summed over the steps since the start [J] (scalars), kept only by scenes
+    that record them (:data:`LEDGER_RECORDS`). With the kinetic and strain energies and the
+    bond dissipation of Eq. 40 they close the balance
+
+        wall_work + driver_work = Δkinetic_energy_step + Δstrain_energy + damping_work
+                                  + friction_work + bond_dissipation + bond_break_energy
+
+    (records of those names, :func:`jaxdem.records.energy_balance`) up to the
+    central-difference error. ``wall_work`` work of the walls on the particles
+    (:func:`jaxdem.walls.wall_work`); ``driver_work`` work of the drivers of prescribed
+    velocity components (grips, supports; :func:`jaxdem.integrator.step_work`);
+    ``damping_work`` energy removed by local damping; ``friction_work`` energy dissipated by
+    Coulomb slip at point contacts (bonded pairs, free contacts, walls) and the shear energy
+    forgotten when a contact opens (:func:`jaxdem.contacts.slip_loss`); ``break_energy``
+    shear, bending and twist energy held by bonds when they broke
+    (:func:`jaxdem.bonds.break_release`; Eq. 40 counts the normal spring only, A13)."""
+
+    wall_work: Array
+    driver_work: Array
+    damping_work: Array
+    friction_work: Array
+    break_energy: Array
+
+
+def empty_ledger(dtype=jnp.float64) -> Ledger:
+    """A ledger with every sum at zero."""
+    z = jnp.zeros((), dtype)
+    return Ledger(wall_work=z, driver_work=z, damping_work=z, friction_work=z, break_energy=z)
+
+
+@pytree
 class State:
     """Simulation state: particles, bonds, free contacts (or None), walls (or None), the
-    step counter, and ``bad_step`` (first step whose velocities were not finite, else −1)."""
+    step counter, ``bad_step`` (the first step at which the run went bad, else −1) with
+    ``bad_cause`` (why: a code of :data:`CAUSES`, 0 while none), and the energy ``ledger``
+    (None unless the scene records it, :attr:`Config.ledger`).
+
+    A run goes bad when the velocities are no longer finite, or when a contact (bonded pair,
+    free contact, wall) overlaps by more than ``contacts.MAX_OVERLAP`` of the smaller radius
+    (an impact or a wall faster than the particles can follow, or a time step too large),
+    which :func:`jaxdem.contacts.flag_deep` turns into an overflowing force."""
 
     particles: Particles
     bonds: bondlaw.BondState
@@ -83,6 +146,8 @@ class State:
     walls: WallState | None
     step: Array
     bad_step: Array
+    bad_cause: Array
+    ledger: Ledger | None = None
 
 
 def ramp_factor(step: Array, ramp_steps: Array) -> Array:
@@ -158,10 +223,16 @@ def _scale_ang(s: Array, m):
 
 
 def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
-                  ) -> tuple[bondlaw.BondState, tuple]:
+                  ) -> tuple[bondlaw.BondState, tuple, tuple]:
     """New bond state and the loads of all bonded pairs (bond + point contact) as
     ``(i, j, columns on i, columns on j)`` for :func:`_scatter_pairs` (force components, then
-    moment components); ``inc_dt`` turns relative velocities into this step's increments."""
+    moment components); ``inc_dt`` turns relative velocities into this step's increments.
+    A pair overlapping by more than ``contacts.MAX_OVERLAP`` of its bond radius R̄ = λ̄
+    min(R_A, R_B) gets the largest float as normal force (:func:`jaxdem.contacts.flag_deep`),
+    which stops the run. The third
+    item is ``(slip, release)``: with :attr:`Config.ledger` the energy the pairs' point
+    contacts dissipated by slip and the shear/bending energy of the bonds that broke in this
+    step [J] (else None)."""
     p = st.particles
     bp = prm.bonds
     i, j = bp.i, bp.j
@@ -175,17 +246,24 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
                                             prm.inv_beta, prm.unload_alpha, prm.friction,
                                             prm.moment_factor, cfg.softening)
-    f, mi, mj = _pair_loads(kin, ra, rb, fnorm, ftan)
+    # R̄ = λ̄ min(R_A, R_B), read by the bond law anyway (a min of the gathered radii costs 5 %)
+    f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fnorm, kin.gap, bp.rbar), ftan)
     mi = _sub_ang(mi, mb)
     mj = _add_ang(mj, mb)
-    return bs, (i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d))
+    aux = (None, None)
+    if cfg.ledger:
+        slip = tuple(inc_dt * v for v in kin.vt)
+        aux = (jnp.sum(slip_loss(slip, st.bonds.contact_shear, kin.n, bp.ks_c,
+                                 bs.contact_shear)),
+               jnp.sum(bondlaw.break_release(bp, st.bonds, bs, kin, inc_dt)))
+    return bs, (i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d)), aux
 
 
 def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array,
-                rebuild: bool = True) -> tuple[nbl.FreeContacts, tuple]:
-    """The unbonded point contacts (Eqs. 2–3): new list state and their loads as for
-    :func:`bonded_forces`, after a rebuild test unless the caller has already made it
-    (``rebuild=False``)."""
+                rebuild: bool = True) -> tuple[nbl.FreeContacts, tuple, tuple]:
+    """The unbonded point contacts (Eqs. 2–3): new list state, their loads and their slip
+    loss as for :func:`bonded_forces`, after a rebuild test unless the caller has already
+    made it (``rebuild=False``)."""
     p = st.particles
     fc = st.free
     if rebuild:
@@ -203,10 +281,25 @@ def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array,
     kin = materialize(pair_kinematics(tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb,
                                       wa, wb), prm.dt > 0)
     gap = jnp.where(live, kin.gap, 1.0)
-    fn, fs = point_contact(gap, tuple(inc_dt * v for v in kin.vt), fc.shear, kin.n,
-                           0.5 * (kna + knb), 0.5 * (ksa + ksb), prm.friction)
-    f, mi, mj = _pair_loads(kin, ra, rb, fn, fs)
-    return fc.set(shear=fs), (i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d))
+    slip = tuple(inc_dt * v for v in kin.vt)
+    ks = 0.5 * (ksa + ksb)
+    fn, fs = point_contact(gap, slip, fc.shear, kin.n, 0.5 * (kna + knb), ks, prm.friction)
+    f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fn, gap, jnp.minimum(ra, rb)), fs)
+    lost = jnp.sum(slip_loss(slip, fc.shear, kin.n, ks, fs)) if cfg.ledger else None
+    return (fc.set(shear=fs), (i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d)),
+            lost)
+
+
+def _bad_cause(pair_loads: tuple[Array, Array], wall_loads: tuple[Array, Array]) -> Array:
+    """Cause code (:data:`CAUSES`) of a step whose velocities are not finite: the particle
+    pairs' loads overflowed (an overlap flagged by contacts.flag_deep), else the walls', else
+    the velocities themselves."""
+    def ok(loads):
+        return jnp.isfinite(sum(jnp.sum(a * a) for a in loads))
+
+    return jnp.where(~ok(pair_loads), CAUSE_PAIR_OVERLAP,
+                     jnp.where(~ok(wall_loads), CAUSE_WALL_OVERLAP,
+                               CAUSE_NONFINITE)).astype(jnp.int32)
 
 
 def make_step(cfg: Config, rebuild: bool = True):
@@ -221,29 +314,57 @@ def make_step(cfg: Config, rebuild: bool = True):
         # increments are velocity × Δt since the previous step; the first step has none (a
         # particle's initial velocity is not motion from before the bonds existed)
         inc_dt = jnp.where(st.step > 0, prm.dt, 0.0)
-        bs, loads = bonded_forces(cfg, prm, st, inc_dt)
+        bs, loads, (lost, release) = bonded_forces(cfg, prm, st, inc_dt)
         parts = [loads]
         free = st.free
         x = None
         if cfg.neighbors is not None or cfg.walls:
             x = p.ref + p.disp
         if cfg.neighbors is not None:
-            free, loads = free_forces(cfg, prm, st, x, inc_dt, rebuild)
+            free, loads, lost_free = free_forces(cfg, prm, st, x, inc_dt, rebuild)
             parts.append(loads)
+            if cfg.ledger:
+                lost = lost + lost_free
         force, moment = _unpack_forces(_scatter_pairs(p.radius.shape[0], parts), cfg.dim)
+        pair_loads = wall_loads = (force, moment)
         walls = st.walls
         ramp = ramp_factor(st.step, prm.ramp_steps)
         if cfg.walls:
-            f3, m3, walls = wall_forces(cfg.walls, prm.walls, walls, x, p.vel, p.angvel,
-                                        p.radius, prm.kn_self, prm.ks_self, inc_dt)
+            f3, m3, walls, lost_wall = wall_forces(
+                cfg.walls, prm.walls, walls, x, p.vel, p.angvel, p.radius, prm.kn_self,
+                prm.ks_self, inc_dt, ledger=cfg.ledger)
+            wall_loads = (f3, m3)
             force, moment = force + f3, moment + m3
             walls = move_walls(cfg.walls, prm.walls, walls, ramp, prm.dt)
+            if cfg.ledger:
+                lost = lost + lost_wall
+        p_old = p
         p = integrate(p, force, moment, prm.dt, prm.damping, ramp)
-        # Σv² overflows long before v does, so the derived records stay finite as well
+        # Σv² overflows long before v does, so the derived records stay finite as well; so
+        # does the velocity a too deep overlap gives (contacts.flag_deep), whose cause is
+        # looked up in the step that goes bad only
         finite = jnp.isfinite(jnp.sum(p.vel * p.vel) + jnp.sum(p.angvel * p.angvel))
-        bad = jnp.where((st.bad_step < 0) & ~finite, st.step, st.bad_step)
+        first = (st.bad_step < 0) & ~finite
+        bad = jnp.where(first, st.step, st.bad_step)
+        cause = jax.lax.cond(first, lambda: _bad_cause(pair_loads, wall_loads),
+                             lambda: jnp.asarray(0, jnp.int32))
+        bad_cause = jnp.where(first, cause, st.bad_cause).astype(st.bad_cause.dtype)
+        ledger = st.ledger
+        if cfg.ledger:
+            if ledger is None:
+                raise ValueError("this configuration records the energy ledger "
+                                 f"({[r for r in cfg.records if r in LEDGER_RECORDS]}) but "
+                                 "the state carries none: make the state with "
+                                 "init_state(..., ledger=True)")
+            damp, drive = step_work(p_old, p, prm.dt, prm.damping)
+            w = wall_work(cfg.walls, st.walls, walls) if cfg.walls else 0.0
+            ledger = Ledger(wall_work=ledger.wall_work + w,
+                            driver_work=ledger.driver_work + drive,
+                            damping_work=ledger.damping_work + damp,
+                            friction_work=ledger.friction_work + lost,
+                            break_energy=ledger.break_energy + release)
         return State(particles=p, bonds=bs, free=free, walls=walls, step=st.step + 1,
-                     bad_step=bad)
+                     bad_step=bad, bad_cause=bad_cause, ledger=ledger)
 
     return step_fn
 
@@ -266,10 +387,13 @@ def make_rebuild(cfg: Config):
 
 
 def init_state(particles: Particles, bonds: bondlaw.BondState, free: nbl.FreeContacts | None,
-               walls: WallState | None) -> State:
-    """The state at step 0."""
+               walls: WallState | None, ledger: bool = False) -> State:
+    """The state at step 0; with ``ledger`` an empty energy ledger (for a configuration with
+    :attr:`Config.ledger`)."""
     return State(particles=particles, bonds=bonds, free=free, walls=walls,
-                 step=jnp.asarray(0, jnp.int32), bad_step=jnp.asarray(-1, jnp.int32))
+                 step=jnp.asarray(0, jnp.int32), bad_step=jnp.asarray(-1, jnp.int32),
+                 bad_cause=jnp.asarray(0, jnp.int32),
+                 ledger=empty_ledger(particles.ref.dtype) if ledger else None)
 
 
 def simulate(cfg: Config):

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from jaxdem.contacts import point_contact
+from jaxdem.contacts import flag_deep, point_contact, slip_loss
 from jaxdem.geometry import (
     Vec,
     comps,
@@ -245,8 +245,12 @@ def wall_geometry(spec: WallSpec, k: int, wp: WallParams, ws: WallState, x: Vec,
 
 def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: Array,
                 vel: Array, angvel: Array, radius: Array, kn_self: Array, ks_self: Array,
-                dt: Array) -> tuple[Array, Array, WallState]:
-    """Forces [n, d] and moments on particles from all walls; the walls' loads updated."""
+                dt: Array, ledger: bool = False) -> tuple[Array, Array, WallState, Array | None]:
+    """Forces [n, d] and moments on particles from all walls; the walls' loads updated; and,
+    with ``ledger``, the energy the wall contacts dissipated by slip in this step [J]
+    (:func:`jaxdem.contacts.slip_loss`; else None). A particle overlapping a wall by more
+    than ``contacts.MAX_OVERLAP`` of its radius gets the largest float as force
+    (:func:`jaxdem.contacts.flag_deep`), which stops the run."""
     d = x.shape[1]
     xc, vc = comps(x), comps(vel)
     wc = angvel if angvel.ndim == 1 else comps(angvel)
@@ -254,6 +258,7 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
     moment = jnp.zeros_like(radius) if d == 2 else tuple(jnp.zeros_like(radius)
                                                           for _ in range(3))
     shears, wforce, wmoment, wload = [], [], [], []
+    lost = jnp.zeros((), radius.dtype) if ledger else None
     for k, spec in enumerate(specs):
         gap, n = wall_geometry(spec, k, wp, ws, xc, radius)
         arm = vscale(-(radius + 0.5 * gap), n)  # contact point relative to the particle
@@ -261,6 +266,10 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
         vt = tangential(vrel, n)
         fn, fs = point_contact(gap, vscale(dt, vt), ws.shear[k], n,
                                wp.kn_factor[k] * kn_self, wp.kn_factor[k] * ks_self, wp.mu[k])
+        if ledger:
+            lost = lost + jnp.sum(slip_loss(vscale(dt, vt), ws.shear[k], n,
+                                            wp.kn_factor[k] * ks_self, fs))
+        fn = flag_deep(fn, gap, radius)
         f = vadd(vscale(fn, n), shear_vector(fs, n))
         force = vadd(force, f)
         # arm = −(R + δ_n/2) n, so arm × f = −(R + δ_n/2)(n × F_s)
@@ -279,10 +288,24 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
         else:
             wload.append(jnp.sum(fn))
     if not specs:
-        return jnp.zeros_like(x), jnp.zeros_like(angvel), ws
+        return jnp.zeros_like(x), jnp.zeros_like(angvel), ws, lost
     ws = ws.set(shear=tuple(shears), force=jnp.stack(wforce),
                 moment=jnp.stack(wmoment), load=jnp.stack(wload))
-    return stack(force), moment if d == 2 else stack(moment), ws
+    return stack(force), moment if d == 2 else stack(moment), ws, lost
+
+
+def wall_work(specs: tuple[WallSpec, ...], old: WallState, new: WallState) -> Array:
+    """Work [J] the walls did on the particles in one step: the contact forces on the particles
+    (−``force`` of each wall, computed before the move) times the wall's move
+    ``new.disp − old.disp``, plus for a cylinder whose radius changed Σ F_n Δr (an outward
+    move of the surface pushes particles outside it and releases those inside). Summed over
+    the steps it is the work of the walls in the energy balance (record ``wall_work``)."""
+    w = -jnp.sum(new.force * (new.disp - old.disp))
+    for k, spec in enumerate(specs):
+        if spec.kind == CYLINDER:
+            sign = -1.0 if spec.inside else 1.0
+            w = w + sign * new.load[k] * (new.radius[k] - old.radius[k])
+    return w
 
 
 def move_walls(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, ramp: Array,
