@@ -248,7 +248,7 @@ def build(a: Assembly, beta: float, material=None, strengths=None, seed: int = 0
                      safety=loading.safety, ramp_steps=loading.ramp_steps, records=records,
                      record_every=loading.record_every,
                      softening=not math.isinf(beta) if softening is None else softening,
-                     padded_bonds=padded_bonds)
+                     padded_bonds=padded_bonds, **loading.scene_kwargs(a.radius))
     if stage == 1:  # the servo gain needs the scene's time step and contact stiffness
         prm = sc.params
         gain = 0.5 / (float(jnp.max(prm.kn_self)) * float(prm.dt))
@@ -408,7 +408,7 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
     ghosts carry no load and never break, so its records and catalog are the disk's."""
     import xarray as xr
 
-    from jaxdem.labtests import provenance_attrs, thesis_strengths
+    from jaxdem.labtests import knob_attrs, provenance_attrs, thesis_strengths
     from jaxdem.materials import Material
     from jaxdem.mechanisms import classify_scenario, crack_initiation
     from jaxdem.records import crack_catalog, crack_variables
@@ -457,6 +457,7 @@ def result(a: Assembly, res, g: DiskGeometry, beta: float, material, strengths, 
         damping=float(res.scene.params.damping), wall_velocity_m_s=loading.velocity,
         ramp_steps=loading.ramp_steps, stop_fraction=loading.stop_fraction,
         record_every=loading.record_every, seating_stress_pa=loading.seating_stress,
+        **knob_attrs(loading),
         seating_steps=seating_steps,
         normal_strength=repr(dataclasses.asdict(strengths[0])),
         shear_strength=repr(dataclasses.asdict(strengths[1])), jaxdem_version=__version__,

@@ -67,6 +67,15 @@ class Loading:
     seating); ``seating_stress`` [Pa] the nominal stress a Brazilian disk is first seated at
     between servo-held walls (0: no seating stage); ``wall_friction`` μ_w of the Brazilian
     loading walls (the platens of the uniaxial tests are frictionless, A16).
+
+    Accuracy knobs of the time integration and contact search (defaults: none of them
+    changes anything; see :mod:`jaxdem.accuracy` for what they cost and save):
+    ``density_scale`` s ≥ 1 density scaling (inertial masses raised so that the critical
+    step, and with it the time step, is s × the unscaled one; quasi-static only, it slows
+    waves s-fold); ``skin`` the neighbor-list skin as a fraction of the mean radius (None:
+    the scene's 0.1); ``rebuild_at`` the rebuild test, the fraction of the skin a particle
+    may move before the free-contact list is rebuilt (0.5 is exact; unbatched runs only,
+    :class:`jaxdem.neighbors.NeighborSpec`).
     """
 
     velocity: float = 0.05
@@ -78,6 +87,9 @@ class Loading:
     confine_steps: int = 40_000
     seating_stress: float = 0.0
     wall_friction: float = 0.0
+    density_scale: float = 1.0
+    skin: float | None = None
+    rebuild_at: float = 0.5
 
     def __post_init__(self) -> None:
         check_range("velocity [m/s]", self.velocity, 0.0, 50.0, low_open=True)
@@ -89,6 +101,47 @@ class Loading:
         check_range("confine_steps", self.confine_steps, 1, 10**10)
         check_range("seating_stress [Pa]", self.seating_stress, 0.0, 1e8)
         check_range("wall_friction", self.wall_friction, 0.0, 10.0)
+        check_range("density_scale", self.density_scale, 1.0, 1e4)
+        if self.skin is not None:
+            check_range("skin [mean radii]", self.skin, 0.0, 10.0, low_open=True)
+        check_range("rebuild_at", self.rebuild_at, 0.0, 1.0, low_open=True)
+
+    def scene_kwargs(self, radius: np.ndarray) -> dict:
+        """The keywords of :func:`jaxdem.scene.build_scene` for the accuracy knobs, given the
+        particle radii [m] (the skin is a fraction of their mean)."""
+        return dict(density_scale=self.density_scale, rebuild_at=self.rebuild_at,
+                    skin=None if self.skin is None else self.skin * float(np.mean(radius)))
+
+
+def check_precision(mode: str, dtype) -> None:
+    """Refuse float32 where the time–error front measured it above 2 %: direct tension, whose
+    UTS float32 read 1.1–2.0 % high against float64 whenever the loading was slow enough to be
+    converged (1.13 % at the reference, 2.00 % at :func:`default_loading`'s setting);
+    compression (E, UCS) and the Brazilian BTS stayed within 0.4 %."""
+    if mode == "tension" and jnp.dtype(dtype) == jnp.float32:
+        raise ValueError("dtype: float32 is refused for tension tests (UTS 1.1-2.0 % off "
+                         "float64 at converged loading rates); use float64")
+
+
+def default_loading(mode: str = "compression") -> Loading:
+    """The default loading of the uniaxial tests, picked from the time–error front of issue 5
+    (:mod:`jaxdem.accuracy`, ``data/time_error_front.json``; errors against a converged
+    reference: float64, safety 0.2, platens at 1/4 speed, 32,000-step ramp):
+
+    * compression: platens at 0.05 m/s, density scaling × 2 — E 0.41 %, UCS 0.66 % off the
+      reference in 8,700 steps to the stop, where the former default (no scaling) took
+      16,100 (0.39 %, 0.02 %);
+    * tension: grips at 0.0125 m/s, time-step safety 1.0, density scaling × 2 — UTS 0.33 %
+      off in 5,000 steps; at 0.05 m/s the UTS read 11.5 % high (it rises with the loading
+      rate), and only a quarter of that speed brought it under 2 %.
+
+    Both measured on the 25 × 50 mm specimen at β = 0.1; faster settings under 2 % exist for
+    compression (density × 8: E 1.58 %) but leave no margin for larger specimens."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if mode == "compression":
+        return Loading(density_scale=2.0)
+    return Loading(velocity=0.0125, safety=1.0, density_scale=2.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,7 +265,8 @@ def _build(a: Assembly, mode: str, beta: float, material: Material, strengths, s
                        records=records if walls else tuple(r for r in records
                                                            if not r.startswith("wall")),
                        record_every=loading.record_every, probes=np.stack(probes),
-                       softening=not math.isinf(beta) if softening is None else softening), g
+                       softening=not math.isinf(beta) if softening is None else softening,
+                       **loading.scene_kwargs(a.radius)), g
 
 
 def _curves(rec: dict, mode: str, g: Specimen, confining: float, gauge0: float
@@ -271,15 +325,17 @@ def servo_settled(walls, tol: float = 0.01, persist: int = 1):
 
 def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
              material: Material = Material(), strengths: tuple[Strength, Strength] | None = None,
-             seed: int = 0, loading: Loading = Loading(), confining: float = 0.0,
+             seed: int = 0, loading: Loading | None = None, confining: float = 0.0,
              dt: float | None = None, dtype=jnp.float64, progress: bool = False,
              softening: bool | None = None):
     """Unconfined (``confining = 0``) or confined compression/tension test of a specimen.
 
     ``mode`` 'compression' (platens) or 'tension' (grips); ``beta`` the softening coefficient;
     ``strengths`` the (normal, shear) bond strength laws (default :func:`thesis_strengths`),
-    drawn per bond from ``seed``; ``confining`` [Pa] the lateral stress held by servo walls;
-    ``softening`` compiles the softening branch even for β = ∞ (as a batch does).
+    drawn per bond from ``seed``; ``loading`` default :func:`default_loading` of the mode;
+    ``confining`` [Pa] the lateral stress held by servo walls; ``softening`` compiles the
+    softening branch even for β = ∞ (as a batch does). float32 is refused for tension
+    (:func:`check_precision`).
     Returns an xarray Dataset: ``axial_strain``, ``lateral_strain``, ``axial_stress`` (Pa,
     compression positive), ``n_softening`` (bonds softening now), ``n_damaged`` (N_d),
     ``n_broken`` (N_b) over ``record``; the crack catalog over ``crack``; attributes
@@ -291,6 +347,8 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     check_range("beta", beta, 0.0, math.inf, low_open=True)
     check_range("confining [Pa]", confining, 0.0, 1e9)
+    loading = default_loading(mode) if loading is None else loading
+    check_precision(mode, dtype)
     if a.n_bonds == 0:
         raise ValueError("the assembly has no bonds")
     strengths = thesis_strengths(beta) if strengths is None else strengths
@@ -338,7 +396,7 @@ def _result(a, res, mode, beta, material, strengths, seed, loading, confining, g
 
 def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
                modes: tuple[str, ...] = MODES, material: Material = Material(),
-               loading: Loading = Loading(), dtype=jnp.float64, progress: bool = False):
+               loading: Loading | None = None, dtype=jnp.float64, progress: bool = False):
     """UCS and UTS of one specimen for every β × bond-strength seed, each mode as one batched
     call (:func:`jaxdem.loop.run_batch`: one compiled program for all members; the softening
     branch is compiled for all when any β is finite, and β = ∞ members run it with 1/β = 0).
@@ -361,7 +419,10 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
     soft = any(not math.isinf(b) for b in betas)
     members = [(b, s) for b in betas for s in seeds]
     runs = {}
+    given = loading
     for mode in modes:
+        loading = default_loading(mode) if given is None else given
+        check_precision(mode, dtype)
         t0 = time.perf_counter()
         # the time step depends on geometry and stiffness only (not on β or strengths): the
         # first member's serves them all
@@ -408,6 +469,14 @@ def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):
     lateral stress."""
     check_range("confining [Pa]", confining, 0.0, 1e9, low_open=True)
     return uniaxial(a, mode=mode, confining=confining, **kw)
+
+
+def knob_attrs(loading: Loading) -> dict:
+    """Result attributes of the accuracy knobs of ``loading`` (the skin in mean radii; the
+    scene's default 0.1 when None)."""
+    return dict(density_scale=loading.density_scale,
+                neighbor_skin_radii=0.1 if loading.skin is None else loading.skin,
+                rebuild_at=loading.rebuild_at)
 
 
 def provenance_attrs(material: Material, a: Assembly) -> dict:
@@ -462,6 +531,7 @@ def _dataset(a: Assembly, res: RunResult, curves: dict, mode: str, beta: float,
                  dt_crit_s=res.scene.dt_crit, damping=float(res.scene.params.damping),
                  platen_velocity_m_s=loading.velocity, ramp_steps=loading.ramp_steps,
                  stop_fraction=loading.stop_fraction, record_every=loading.record_every,
+                 **knob_attrs(loading),
                  normal_strength=repr(dataclasses.asdict(strengths[0])),
                  shear_strength=repr(dataclasses.asdict(strengths[1])),
                  jaxdem_version=__version__, thickness_2d_m=1.0,

@@ -46,8 +46,12 @@ class FreeContacts:
 class NeighborSpec:
     """Static neighbor-search settings: ``skin`` [m], jax-md ``cutoff`` = 2 r_max [m], the
     ``box`` origin and size used to place particles into cells, ``capacity`` of the free list,
-    and ``extra`` candidate slots per particle added to jax-md's own buffers (grown when they
-    overflow)."""
+    ``extra`` candidate slots per particle added to jax-md's own buffers (grown when they
+    overflow), and the rebuild test: the list is rebuilt once some particle has moved more
+    than ``rebuild_at`` × ``skin`` since the last build. 0.5 (default) is exact: no pair
+    outside the list can touch before the rebuild; above 0.5 a pair closing from both sides
+    can touch unseen until then. The batched chunks of :mod:`jaxdem.loop` keep their own
+    tests (rebuild past a quarter of the skin, redo past half) whatever ``rebuild_at``."""
 
     skin: float
     cutoff: float
@@ -55,6 +59,7 @@ class NeighborSpec:
     box: tuple[float, ...]
     capacity: int
     extra: int = 0
+    rebuild_at: float = 0.5
 
 
 @functools.lru_cache(maxsize=32)
@@ -139,8 +144,9 @@ def allocate(spec: NeighborSpec, fns, x: Array, radius: Array, keys: Array,
 
 
 def rebuild_due(spec: NeighborSpec, fc: FreeContacts, x: Array) -> Array:
-    """True once some particle has moved more than half the skin since the last build."""
-    return moved2(fc, x) > (0.5 * spec.skin) ** 2
+    """True once some particle has moved more than ``spec.rebuild_at`` (default half) of the
+    skin since the last build."""
+    return moved2(fc, x) > (spec.rebuild_at * spec.skin) ** 2
 
 
 def moved2(fc: FreeContacts, x: Array) -> Array:
@@ -162,6 +168,6 @@ def rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys:
 
 def maybe_rebuild(spec: NeighborSpec, fc: FreeContacts, x: Array, radius: Array, keys: Array
                   ) -> FreeContacts:
-    """Rebuild inside ``jit`` when max |x − x_build| > skin/2."""
+    """Rebuild inside ``jit`` when max |x − x_build| > ``spec.rebuild_at`` × skin."""
     return jax.lax.cond(rebuild_due(spec, fc, x),
                         lambda fc: rebuild(spec, fc, x, radius, keys), lambda fc: fc, fc)
