@@ -95,12 +95,26 @@ def _assembly(args: argparse.Namespace):
     return a
 
 
-def _loading(args: argparse.Namespace):
-    from jaxdem.labtests import Loading
+def _loading(args: argparse.Namespace, mode: str | None = None):
+    """The loading of a uniaxial test: :func:`jaxdem.labtests.default_loading` of ``mode``
+    with the flags given; ``mode`` None (a β sweep of both modes) gives None (each mode's
+    default) unless --platen-speed-m-per-s is given."""
+    import dataclasses
 
-    return Loading(velocity=args.platen_speed_m_per_s, ramp_steps=args.ramp_steps,
-                   stop_fraction=args.stop_fraction, max_steps=args.max_steps,
-                   record_every=args.record_every)
+    from jaxdem.labtests import Loading, default_loading
+
+    speed = args.platen_speed_m_per_s
+    if mode is None and speed is None:
+        base = None
+    else:
+        base = default_loading(mode) if mode is not None else Loading()
+        base = dataclasses.replace(base, velocity=base.velocity if speed is None else speed)
+    kw = dict(ramp_steps=args.ramp_steps, stop_fraction=args.stop_fraction,
+              max_steps=args.max_steps, record_every=args.record_every)
+    if base is None:
+        return None if all(getattr(Loading(), k) == v for k, v in kw.items()) else \
+            dataclasses.replace(Loading(), **kw)
+    return dataclasses.replace(base, **kw)
 
 
 def _write(ds, path: str | None) -> None:
@@ -126,7 +140,8 @@ def cmd_uniaxial(args: argparse.Namespace) -> int:
     from jaxdem.labtests import uniaxial
 
     ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
-                  loading=_loading(args), confining=args.confining_mpa * 1e6, progress=True)
+                  loading=_loading(args, args.mode), confining=args.confining_mpa * 1e6,
+                  progress=True)
     _report(ds, args.out)
     return 0
 
@@ -162,9 +177,10 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 
     comp = tuple(float(c) * 1e6 for c in args.compression_confining_mpa.split(","))
     tens = tuple(float(c) * 1e6 for c in args.tension_confining_mpa.split(","))
+    loading = _loading(args)  # None: failure_envelope's own default
     summary, _ = failure_envelope(_assembly(args), beta=args.beta, compression_confining=comp,
-                                  tension_confining=tens, seed=args.seed,
-                                  loading=_loading(args), progress=True)
+                                  tension_confining=tens, seed=args.seed, progress=True,
+                                  **({} if loading is None else {"loading": loading}))
     for k in range(summary.sizes["test"]):
         c = summary.confining.values[k] / 1e6
         s3 = summary.sigma3.values[k] / 1e6
@@ -289,7 +305,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if not args.all_cores:
         pin_to_cores(1)
-    records = run_bench(quick=args.quick, json_path=args.json)
+    parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
+    records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts)
     if args.markdown:
         from jaxdem.bench import machine, markdown_table
 
@@ -323,7 +340,9 @@ def main(argv: list[str] | None = None) -> int:
             return
         q.add_argument("--assembly", default=None, help="read the specimen from this file")
         q.add_argument("--save-assembly", default=None, help="save the generated specimen")
-        q.add_argument("--platen-speed-m-per-s", type=float, default=0.05)
+        q.add_argument("--platen-speed-m-per-s", type=float, default=None,
+                       help="platen/grip speed (default: labtests.default_loading, 0.05 m/s "
+                            "in compression, 0.0125 m/s in tension)")
         q.add_argument("--ramp-steps", type=int, default=2000)
         q.add_argument("--stop-fraction", type=float, default=0.7,
                        help="stop once the stress has fallen below this fraction of its peak")
@@ -413,6 +432,10 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--quick", action="store_true", help="a few-minute subset")
     b.add_argument("--json", default=None, help="write the figures to this JSON file")
     b.add_argument("--markdown", default=None, help="write the table as markdown to this file")
+    b.add_argument("--parts", default="throughput,batch,specialisations",
+                   help="comma-separated parts: throughput, batch, specialisations")
+    b.add_argument("--peer", action="store_true",
+                   help="also run the YADE peer side by side (installs Debian's yade if absent)")
     b.add_argument("--all-cores", action="store_true",
                    help="let XLA use every core (default: one core, measured faster here)")
     b.set_defaults(func=cmd_bench)
@@ -423,7 +446,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--confining-mpa must be >= 0 MPa, got {args.confining_mpa}")
     if args.command == "triaxial" and args.confining_mpa <= 0:
         parser.error("triaxial needs --confining-mpa > 0")
-    _cache()
+    if args.command != "bench":  # the benchmark measures real compile times
+        _cache()
     return args.func(args)
 
 
