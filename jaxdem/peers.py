@@ -66,6 +66,7 @@ from jaxdem.loop import compiled_chunk, run
 from jaxdem.materials import Material, Strength
 from jaxdem.particles import make_particles, prescribe
 from jaxdem.scene import Scene, build_scene, contact_pairs
+from jaxdem.validation import check_range
 
 SCENE = "yade-ucs-cylinder"
 PEER = "yade 2023.02a JCFpm"
@@ -381,6 +382,9 @@ def build_peer_scene(spheres: str | os.PathLike | tuple[np.ndarray, np.ndarray],
     would make the failure test's rotation 0/0)."""
     if dt_rule not in ("own", "peer"):
         raise ValueError(f"dt_rule must be 'own' or 'peer', got {dt_rule!r}")
+    check_range("bond_share", bond_share, 0.0, math.inf, low_open=True)
+    check_range("contact_share", contact_share, 0.0, math.inf)
+    check_range("bending", bending, 0.0, 1.0, low_open=True)
     if dt_rule == "peer" and not peer_dt:
         raise ValueError("dt_rule='peer' needs peer_dt [s]")
     pos, rad = read_spheres(spheres) if not isinstance(spheres, tuple) else spheres
@@ -583,17 +587,21 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
                         cache: str | os.PathLike | None = None,
                         dtypes: tuple = (jnp.float64, jnp.float32), dt_rule: str = "own",
                         bond_share: float = 0.8, contact_share: float = 0.2,
+                        pack_stress_tol: float | None = None,
                         json_path: str | None = None) -> list[dict]:
     """YADE's JCFpm compression and jaxdem's twin (float64 and float32) one after the other
-    on one pinned ``core`` (default: the first this process may use), in this process run.
+    on one pinned ``core`` (default: the first this process may use), in this process run;
+    every thread of this process stays pinned to that core afterwards.
 
     ``quick`` uses the 20 × 40 mm cylinder (:data:`QUICK`) instead of the 38 × 76 mm one.
-    YADE's packing is made once (not timed) and cached (:func:`peer_cache_dir`). Returns one
+    YADE's packing is made once (not timed) and cached (:func:`peer_cache_dir`);
+    ``pack_stress_tol`` see :class:`UcsSpec` (1e-3 stops the packing where the script means
+    it to stop; None, the default, runs the script as it is, which can take hours). Returns one
     record per dtype: jaxdem's figures, YADE's under ``peer_*`` and their ratios
     (``speedup``: particle-steps/s over YADE's; ``time_to_peak_speedup``: YADE's time to
     the peak over jaxdem's; ``peak_stress_ratio``: jaxdem's peak over YADE's).
     """
-    spec = QUICK if quick else FULL
+    spec = dataclasses.replace(QUICK if quick else FULL, pack_stress_tol=pack_stress_tol)
     if core is None:
         core = min(os.sched_getaffinity(0))
     _pin_process(core)
@@ -649,7 +657,7 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
             peak_stress_ratio=res["peak_stress_pa"] / (1e6 * peer["peak_MPa"]),
             other_load_cores=res["other_load_cores"], core=core,
             loadavg_start=list(load0), loadavg_end=list(os.getloadavg()),
-            machine=_machine(), packfile=str(packfile))
+            machine=_machine(), packfile=str(packfile), pack_stress_tol=pack_stress_tol)
         out.append(rec)
         print(f"{SCENE} {rec['dtype']:8s} n={rec['n_particles']} bonds={rec['n_bonds']} "
               f"jaxdem {rec['particle_steps_per_s']:.3e} p-steps/s, peak "

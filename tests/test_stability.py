@@ -36,7 +36,7 @@ from jaxdem.materials import Material, Strength, scaled_strength
 from jaxdem.particles import make_particles, prescribe
 from jaxdem.records import BALANCE_RECORDS, energy_balance, kinetic_energy, strain_energy
 from jaxdem.scene import Scene, build_scene
-from jaxdem.simulate import CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP, CAUSES
+from jaxdem.simulate import CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP, CAUSES, State
 from jaxdem.walls import Wall
 
 SPECIMEN = pathlib.Path(__file__).resolve().parents[1] / "data" / "rect2d_25x50mm_seed0.nc"
@@ -75,7 +75,7 @@ def pair(gap: float = 0.0, v1: float = 0.0, v0: float = 0.0, fix0: bool = True,
                        softening=True, **kw)
 
 
-def broken(scene: Scene):
+def broken(scene: Scene) -> State:
     """The scene's initial state with its bond slot already broken: a plain contact."""
     st = scene.state
     return st.set(bonds=st.bonds.set(break_step=jnp.zeros_like(st.bonds.break_step)))
@@ -91,7 +91,7 @@ def _energy_now(cfg, prm, st):
     return kinetic_energy(prm, st) + strain_energy(cfg, prm, st)
 
 
-def initial_energy(scene: Scene, state=None) -> float:
+def initial_energy(scene: Scene, state: State | None = None) -> float:
     """Kinetic + strain energy of the scene's initial state (or ``state``) [J]."""
     return float(_energy_now(scene.config, scene.params,
                              scene.state if state is None else state))
@@ -196,7 +196,7 @@ def test_beta_1e3_bond_pulled_to_breakage(beta_1e3):
     assert rec["bond_dissipation"][mid] == pytest.approx(eq40, rel=1e-3)
     assert rec["bond_dissipation"][-1] == pytest.approx(e_oab, rel=1e-9)
     assert rec["driver_work"][-1] == pytest.approx(e_oab, rel=1e-3)
-    bal = energy_balance(rec, initial=float(kinetic_energy(scene.params, scene.state)))
+    bal = energy_balance(rec, initial=initial_energy(scene))
     assert np.max(np.abs(bal["residual"])) < 1e-4 * e_oab
 
 
