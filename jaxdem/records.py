@@ -14,7 +14,8 @@ compute none of their terms). With ``kinetic_energy_step``, ``strain_energy`` an
 
 (:func:`energy_balance`; MODEL.md §11's U_t = Σ F·Δx of the loading walls and U_s, with
 Eq. 40 for the bonds): exactly for linear springs (the central-difference identities), to
-an error of first order in Δt where contacts open and close and bonds break.
+the integration error where contacts open and close and bonds break (in the damped
+compression of tests/test_stability.py, 1.1e-4 of the platens' work).
 """
 
 from __future__ import annotations

@@ -98,8 +98,9 @@ class Params:
 
 @pytree
 class Ledger:
-    """Energies summed over the steps since the start [J] (scalars), kept only by scenes
-    that record them (:data:`LEDGER_RECORDS`). With the kinetic and strain energies and the
+    """Energies summed over the steps since the start [J] (scalars in the scene's float type:
+    in float32 the sums carry a relative rounding error of ~1e-7 per step), kept only by
+    scenes that record them (:data:`LEDGER_RECORDS`). With the kinetic and strain energies and the
     bond dissipation of Eq. 40 they close the balance
 
         wall_work + driver_work = Δkinetic_energy_step + Δstrain_energy + damping_work
