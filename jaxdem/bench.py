@@ -284,7 +284,12 @@ def scene_specs(quick: bool) -> dict:
     return {"uniaxial2d": 4000 if quick else 20000,
             "brazilian2d-D280": 1000 if quick else 4000,
             "cylinder3d": 300 if quick else 1500,
-            "block2d": 4000 if quick else 20000}
+            "block2d": 4000 if quick else 20000,
+            "block3d": 150 if quick else 600}
+
+
+#: issue 2's engine blocks (packed by genesis.pack_box): about 2,000 disks and 8,500 spheres
+BLOCKS = {"block2d": (0.08, 0.15), "block3d": (0.04, 0.04, 0.08)}
 
 
 def _record(scene: str, sc: Scene, dtype, beta: float, batch: int, state: str, res: dict,
@@ -320,6 +325,24 @@ def throughput(quick: bool) -> list[dict]:
                 s = break_at_random(sc, 0.5)
                 out.append(_record(scene, s, dtype, 0.1, 1, "half-broken",
                                    time_scene(s, steps[scene], repeats=reps)))
+    return out
+
+
+def blocks(quick: bool) -> list[dict]:
+    """Issue 2's engine figures: the free bonded blocks of :data:`BLOCKS` with their point
+    contacts (no walls), β = 0.1, float64 and float32, intact and with half their bonds broken
+    at random."""
+    out = []
+    steps = scene_specs(quick)
+    reps = 3 if quick else 5
+    for name, size in BLOCKS.items():
+        for dtype in (jnp.float64, jnp.float32):
+            sc = block_scene(len(size), size, 0.1, dtype, platens=False)
+            out.append(_record(name, sc, dtype, 0.1, 1, "intact",
+                               time_scene(sc, steps[name], repeats=reps)))
+            s = break_at_random(sc, 0.5)
+            out.append(_record(name, s, dtype, 0.1, 1, "half-broken",
+                               time_scene(s, steps[name], repeats=reps)))
     return out
 
 
@@ -370,12 +393,13 @@ def specialisations(quick: bool) -> list[dict]:
     return out
 
 
-PARTS = ("throughput", "batch", "specialisations")
+PARTS = ("throughput", "blocks", "batch", "specialisations")
 
 
 def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = False,
               parts: tuple[str, ...] = PARTS) -> list[dict]:
-    """The benchmark of issue 5: ``throughput`` (§1 scenes), ``batch`` (vmap scaling),
+    """The benchmark of issue 5: ``throughput`` (§1 scenes), ``blocks`` (issue 2's engine
+    blocks), ``batch`` (vmap scaling),
     ``specialisations`` (§4), with the roofline (§1) on every record, and with ``peer`` the
     YADE comparison (§2, :func:`jaxdem.peers.run_peer_comparison`)."""
     unknown = sorted(set(parts) - set(PARTS))
@@ -387,6 +411,8 @@ def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = Fa
     out: list[dict] = []
     if "throughput" in parts:
         out += throughput(quick)
+    if "blocks" in parts:
+        out += blocks(quick)
     if "batch" in parts:
         out += batch_scaling(quick)
     if "specialisations" in parts:

@@ -432,8 +432,8 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--quick", action="store_true", help="a few-minute subset")
     b.add_argument("--json", default=None, help="write the figures to this JSON file")
     b.add_argument("--markdown", default=None, help="write the table as markdown to this file")
-    b.add_argument("--parts", default="throughput,batch,specialisations",
-                   help="comma-separated parts: throughput, batch, specialisations")
+    b.add_argument("--parts", default="throughput,blocks,batch,specialisations",
+                   help="comma-separated parts: throughput, blocks, batch, specialisations")
     b.add_argument("--peer", action="store_true",
                    help="also run the YADE peer side by side (installs Debian's yade if absent)")
     b.add_argument("--all-cores", action="store_true",
