@@ -409,20 +409,25 @@ def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = Fa
     print(f"memory copy bandwidth {bw['copy_bytes_per_s'] / 1e9:.2f} GB/s, float64 matmul "
           f"{bw['matmul_flops_per_s'] / 1e9:.2f} Gflop/s", flush=True)
     out: list[dict] = []
-    if "throughput" in parts:
-        out += throughput(quick)
-    if "blocks" in parts:
-        out += blocks(quick)
-    if "batch" in parts:
-        out += batch_scaling(quick)
-    if "specialisations" in parts:
-        out += specialisations(quick)
-    for r in out:
-        r.update(roofline(r, bw), **{"machine_" + k: v for k, v in bw.items()})
+    runs = {"throughput": throughput, "blocks": blocks, "batch": batch_scaling,
+            "specialisations": specialisations}
+    for part in PARTS:
+        if part in parts:
+            recs = runs[part](quick)
+            for r in recs:
+                r.update(roofline(r, bw), **{"machine_" + k: v for k, v in bw.items()})
+            out += recs
+            if json_path:  # after every part, so that a later failure keeps these figures
+                write_json(out, json_path)
     if peer:
-        from jaxdem.peers import run_peer_comparison
+        from jaxdem.peers import PeerUnavailable, run_peer_comparison
 
-        out += run_peer_comparison(quick)
+        # the full cylinder's packing, run as the peer script has it, can take hours: stop
+        # it at the 1e-3 stress tolerance the script means (the quick one packs in seconds)
+        try:
+            out += run_peer_comparison(quick, pack_stress_tol=None if quick else 1e-3)
+        except PeerUnavailable as e:
+            print(f"peer comparison skipped: {e}", flush=True)
     if json_path:
         write_json(out, json_path)
     return out
@@ -440,13 +445,14 @@ def markdown_table(records: list[dict]) -> str:
     """The benchmark records as markdown tables (for BENCHMARKS.md)."""
     thr = [r for r in records if "specialisation" not in r and "peer" not in r]
     head = ("| scene | state | dtype | batch | particles | bonds | steps/s | particle-steps/s "
-            "(best) | (median) | bond-steps/s | compile (s) | bytes/particle | free contacts | "
-            "min-bytes roofline | XLA-bytes roofline | XLA-flops roofline |\n|" + "---|" * 16
-            + "\n")
+            "(best) | (median) | batch speed-up | bond-steps/s | compile (s) | bytes/particle | "
+            "free contacts | min-bytes roofline | XLA-bytes roofline | XLA-flops roofline |\n|"
+            + "---|" * 17 + "\n")
     rows = "".join(
         f"| {r['scene']} | {r['state']} | {r['dtype']} | {r['batch']} | {r['n_particles']:,} | "
         f"{r['n_bonds']:,} | {r['steps_per_s']:,.0f} | {r['particle_steps_per_s']:.3g} | "
-        f"{r['particle_steps_per_s_median']:.3g} | {r['bond_steps_per_s']:.3g} | "
+        f"{r['particle_steps_per_s_median']:.3g} | {_fmt(r.get('batch_speedup'), '.2f')} | "
+        f"{r['bond_steps_per_s']:.3g} | "
         f"{r['compile_s']:.2f} | {_fmt(r.get('bytes_per_particle'), '.0f')} | "
         f"{r['free_contacts']} | {_fmt(r.get('roofline_min_bytes_fraction'), '.3f')} | "
         f"{_fmt(r.get('roofline_xla_bytes_fraction'), '.3f')} | "
@@ -464,12 +470,15 @@ def markdown_table(records: list[dict]) -> str:
     peer = [r for r in records if "peer" in r]
     if peer:
         text += ("\n| scene | dtype | particles | bonds | particle-steps/s | peer | peer "
-                 "particle-steps/s | ratio |\n|---|---|---|---|---|---|---|---|\n")
+                 "particle-steps/s | ratio | time-to-peak ratio | peak stress ratio |\n|"
+                 + "---|" * 10 + "\n")
         text += "".join(
             f"| {r['scene']} | {r['dtype']} | {r['n_particles']:,} | {r['n_bonds']:,} | "
             f"{r['particle_steps_per_s']:.3g} | {r['peer']} | "
             f"{r['peer_particle_steps_per_s']:.3g} | "
-            f"{r['particle_steps_per_s'] / r['peer_particle_steps_per_s']:.2f} |\n"
+            f"{r['particle_steps_per_s'] / r['peer_particle_steps_per_s']:.2f} | "
+            f"{_fmt(r.get('time_to_peak_speedup'), '.2f')} | "
+            f"{_fmt(r.get('peak_stress_ratio'), '.3f')} |\n"
             for r in peer)
     return text
 

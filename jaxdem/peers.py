@@ -229,8 +229,12 @@ def run_yade(mode: str, spec: UcsSpec, packfile: str | os.PathLike,
         raise PeerUnavailable(f"YADE script not found: {script}")
     workdir = pathlib.Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    env = {**os.environ, **spec.env(), "MODE": mode, "TAG": tag,
-           "PACKFILE": str(pathlib.Path(packfile).resolve()), "OUTDIR": str(workdir / "out")}
+    # YADE runs the system Python: keep this process's virtual environment out of it (IPython
+    # puts $VIRTUAL_ENV's site-packages on YADE's path, whose numpy-2 wheels break it)
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("VIRTUAL_ENV", "VIRTUAL_ENV_PROMPT", "PYTHONPATH", "PYTHONHOME")}
+    env.update(spec.env(), MODE=mode, TAG=tag, PACKFILE=str(pathlib.Path(packfile).resolve()),
+               OUTDIR=str(workdir / "out"))
     if mode == "pack" and spec.pack_stress_tol is not None:
         # the script as it is, with PeriTriaxController's stress tolerances given
         wrapper = workdir / "pack_with_stress_tol.py"
