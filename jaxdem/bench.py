@@ -397,11 +397,12 @@ PARTS = ("throughput", "blocks", "batch", "specialisations")
 
 
 def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = False,
-              parts: tuple[str, ...] = PARTS) -> list[dict]:
+              parts: tuple[str, ...] = PARTS, peer_quick: bool | None = None) -> list[dict]:
     """The benchmark of issue 5: ``throughput`` (§1 scenes), ``blocks`` (issue 2's engine
     blocks), ``batch`` (vmap scaling),
     ``specialisations`` (§4), with the roofline (§1) on every record, and with ``peer`` the
-    YADE comparison (§2, :func:`jaxdem.peers.run_peer_comparison`)."""
+    YADE comparison (§2, :func:`jaxdem.peers.run_peer_comparison`; its small cylinder with
+    ``quick`` unless ``peer_quick`` says otherwise)."""
     unknown = sorted(set(parts) - set(PARTS))
     if unknown:
         raise ValueError(f"parts: unknown {unknown}; allowed: {', '.join(PARTS)}")
@@ -425,7 +426,8 @@ def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = Fa
         # the full cylinder's packing, run as the peer script has it, can take hours: stop
         # it at the 1e-3 stress tolerance the script means (the quick one packs in seconds)
         try:
-            out += run_peer_comparison(quick, pack_stress_tol=None if quick else 1e-3)
+            pq = quick if peer_quick is None else peer_quick
+            out += run_peer_comparison(pq, pack_stress_tol=None if pq else 1e-3)
         except PeerUnavailable as e:
             print(f"peer comparison skipped: {e}", flush=True)
     if json_path:

@@ -306,7 +306,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if not args.all_cores:
         pin_to_cores(1)
     parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
-    records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts)
+    records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts,
+                        peer_quick=False if args.peer_full else None)
     if args.markdown:
         from jaxdem.bench import machine, markdown_table
 
@@ -436,6 +437,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="comma-separated parts: throughput, blocks, batch, specialisations")
     b.add_argument("--peer", action="store_true",
                    help="also run the YADE peer side by side (installs Debian's yade if absent)")
+    b.add_argument("--peer-full", action="store_true",
+                   help="with --quick, still run the peer on its full 38 x 76 mm cylinder")
     b.add_argument("--all-cores", action="store_true",
                    help="let XLA use every core (default: one core, measured faster here)")
     b.set_defaults(func=cmd_bench)
