@@ -10,6 +10,9 @@ common=(--dim 2 --diameter-mm 280 --seeds 1 --packing pack --assembly-dir "$DISK
 # walls 10x faster than the default
 jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.25 \
     --record-every 50 --out "$OUT/brazilian_D280_v0.25.nc"
+# walls at 0.6 m/s each (the speed the thesis' step count implies), one member at a time
+jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 \
+    --record-every 25 --cpu-devices 1 --out "$OUT/brazilian_D280_v0.6.nc"
 # frictionless walls (MODEL.md A16) at the default speed, beta = 0.015 (the shipped file was
 # the beta = 0.015 member of a `jaxdem sweep brazilian ... --beta 0.015,0.1 --wall-friction 0
 # --cpu-devices 1` call, stopped before its beta = 0.1 member)
