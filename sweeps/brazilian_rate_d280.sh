@@ -13,6 +13,10 @@ jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-
 # walls at 0.6 m/s each (the speed the thesis' step count implies), one member at a time
 jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 \
     --record-every 25 --cpu-devices 1 --out "$OUT/brazilian_D280_v0.6.nc"
+# the smaller disks at 0.6 m/s
+jaxdem sweep brazilian --dim 2 --diameter-mm 40,80,160 --seeds 1 --packing pack \
+    --assembly-dir "$DISKS" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 --record-every 25 \
+    --cpu-devices 1 --batch-size 4 --out "$OUT/brazilian_map_pack_D40-160_v0.6.nc"
 # frictionless walls (MODEL.md A16) at the default speed, beta = 0.015 (the shipped file was
 # the beta = 0.015 member of a `jaxdem sweep brazilian ... --beta 0.015,0.1 --wall-friction 0
 # --cpu-devices 1` call, stopped before its beta = 0.1 member)
