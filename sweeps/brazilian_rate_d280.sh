@@ -13,6 +13,10 @@ jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-
 # walls at 0.6 m/s each (the speed the thesis' step count implies), one member at a time
 jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 \
     --record-every 25 --cpu-devices 1 --out "$OUT/brazilian_D280_v0.6.nc"
+# three seeds at 0.6 m/s, sharded over the cores
+jaxdem sweep brazilian --dim 2 --diameter-mm 280 --seeds 3 --packing pack --assembly-dir "$DISKS" \
+    --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 --record-every 25 \
+    --out "$OUT/brazilian_D280_v0.6_seeds012.nc"
 # the smaller disks at 0.6 m/s
 jaxdem sweep brazilian --dim 2 --diameter-mm 40,80,160 --seeds 1 --packing pack \
     --assembly-dir "$DISKS" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 --record-every 25 \
