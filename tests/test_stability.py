@@ -53,6 +53,20 @@ def _finite(records: dict[str, np.ndarray]) -> bool:
     return all(np.all(np.isfinite(v)) for v in records.values())
 
 
+def _stops_unstable(scene, steps: int, causes, step_below: int, **run_kw):
+    """Run ``scene`` and check it stops with SimulationUnstable before ``step_below``, with the
+    step in the message, a cause among ``causes`` (codes of CAUSES) and only finite records
+    kept; returns the error."""
+    with pytest.raises(SimulationUnstable) as info:
+        run(scene, steps, **run_kw)
+    err = info.value
+    assert 0 < err.step < step_below and f"step {err.step}" in str(err)
+    assert any(err.cause.startswith(CAUSES[c]) for c in causes)
+    assert _finite(err.records)
+    return err
+
+
+
 # ---------------------------------------------------------------------------------------
 # a bonded pair: particle 0 at the origin, particle 1 at 2R + gap on x
 
@@ -139,12 +153,8 @@ def test_time_step_at_and_above_the_critical_one():
         # the half-step velocity peaks at v₀/cos(θ/2), sin(θ/2) = ωΔt/2
         assert rec["kinetic_energy"].max() <= e_launch / (1 - (omega * dt / 2) ** 2) * (1 + 1e-9)
         assert int(res.state.bad_step) == -1
-    with pytest.raises(SimulationUnstable) as info:
-        run(with_dt(scene, 1.02 * limit), 5000, chunk_records=CHUNK)
-    err = info.value
-    assert 0 < err.step < 100 and f"step {err.step}" in str(err)
-    assert any(err.cause.startswith(c) for c in CAUSES.values())
-    assert _finite(err.records) and len(err.records["step"]) == err.step // EVERY
+    err = _stops_unstable(with_dt(scene, 1.02 * limit), 5000, CAUSES, 100, chunk_records=CHUNK)
+    assert len(err.records["step"]) == err.step // EVERY
     p = scene.state.particles
     with pytest.raises(ValueError, match=r"dt = .* above the critical time step"):
         build_scene(p, np.array([[0, 1]]), material=mat, free_contacts=False,
@@ -270,14 +280,11 @@ def test_head_on_impact_near_the_wave_speed(fraction):
         x = np.asarray(res.state.particles.ref + res.state.particles.disp)
         assert x[1, 0] - x[0, 0] > 2 * R  # apart again
     else:
-        with pytest.raises(SimulationUnstable) as info:
-            run(scene, 1000, chunk_records=CHUNK, state=st)
-        err = info.value
         # at constant speed the overlap passes R/2 after (gap + R/2)/(v Δt) steps
-        assert 1 <= err.step <= math.ceil((gap + MAX_OVERLAP * R) / (v * dt)) + 1
-        assert err.cause.startswith(CAUSES[CAUSE_PAIR_OVERLAP])
-        assert f"step {err.step}" in str(err) and "overlap" in str(err)
-        assert _finite(err.records)
+        last = math.ceil((gap + MAX_OVERLAP * R) / (v * dt)) + 1
+        err = _stops_unstable(scene, 1000, (CAUSE_PAIR_OVERLAP,), last + 1, chunk_records=CHUNK,
+                              state=st)
+        assert "overlap" in str(err)
 
 
 @pytest.mark.parametrize("overlap", [0.1, 0.4])
@@ -379,12 +386,8 @@ def test_stiffness_contrast_100x(specimen_assembly):
     assert _finite(rec)
     bal = energy_balance(rec, initial=e0)
     assert np.max(np.abs(bal["residual"])) < 3e-3 * e0
-    with pytest.raises(SimulationUnstable) as info:
-        run(with_dt(scene, float(soft.params.dt)), 4000, chunk_records=SPEC_CHUNK)
-    err = info.value
-    assert 0 < err.step < 4000 and f"step {err.step}" in str(err)
-    assert any(err.cause.startswith(c) for c in CAUSES.values())
-    assert _finite(err.records)
+    _stops_unstable(with_dt(scene, float(soft.params.dt)), 4000, CAUSES, 4000,
+                    chunk_records=SPEC_CHUNK)
 
 
 def test_wall_at_the_wave_speed_is_refused_or_stopped(specimen_assembly):
@@ -400,12 +403,7 @@ def test_wall_at_the_wave_speed_is_refused_or_stopped(specimen_assembly):
         specimen(a, v=C_WAVE)
     probe = specimen(a)
     scene = specimen(a, v=C_WAVE, dt=0.1 * probe.dt_crit)
-    with pytest.raises(SimulationUnstable) as info:
-        run(scene, 2000, chunk_records=SPEC_CHUNK)
-    err = info.value
-    assert err.cause.startswith(CAUSES[CAUSE_WALL_OVERLAP])
-    assert 0 < err.step < 100 and f"step {err.step}" in str(err)
-    assert _finite(err.records)
+    _stops_unstable(scene, 2000, (CAUSE_WALL_OVERLAP,), 100, chunk_records=SPEC_CHUNK)
 
 
 @pytest.mark.parametrize("fraction", [0.02, 0.1])
@@ -431,12 +429,7 @@ def test_fast_wall_energy_bounded_by_its_work_or_stopped(specimen_assembly, frac
         assert np.max(np.abs(bal["residual"])) < 1e-2 * w
         assert rec["kinetic_energy_step"][-1] > 0.5 * w
     else:
-        with pytest.raises(SimulationUnstable) as info:
-            run(scene, 1000, chunk_records=SPEC_CHUNK)
-        err = info.value
-        assert err.cause.startswith(CAUSES[CAUSE_PAIR_OVERLAP])
-        assert 0 < err.step < 200 and f"step {err.step}" in str(err)
-        assert _finite(err.records)
+        _stops_unstable(scene, 1000, (CAUSE_PAIR_OVERLAP,), 200, chunk_records=SPEC_CHUNK)
 
 
 def test_energy_balance_damped_compression(specimen_assembly):
