@@ -304,27 +304,38 @@ def _record(scene: str, sc: Scene, dtype, beta: float, batch: int, state: str, r
     return rec
 
 
+def _timed_rows(name: str, make, quick: bool, post_peak=None) -> list[dict]:
+    """The rows of one scene, float64 and float32: ``make(dtype)`` intact, then past the
+    peak: ``post_peak(dtype)`` -> (scene, state, steps run) where given, else the scene with
+    half its bonds broken at random."""
+    steps = scene_specs(quick)[name]
+    reps = 3 if quick else 5
+    out = []
+    for dtype in (jnp.float64, jnp.float32):
+        sc = make(dtype)
+        out.append(_record(name, sc, dtype, 0.1, 1, "intact",
+                           time_scene(sc, steps, repeats=reps)))
+        if post_peak is not None:
+            s, st, n = post_peak(dtype)
+            out.append(_record(name, s, dtype, 0.1, 1, "post-peak", time_scene(
+                s, steps, repeats=reps, state=st), steps_to_post_peak=n))
+        else:
+            s = break_at_random(sc, 0.5)
+            out.append(_record(name, s, dtype, 0.1, 1, "half-broken",
+                               time_scene(s, steps, repeats=reps)))
+    return out
+
+
 def throughput(quick: bool) -> list[dict]:
     """§1: each scene intact, float64 and float32, β = 0.1 (softening compiled); past the
     peak: the uniaxial scene as its own test leaves it at 70 % of the peak, the two large
     scenes with half their bonds broken at random (running them past the peak would take
     most of an hour here)."""
     out = []
-    steps = scene_specs(quick)
-    reps = 3 if quick else 5
     for scene in ("uniaxial2d", "brazilian2d-D280", "cylinder3d"):
-        for dtype in (jnp.float64, jnp.float32):
-            sc = lab_scene(scene, 0.1, dtype)
-            out.append(_record(scene, sc, dtype, 0.1, 1, "intact",
-                               time_scene(sc, steps[scene], repeats=reps)))
-            if scene == "uniaxial2d":
-                s, st, n = uniaxial_post_peak(0.1, dtype)
-                out.append(_record(scene, s, dtype, 0.1, 1, "post-peak", time_scene(
-                    s, steps[scene], repeats=reps, state=st), steps_to_post_peak=n))
-            else:
-                s = break_at_random(sc, 0.5)
-                out.append(_record(scene, s, dtype, 0.1, 1, "half-broken",
-                                   time_scene(s, steps[scene], repeats=reps)))
+        post = (lambda dt: uniaxial_post_peak(0.1, dt)) if scene == "uniaxial2d" else None
+        out += _timed_rows(scene, lambda dt, scene=scene: lab_scene(scene, 0.1, dt), quick,
+                           post)
     return out
 
 
@@ -333,16 +344,9 @@ def blocks(quick: bool) -> list[dict]:
     contacts (no walls), β = 0.1, float64 and float32, intact and with half their bonds broken
     at random."""
     out = []
-    steps = scene_specs(quick)
-    reps = 3 if quick else 5
     for name, size in BLOCKS.items():
-        for dtype in (jnp.float64, jnp.float32):
-            sc = block_scene(len(size), size, 0.1, dtype, platens=False)
-            out.append(_record(name, sc, dtype, 0.1, 1, "intact",
-                               time_scene(sc, steps[name], repeats=reps)))
-            s = break_at_random(sc, 0.5)
-            out.append(_record(name, s, dtype, 0.1, 1, "half-broken",
-                               time_scene(s, steps[name], repeats=reps)))
+        out += _timed_rows(name, lambda dt, size=size: block_scene(len(size), size, 0.1, dt,
+                                                                     platens=False), quick)
     return out
 
 
