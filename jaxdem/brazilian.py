@@ -26,7 +26,7 @@ from jaxdem.validation import check_range
 LOAD_AXIS = 1  # y: the loading axis in 2D and 3D (z is the 3D disk's axis)
 
 
-PACKINGS = ("genesis", "pack")
+PACKINGS = ("genesis", "pack", "round")
 
 
 def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float = 0.01,
@@ -39,7 +39,14 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
     (:func:`jaxdem.genesis.pack_box`, geometric overlap relaxation, porosity 0.18 in 2D) and
     bonds every contact, dropping particles with fewer than two bonds until none is left: a
     280 mm disk in 52 s here (10,246 disks), where the genesis below ran at about 70
-    steps/s, some two hours for the rounds it needs. 'genesis' (default) is PFC's procedure:
+    steps/s, some two hours for the rounds it needs. A carved rim is as rough as a particle:
+    a flat wall then loads one or two rim particles, and in a 280 mm disk (seed 1, β = 0.1)
+    these lost their bonds at 3.5 MPa and rolled out between wall and disk, spinning at
+    about 1,000 rad/s, and the load fell away with 13 bonds broken. 'round' makes the same
+    packing inside the disk's circular rim (``pack_box(container='disk')``), as fast, with a
+    rim as smooth as the genesis' (mean depth below the circle 0.45–0.65 mm for a 40 mm disk,
+    against 1.65–2.1 mm carved and 0.54 mm from the genesis). 'genesis' (default) is PFC's
+    procedure:
 
     2D: the genesis runs inside a circular wall (:func:`jaxdem.genesis.make_assembly` with
     ``container='disk'``), so the rim is smooth (a disk carved from a box has a rim as rough
@@ -55,8 +62,8 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
         raise ValueError(f"dim must be 2 or 3, got {dim!r}")
     if packing not in PACKINGS:
         raise ValueError(f"packing must be one of {PACKINGS}, got {packing!r}")
-    if packing == "pack":
-        return _packed_disk(diameter, dim, seed, thickness, rmin, rmax)
+    if packing in ("pack", "round"):
+        return _packed_disk(diameter, dim, seed, thickness, rmin, rmax, packing)
     if dim == 2:
         genesis.setdefault("round_steps", disk_round_steps(diameter))
         disk = make_assembly((diameter, diameter), rmin=rmin, rmax=rmax, seed=seed,
@@ -76,14 +83,16 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
 
 
 def _packed_disk(diameter: float, dim: int, seed: int, thickness: float, rmin: float,
-                 rmax: float) -> Assembly:
+                 rmax: float, packing: str = "pack") -> Assembly:
     from jaxdem.genesis import install_bonds, pack_box
 
-    side = diameter + 4.0 * rmax
+    round_rim = packing == "round"
+    side = diameter if round_rim else diameter + 4.0 * rmax
     size = (side, side) if dim == 2 else (side, side, thickness)
-    x, r = pack_box(size, rmin=rmin, rmax=rmax, seed=seed)
+    x, r = pack_box(size, rmin=rmin, rmax=rmax, seed=seed,
+                    container="disk" if round_rim else "box")
     centre = np.full(2, 0.5 * side)
-    keep = np.linalg.norm(x[:, :2] - centre, axis=1) + r <= 0.5 * diameter
+    keep = np.linalg.norm(x[:, :2] - centre, axis=1) + r <= 0.5 * diameter * (1 + 1e-9)
     x, r = x[keep], r[keep]
     dropped = 0
     while True:
@@ -93,11 +102,12 @@ def _packed_disk(diameter: float, dim: int, seed: int, thickness: float, rmin: f
             break
         dropped += int(np.sum(deg < 2))
         x, r = x[deg >= 2], r[deg >= 2]
+    how = "packed inside a circular rim" if round_rim else "disk carved"
     a = Assembly(x, r, bonds, 2630.0, dict(
-        procedure="pack_box (dense random packing, overlaps relaxed), disk carved, bonds at "
+        procedure=f"pack_box (dense random packing, overlaps relaxed), {how}, bonds at "
                   "every contact, particles with fewer than 2 bonds dropped",
         seed=seed, rmin_m=rmin, rmax_m=rmax, dropped_particles=dropped,
-        diameter_m=diameter, thickness_m=1.0 if dim == 2 else thickness, packing="pack"))
+        diameter_m=diameter, thickness_m=1.0 if dim == 2 else thickness, packing=packing))
     a.info["porosity"] = measured_porosity(a)
     a.info["coordination"] = a.coordination()
     return a

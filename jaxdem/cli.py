@@ -391,9 +391,10 @@ def main(argv: list[str] | None = None) -> int:
         q.add_argument("--stop-fraction", type=float, default=0.7)
         q.add_argument("--max-steps", type=int, default=1_000_000)
         q.add_argument("--record-every", type=int, default=100)
-        q.add_argument("--packing", choices=("genesis", "pack"), default="genesis",
-                       help="how a missing disk is made: PFC's genesis, or carved from a "
-                            "dense random packing (fast for large disks)")
+        q.add_argument("--packing", choices=("genesis", "pack", "round"), default="genesis",
+                       help="how a missing disk is made: PFC's genesis; carved from a "
+                            "dense random packing (pack); or a dense random packing made "
+                            "inside the disk's rim (round: smooth rim, fast for large disks)")
         q.add_argument("--seating-stress-mpa", type=float, default=0.02,
                        help="nominal stress the disk is first seated at (0: no seating)")
         q.add_argument("--seating-max-steps", type=int, default=200_000)

@@ -42,9 +42,14 @@ def particle_count(size: tuple[float, ...], rmin: float, rmax: float, porosity: 
 
 def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
              porosity: float | None = None, seed: int = 0, max_iter: int = 3000,
-             grow_iter: int = 300, tol: float = 1e-4, shrink: bool = True
-             ) -> tuple[np.ndarray, np.ndarray]:
+             grow_iter: int = 300, tol: float = 1e-4, shrink: bool = True,
+             container: str = "box") -> tuple[np.ndarray, np.ndarray]:
     """Dense random packing in the box [0, size] (2D or 3D); radii uniform in [rmin, rmax].
+
+    ``container`` 'disk' packs inside the circle (3D: the cylinder along z) inscribed in the
+    square size[0] = size[1] instead, each particle held within the rim as a frictionless
+    circular wall holds it, so the packing's edge is as smooth as PFC's genesis inside a
+    circular wall makes it (a disk carved from a box has a rim as rough as a particle).
 
     ``porosity`` defaults to 0.18 (2D) / 0.42 (3D). Returns positions [n, d] and radii [n].
     The packing is relaxed until every overlap is below ``tol`` × mean radius (or for
@@ -63,11 +68,22 @@ def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-
     if porosity is None:
         porosity = 0.18 if dim == 2 else 0.42
     check_range("porosity", porosity, 0.1 if dim == 2 else 0.3, 0.6)
+    if container not in ("box", "disk"):
+        raise ValueError(f"container must be 'box' or 'disk', got {container!r}")
+    if container == "disk" and abs(size[0] - size[1]) > 1e-12 * size[0]:
+        raise ValueError("container='disk' needs size[0] == size[1] (the diameter)")
     rng = np.random.default_rng(seed)
-    n = particle_count(size, rmin, rmax, porosity)
-    r = rng.uniform(rmin, rmax, n)
     box = np.asarray(size, float)
+    rim = 0.5 * box[0]  # the disk container's radius, centred in the square
+    area = math.pi * rim**2 / (box[0] * box[1]) if container == "disk" else 1.0
+    n = int(round(area * particle_count(size, rmin, rmax, porosity)))
+    r = rng.uniform(rmin, rmax, n)
     x = rng.uniform(0, 1, (n, dim)) * (box - 2 * rmax) + rmax
+    if container == "disk":  # uniform in the circle
+        rho = (rim - rmax) * np.sqrt(rng.uniform(0, 1, n))
+        phi = rng.uniform(0, 2 * math.pi, n)
+        x[:, 0] = rim + rho * np.cos(phi)
+        x[:, 1] = rim + rho * np.sin(phi)
     rmean = r.mean()
     grow = grow_iter
     margin = 0.2 * rmean
@@ -93,6 +109,11 @@ def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-
         np.add.at(move, pairs[:, 1], (0.55 * over * (1 - wa))[:, None] * nvec)
         x = x + move
         x = np.clip(x, rs[:, None], box - rs[:, None])
+        if container == "disk":  # back inside the rim, radially
+            dxy = x[:, :2] - rim
+            rho = np.linalg.norm(dxy, axis=1)
+            out = rho > rim - rs
+            x[out, :2] = rim + dxy[out] * ((rim - rs[out]) / rho[out])[:, None]
         if s >= 1.0 and (over.size == 0 or over.max() < tol * rmean):
             break
     if not shrink:

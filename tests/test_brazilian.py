@@ -162,6 +162,38 @@ def test_packed_disk_is_bonded_round_and_reproducible():
         disk_specimen(D40, packing="hexagonal")
 
 
+def _rim_roughness(a) -> float:
+    """Mean depth [m] of the rim below the disk's circle: along 360 rays from the centre,
+    how far inside the circle the outermost particle surface on the ray lies."""
+    from jaxdem.brazilian import disk_geometry
+
+    g = disk_geometry(a)
+    d = a.position[:, :2] - g.centre[:2]
+    phi = np.linspace(0.0, 2.0 * np.pi, 360, endpoint=False)
+    e = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    along = d @ e.T  # [n, rays]
+    across = np.abs(d[:, :1] * e[:, 1] - d[:, 1:] * e[:, 0])
+    hit = across < a.radius[:, None]
+    reach = np.where(hit, along + np.sqrt(np.maximum(a.radius[:, None] ** 2 - across**2, 0)),
+                     -np.inf)
+    return float(np.mean(0.5 * g.diameter - reach.max(axis=0)))
+
+
+def test_round_packing_has_a_smooth_rim():
+    """'round' packs inside the rim: its edge lies closer to the circle than a carved disk's,
+    with the same bonding rules, the same porosity range and about as many particles."""
+    from jaxdem.brazilian import disk_specimen
+
+    carved = disk_specimen(D40, packing="pack", seed=3)
+    rnd = disk_specimen(D40, packing="round", seed=3)
+    assert rnd.info["packing"] == "round"
+    deg = np.bincount(rnd.bonds.ravel(), minlength=rnd.n_particles)
+    assert deg.min() >= 2 and rnd.coordination() > 3.5
+    assert 0.15 < rnd.info["porosity"] < 0.3
+    assert 0.85 < rnd.n_particles / carved.n_particles < 1.25
+    assert _rim_roughness(rnd) < 0.5 * _rim_roughness(carved)
+
+
 SHARDED = """
 import jax
 jax.config.update("jax_num_cpu_devices", 2)
