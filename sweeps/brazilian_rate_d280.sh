@@ -31,3 +31,12 @@ jaxdem brazilian --dim 2 --diameter-mm 280 --seed 0 --packing pack --assembly-di
 jaxdem brazilian --dim 2 --diameter-mm 280 --seed 0 --packing pack --assembly-dir "$DISKS" \
     --beta 0.015 --wall-speed-m-per-s 0.0125 --record-every 400 --max-steps 600000 \
     --out "$OUT/brazilian_D280_v0.0125_beta0.015.nc"
+# disks packed inside their rim ('round', smooth rim; a carved disk's rough rim let the wall's
+# contact particles roll out, seed 1 at beta = 0.1 above): 40-160 mm at the default speed,
+# one core, and the 280 mm disk at 0.6 m/s for seeds 0-2 sharded over the cores
+jaxdem sweep brazilian --dim 2 --diameter-mm 40,80,160 --seeds 1 --packing round \
+    --assembly-dir "$DISKS" --beta 0.015,0.1,1,inf --record-every 100 --cpu-devices 1 \
+    --batch-size 4 --out "$OUT/brazilian_map_round_D40-160.nc"
+jaxdem sweep brazilian --dim 2 --diameter-mm 280 --seeds 3 --packing round --assembly-dir "$DISKS" \
+    --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.6 --record-every 25 \
+    --out "$OUT/brazilian_D280_round_v0.6_seeds012.nc"

@@ -192,6 +192,12 @@ def test_round_packing_has_a_smooth_rim():
     assert 0.15 < rnd.info["porosity"] < 0.3
     assert 0.85 < rnd.n_particles / carved.n_particles < 1.25
     assert _rim_roughness(rnd) < 0.5 * _rim_roughness(carved)
+    from jaxdem.genesis import pack_box
+
+    with pytest.raises(ValueError, match="container"):
+        pack_box((0.04, 0.05), container="disk")
+    with pytest.raises(ValueError, match="container"):
+        pack_box((0.04, 0.04), container="ring")
 
 
 SHARDED = """
