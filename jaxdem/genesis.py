@@ -40,6 +40,15 @@ def particle_count(size: tuple[float, ...], rmin: float, rmax: float, porosity: 
     return int(round((1 - porosity) * vol / mean_v))
 
 
+def _check_container(container: str, size: tuple[float, ...]) -> None:
+    """A container is 'box' or 'disk'; a disk (inscribed in the square) needs size[0] ==
+    size[1], its diameter."""
+    if container not in ("box", "disk"):
+        raise ValueError(f"container must be 'box' or 'disk', got {container!r}")
+    if container == "disk" and abs(size[0] - size[1]) > 1e-12 * size[0]:
+        raise ValueError("container='disk' needs size[0] == size[1] (the diameter)")
+
+
 def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
              porosity: float | None = None, seed: int = 0, max_iter: int = 3000,
              grow_iter: int = 300, tol: float = 1e-4, shrink: bool = True,
@@ -68,10 +77,7 @@ def pack_box(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-
     if porosity is None:
         porosity = 0.18 if dim == 2 else 0.42
     check_range("porosity", porosity, 0.1 if dim == 2 else 0.3, 0.6)
-    if container not in ("box", "disk"):
-        raise ValueError(f"container must be 'box' or 'disk', got {container!r}")
-    if container == "disk" and abs(size[0] - size[1]) > 1e-12 * size[0]:
-        raise ValueError("container='disk' needs size[0] == size[1] (the diameter)")
+    _check_container(container, size)
     rng = np.random.default_rng(seed)
     box = np.asarray(size, float)
     rim = 0.5 * box[0]  # the disk container's radius, centred in the square
@@ -244,10 +250,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     check_range("isotropic_stress [Pa]", isotropic_stress, 0.0, 1e9, low_open=True)
     check_range("bond_tolerance (× mean radius)", bond_tolerance, 0.0, 0.5)
     check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
-    if container not in ("box", "disk"):
-        raise ValueError(f"container must be 'box' or 'disk', got {container!r}")
-    if container == "disk" and abs(size[0] - size[1]) > 1e-12 * size[0]:
-        raise ValueError("container='disk' needs size[0] == size[1] (the diameter)")
+    _check_container(container, size)
     if floaters not in ("expand", "remove"):
         raise ValueError(f"floaters must be 'expand' or 'remove', got {floaters!r}")
     mat = dc.replace(material or Material(), friction=0.0, density=density)

@@ -183,6 +183,7 @@ def test_round_packing_has_a_smooth_rim():
     """'round' packs inside the rim: its edge lies closer to the circle than a carved disk's,
     with the same bonding rules, the same porosity range and about as many particles."""
     from jaxdem.brazilian import disk_specimen
+    from jaxdem.genesis import pack_box
 
     carved = disk_specimen(D40, packing="pack", seed=3)
     rnd = disk_specimen(D40, packing="round", seed=3)
@@ -192,8 +193,6 @@ def test_round_packing_has_a_smooth_rim():
     assert 0.15 < rnd.info["porosity"] < 0.3
     assert 0.85 < rnd.n_particles / carved.n_particles < 1.25
     assert _rim_roughness(rnd) < 0.5 * _rim_roughness(carved)
-    from jaxdem.genesis import pack_box
-
     with pytest.raises(ValueError, match="container"):
         pack_box((0.04, 0.05), container="disk")
     with pytest.raises(ValueError, match="container"):
