@@ -269,6 +269,30 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_merge(args: argparse.Namespace) -> int:
+    """Merge maps run separately (other diameters, β or seeds of one test) into one file."""
+    import xarray as xr
+
+    from jaxdem.assembly import write_netcdf
+    from jaxdem.sweep import merge_maps
+
+    maps = []
+    for path in args.maps:
+        if not os.path.exists(path):
+            raise SystemExit(f"merge: no such map file: {path}")
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            maps.append(ds.load())
+    try:
+        ds = merge_maps(maps)
+    except ValueError as e:
+        raise SystemExit(f"merge: {e}") from None
+    write_netcdf(ds, args.out)
+    print(f"{ds.attrs['n_members']} members (beta {', '.join(f'{b:g}' for b in ds.beta.values)}"
+          f"; D {', '.join(f'{d * 1e3:g}' for d in ds.diameter.values)} mm; "
+          f"{ds.sizes['seed']} seeds) from {len(maps)} maps; wrote {args.out}")
+    return 0
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     """Stress-strain curve and micro-crack map of a test result file."""
     import matplotlib
@@ -426,6 +450,10 @@ def main(argv: list[str] | None = None) -> int:
                          "GPU)")
     sw.add_argument("--out", required=True, help="netCDF map file")
     sw.set_defaults(func=cmd_sweep)
+    mg = sub.add_parser("merge", help="merge maps run separately into one map file")
+    mg.add_argument("maps", nargs="+", help="map files written by 'jaxdem sweep'")
+    mg.add_argument("--out", required=True, help="netCDF map file")
+    mg.set_defaults(func=cmd_merge)
     pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")
     pl.add_argument("file")
     pl.add_argument("--out", default=None, help="figure file (default FILE.png)")

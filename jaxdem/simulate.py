@@ -156,13 +156,33 @@ def ramp_factor(step: Array, ramp_steps: Array) -> Array:
     return jnp.clip((step + 1.0) / jnp.maximum(ramp_steps, 1.0), 0.0, 1.0)
 
 
-def _gather_table(cols: list[Array], i: Array, j: Array) -> tuple[list[Array], list[Array]]:
-    """Gather the per-particle columns ``cols`` (each [n] or [n, c]) for both ends of m pairs
-    with one gather per end; returns the columns of A and of B as lists of [m] arrays."""
-    table = jnp.concatenate([c[:, None] if c.ndim == 1 else c for c in cols], axis=1)
-    ta = table[i]
-    tb = table[j]
-    return [ta[:, k] for k in range(table.shape[1])], [tb[:, k] for k in range(table.shape[1])]
+def _gather_columns(cols: list[Array], i: Array, j: Array) -> tuple[list[Array], list[Array]]:
+    """Gather the per-particle columns ``cols`` (each [n] or [n, c]) at both ends of m pairs;
+    returns the columns of A and of B as lists of [m] arrays.
+
+    One gather per column and end. Concatenating the columns into an [n, k] table first, to
+    gather each end once, cost more than it saved: the table is rebuilt every step (a strided
+    [n, k] write), and XLA:CPU fuses the small per-column gathers into their consumers. Side
+    by side on the 2D block of 1,989 disks the per-column gathers made a step 18 % shorter,
+    on the 3D block of 8,487 spheres 37 % (BENCHMARKS.md).
+    """
+    def at(idx: Array) -> list[Array]:
+        out = []
+        for c in cols:
+            g = c[idx]
+            out += [g] if c.ndim == 1 else [g[:, k] for k in range(c.shape[1])]
+        return out
+
+    return at(i), at(j)
+
+
+def _kinematics(dim: int, args: tuple, token: Array):
+    """:func:`jaxdem.contacts.pair_kinematics` of ``args``, materialised once in 3D
+    (:func:`jaxdem.struct.materialize`) and left to XLA's fusion in 2D. Measured side by side:
+    in 3D the materialised kinematics make a step 10 % shorter than recomputing them in every
+    consumer; in 2D the copies cost more than the recomputation saves (a step 9 % longer)."""
+    kin = pair_kinematics(*args)
+    return materialize(kin, token) if dim == 3 else kin
 
 
 def _split(cols: list[Array], sizes: tuple[int, ...]) -> list:
@@ -239,11 +259,11 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     i, j = bp.i, bp.j
     d = cfg.dim
     a = 0 if d == 2 else 3
-    ca, cb = _gather_table([p.disp, p.vel, p.angvel, p.radius], i, j)
+    ca, cb = _gather_columns([p.disp, p.vel, p.angvel, p.radius], i, j)
     ua, va, wa, ra = _split(ca, (d, d, a, 0))
     ub, vb, wb, rb = _split(cb, (d, d, a, 0))
     dx = tuple(prm.bond_ref[k] + ub[k] - ua[k] for k in range(d))
-    kin = materialize(pair_kinematics(dx, ra, rb, va, vb, wa, wb), prm.dt > 0)
+    kin = _kinematics(d, (dx, ra, rb, va, vb, wa, wb), prm.dt > 0)
     bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
                                             prm.inv_beta, prm.unload_alpha, prm.friction,
                                             prm.moment_factor, cfg.softening)
@@ -276,11 +296,11 @@ def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array,
     live = i < n
     i0 = jnp.where(live, i, 0)
     j0 = jnp.where(live, j, 0)
-    ca, cb = _gather_table([x, p.vel, p.angvel, p.radius, prm.kn_self, prm.ks_self], i0, j0)
+    ca, cb = _gather_columns([x, p.vel, p.angvel, p.radius, prm.kn_self, prm.ks_self], i0, j0)
     xa, va, wa, ra, kna, ksa = _split(ca, (d, d, a, 0, 0, 0))
     xb, vb, wb, rb, knb, ksb = _split(cb, (d, d, a, 0, 0, 0))
-    kin = materialize(pair_kinematics(tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb,
-                                      wa, wb), prm.dt > 0)
+    kin = _kinematics(d, (tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb, wa, wb),
+                      prm.dt > 0)
     gap = jnp.where(live, kin.gap, 1.0)
     slip = tuple(inc_dt * v for v in kin.vt)
     ks = 0.5 * (ksa + ksb)

@@ -314,3 +314,60 @@ def combine(datasets: list, members: list[Member]):
               "diameter": ("diameter", np.array(diams), {"units": "m"}),
               "seed": ("seed", np.array(seeds)), "axis": list("xyz"[:dim])}
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+# attributes that must agree for maps to be merged: they define the test, not the run
+MERGE_KEYS = ("dim", "thickness_m", "wall_velocity_m_s", "ramp_steps", "stop_fraction",
+              "record_every", "packing")
+
+
+def merge_maps(maps: list):
+    """One map from maps run separately (other diameters, β or seeds of the same test, say a
+    280 mm row added to a 40–160 mm map): the union of their ``beta``, ``diameter`` and
+    ``seed`` coordinates, histories and crack catalogs padded as :func:`combine` pads them,
+    cells no map ran left NaN (``scenario`` ''). Raises ``ValueError`` when the maps differ
+    in a test attribute (:data:`MERGE_KEYS`) or two maps both hold a cell."""
+    import xarray as xr
+
+    if not maps:
+        raise ValueError("maps: give at least one map to merge")
+    first = maps[0].attrs
+    for k in MERGE_KEYS:
+        vals = {str(m.attrs.get(k)) for m in maps}
+        if len(vals) > 1:
+            raise ValueError(f"maps differ in {k!r} ({', '.join(sorted(vals))}): only maps of "
+                             "one test can be merged")
+    axes = {d: np.array(sorted({v for m in maps for v in m[d].values.tolist()}))
+            for d in ("beta", "diameter", "seed")}
+    held = np.zeros(tuple(len(a) for a in axes.values()), bool)
+    where = []
+    for m in maps:
+        ix = tuple(np.searchsorted(axes[d], m[d].values) for d in axes)
+        ran = np.isfinite(m["bts_peak"].values)
+        cells = held[np.ix_(*ix)]
+        if np.any(cells & ran):
+            raise ValueError("maps: a (beta, diameter, seed) cell is in more than one map")
+        held[np.ix_(*ix)] = cells | ran
+        where.append(ix)
+    sizes = {d: max(m.sizes.get(d, 0) for m in maps) for d in ("record", "crack")}
+    sizes["crack"] = max(sizes["crack"], 1)
+    data = {}
+    for name, var in maps[0].data_vars.items():
+        dims = var.dims
+        shape = tuple(len(axes[d]) if d in axes else sizes.get(d, var.sizes[d]) for d in dims)
+        kind = var.dtype.kind
+        fill = "" if kind in "OUS" else -1 if kind in "iu" else np.nan
+        out = np.full(shape, fill, dtype=object if kind in "OUS" else var.dtype)
+        for m, ix in zip(maps, where, strict=True):
+            v = m[name].values
+            grid = np.ix_(*ix, *(np.arange(n) for n in v.shape[3:]))
+            out[grid] = v
+        data[name] = (dims, out, dict(var.attrs))
+    coords = {d: (d, axes[d], dict(maps[0][d].attrs)) for d in axes}
+    if "axis" in maps[0].coords:
+        coords["axis"] = maps[0]["axis"].values
+    attrs = {k: first[k] for k in MERGE_KEYS + ("jaxdem_version",) if k in first}
+    attrs.update(n_members=int(held.sum()),
+                 wall_time_s=float(sum(m.attrs.get("wall_time_s", 0.0) for m in maps)),
+                 merged_from=len(maps))
+    return xr.Dataset(data, coords=coords, attrs=attrs)
