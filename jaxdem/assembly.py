@@ -179,13 +179,16 @@ def load(path: str | os.PathLike) -> Assembly:
 
 def write_netcdf(ds, path: str | os.PathLike) -> None:
     """Write an xarray Dataset to ``path`` atomically: a temporary file in the same folder is
-    renamed into place only once it is complete."""
+    renamed into place only once it is complete. Numeric variables are stored deflated
+    (netCDF4 zlib, level 4): padded maps are mostly fill values."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.partial")
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        enc = {k: {"zlib": True, "complevel": 4} for k, v in ds.variables.items()
+               if v.dtype.kind in "fiub" and v.ndim > 0}
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=enc)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -294,17 +294,31 @@ def cmd_merge(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    """Stress-strain curve and micro-crack map of a test result file."""
+    """Stress-strain curve and micro-crack map of a test result file; for a map file
+    (``jaxdem sweep``) BTS against D, normalised and in MPa, and the failure-mechanism map."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import xarray as xr
 
-    from jaxdem.plots import crack_map, save_figure, stress_strain
+    from jaxdem.plots import bts_size_effect, crack_map, failure_map, save_figure, stress_strain
 
     with xr.open_dataset(args.file, engine="netcdf4") as ds:
         ds = ds.load()
+    out = args.out or args.file.rsplit(".", 1)[0] + ".png"
+    if "beta" in ds.dims and "diameter" in ds.dims:
+        fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+        bts_size_effect(ds, ax=ax[0], normalise=False)
+        ax[0].set_title("peak BTS (seed mean and range)")
+        bts_size_effect(ds, ax=ax[1])
+        ax[1].set_title("size effect (Figures 3.14-3.17)")
+        failure_map(ds, ax=ax[2])
+        ax[2].set_title("failure mechanisms (Figure 3.3)")
+        fig.tight_layout()
+        save_figure(fig, out)
+        print(f"wrote {out}")
+        return 0
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
     if ds.attrs.get("test") == "brazilian":
         ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
@@ -318,7 +332,6 @@ def cmd_plot(args: argparse.Namespace) -> int:
         crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
                   ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
     ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
-    out = args.out or args.file.rsplit(".", 1)[0] + ".png"
     save_figure(fig, out)
     print(f"wrote {out}")
     return 0
@@ -454,7 +467,8 @@ def main(argv: list[str] | None = None) -> int:
     mg.add_argument("maps", nargs="+", help="map files written by 'jaxdem sweep'")
     mg.add_argument("--out", required=True, help="netCDF map file")
     mg.set_defaults(func=cmd_merge)
-    pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file")
+    pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file; "
+                                     "size effect and failure map of a map file")
     pl.add_argument("file")
     pl.add_argument("--out", default=None, help="figure file (default FILE.png)")
     pl.set_defaults(func=cmd_plot)

@@ -83,3 +83,11 @@ def test_cli_merge_writes_one_map(tmp_path, small, capsys):
         _same(ds.load(), small)
     with pytest.raises(SystemExit, match="no such map file"):
         main(["merge", str(tmp_path / "missing.nc"), "--out", str(out)])
+
+
+def test_cli_plot_draws_a_map_file(tmp_path, small):
+    path = tmp_path / "map.nc"
+    small.to_netcdf(path, engine="netcdf4")
+    assert main(["plot", str(path)]) == 0
+    png = tmp_path / "map.png"
+    assert png.exists() and png.stat().st_size > 10_000
