@@ -162,9 +162,8 @@ def _gather_columns(cols: list[Array], i: Array, j: Array) -> tuple[list[Array],
 
     One gather per column and end. Concatenating the columns into an [n, k] table first, to
     gather each end once, cost more than it saved: the table is rebuilt every step (a strided
-    [n, k] write), and XLA:CPU fuses the small per-column gathers into their consumers. Side
-    by side on the 2D block of 1,989 disks the per-column gathers made a step 18 % shorter,
-    on the 3D block of 8,487 spheres 37 % (BENCHMARKS.md).
+    [n, k] write), and XLA:CPU fuses the small per-column gathers into their consumers
+    (BENCHMARKS.md, "Per-column gathers").
     """
     def at(idx: Array) -> list[Array]:
         out = []
@@ -178,9 +177,9 @@ def _gather_columns(cols: list[Array], i: Array, j: Array) -> tuple[list[Array],
 
 def _kinematics(dim: int, args: tuple, token: Array):
     """:func:`jaxdem.contacts.pair_kinematics` of ``args``, materialised once in 3D
-    (:func:`jaxdem.struct.materialize`) and left to XLA's fusion in 2D. Measured side by side:
-    in 3D the materialised kinematics make a step 10 % shorter than recomputing them in every
-    consumer; in 2D the copies cost more than the recomputation saves (a step 9 % longer)."""
+    (:func:`jaxdem.struct.materialize`) and left to XLA's fusion in 2D. Measured side by side
+    (BENCHMARKS.md): in 3D the materialised kinematics make a step 10 % shorter than
+    recomputing them in every consumer; in 2D their copies make it 4–10 % longer."""
     kin = pair_kinematics(*args)
     return materialize(kin, token) if dim == 3 else kin
 
