@@ -382,3 +382,40 @@ def test_cli_brazilian_writes_the_attributes_users_read(tmp_path):
         assert {"displacement", "force", "nominal_stress", "n_damaged", "n_broken"} <= set(ds)
     with pytest.raises(SystemExit):
         main(["sweep", "brazilian", "--beta", "0.1,x", "--out", str(tmp_path / "m.nc")])
+
+
+def _lattice_disk(dim: int, diameter: float, r: float, layers: int = 4):
+    """Equal particles of radius r touching on a lattice (2D triangular, 3D simple cubic in
+    ``layers`` layers), cut to a disk of ``diameter``."""
+    from jaxdem.assembly import Assembly
+
+    n = int(diameter / (2 * r)) + 2
+    if dim == 2:
+        ii, jj = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
+        xy = np.stack([2 * r * (ii + 0.5 * (jj % 2)), np.sqrt(3) * r * jj], -1).reshape(-1, 2)
+        x = xy
+    else:
+        ii, jj, kk = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), np.arange(layers),
+                                 indexing="ij")
+        x = np.stack([2 * r * ii, 2 * r * jj, r + 2 * r * kk], -1).reshape(-1, 3)
+    keep = np.linalg.norm(x[:, :2], axis=1) + r <= 0.5 * diameter
+    x = x[keep]
+    return Assembly(x, np.full(len(x), r), np.zeros((0, 2), np.int64), 2630.0, {})
+
+
+def test_disk_porosity_of_lattices_against_closed_form():
+    """A disk of touching equal disks on a triangular lattice has porosity 1 − π/(2√3) =
+    0.0931; a slice of a simple cubic lattice of spheres 1 − π/6 = 0.4764. The bounding-box
+    measure (jaxdem.assembly.porosity) counts the empty corners outside the rim."""
+    from jaxdem.assembly import porosity
+    from jaxdem.brazilian import disk_porosity
+
+    # large enough that the lattice's rows cut by the square's edges weigh little (at
+    # D = 0.1 m the counted centres give 0.064)
+    flat = _lattice_disk(2, 0.4, 1e-3)
+    assert disk_porosity(flat) == pytest.approx(1 - np.pi / (2 * np.sqrt(3)), abs=0.01)
+    assert porosity(flat) > 0.2
+    slab = _lattice_disk(3, 0.2, 1e-3)
+    assert disk_porosity(slab) == pytest.approx(1 - np.pi / 6, abs=0.01)
+    with pytest.raises(ValueError, match="margin"):
+        disk_porosity(flat, margin=0.2)
