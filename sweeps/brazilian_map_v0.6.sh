@@ -19,3 +19,9 @@ jaxdem sweep brazilian "${common[@]}" --diameter-mm 280 --beta 0.05 --cpu-device
 jaxdem merge "$TMP/map_D40-160.nc" "$OUT/brazilian_D280_round_v0.6_seeds012.nc" \
     "$TMP/map_D280_beta0.05.nc" --out "$OUT/brazilian_map_round_v0.6_seeds012.nc"
 jaxdem plot "$OUT/brazilian_map_round_v0.6_seeds012.nc"
+# 3D: slices of 10 mm between plane-strain walls, D = 40, 120 and 200 mm (the thesis'
+# pattern study without 280 mm), one seed, sharded over the 2 cores: 1,511 s here
+jaxdem sweep brazilian --dim 3 --seeds 1 --packing round --assembly-dir "$DISKS-3d" \
+    --wall-speed-m-per-s 0.6 --record-every 25 --diameter-mm 40,120,200 \
+    --beta 0.015,0.1,inf --out "$OUT/brazilian3d_map_round_v0.6.nc"
+jaxdem plot "$OUT/brazilian3d_map_round_v0.6.nc"
