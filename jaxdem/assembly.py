@@ -59,13 +59,34 @@ class Assembly:
                         self.density, {**self.info, **info})
 
 
-def porosity(a: Assembly, margin: float | None = None) -> float:
-    """Porosity of the assembly's interior: 1 − (particle volume with centres inside the
-    bounding box shrunk by ``margin`` on every side) / (that box's volume). The default margin,
-    two mean diameters, keeps the wall-side layers out of the measure."""
+def porosity(a: Assembly, margin: float | None = None, region: str = "box") -> float:
+    """Porosity of the assembly's interior: 1 − (volume of the particles whose centres lie in
+    the region) / (the region's volume). The default margin, two mean diameters, keeps the
+    wall-side layers out of the measure.
+
+    ``region`` 'box': the bounding box shrunk by ``margin`` on every side. 'disk' (a disk or
+    a 3D slice, axis z): the square inscribed in the disk, shrunk by ``margin``, over the
+    slice's whole thickness in 3D (a 10 mm slice is only a few particles thick); the
+    bounding box of a disk takes in the empty corners outside its rim (a round 280 mm disk
+    read 0.33 in its box, 0.18 in the square). Centres are counted, so a region edge that
+    cuts a lattice's rows moves the figure by about a particle diameter over the region's
+    side (tests: within 0.01 of the closed form for 400 particles across).
+    """
     lo, hi = a.bounds()
     m = 4.0 * float(a.radius.mean()) if margin is None else margin
-    lo, hi = lo + m, hi - m
+    if region == "box":
+        lo, hi = lo + m, hi - m
+    elif region == "disk":
+        centre = 0.5 * (lo[:2] + hi[:2])
+        rim = float(np.max(np.linalg.norm(a.position[:, :2] - centre, axis=1) + a.radius))
+        half = rim / np.sqrt(2.0) - m
+        if half <= 0.0:
+            raise ValueError(f"margin [m] must leave an interior: at most "
+                             f"{rim / np.sqrt(2.0):.4g}, got {m:.4g}")
+        lo, hi = lo.copy(), hi.copy()
+        lo[:2], hi[:2] = centre - half, centre + half
+    else:
+        raise ValueError(f"region must be 'box' or 'disk', got {region!r}")
     inside = np.all((a.position >= lo) & (a.position <= hi), axis=1)
     r = a.radius[inside]
     vol = np.pi * r**2 if a.dim == 2 else 4.0 / 3.0 * np.pi * r**3

@@ -20,6 +20,7 @@ import numpy as np
 
 from jaxdem import __version__
 from jaxdem.assembly import Assembly
+from jaxdem.assembly import porosity as measured_porosity
 from jaxdem.validation import check_range
 
 LOAD_AXIS = 1  # y: the loading axis in 2D and 3D (z is the 3D disk's axis)
@@ -67,7 +68,7 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
         genesis.setdefault("round_steps", disk_round_steps(diameter))
         disk = make_assembly((diameter, diameter), rmin=rmin, rmax=rmax, seed=seed,
                              container="disk", **genesis)
-        disk.info.update(diameter_m=diameter, thickness_m=1.0, porosity=disk_porosity(disk))
+        disk.info.update(diameter_m=diameter, thickness_m=1.0)
         return disk
     check_range("thickness [m]", thickness, 4.0 * rmax, diameter)
     genesis.setdefault("tolerance", 0.2)
@@ -79,7 +80,7 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
     disk = carve_cylinder(parent, (0.5 * side, 0.5 * side, 0.5 * thickness), 0.5 * diameter,
                           height=2.0 * thickness, diameter_m=diameter, thickness_m=thickness,
                           parent_particles=parent.n_particles)
-    disk.info["porosity"] = disk_porosity(disk)
+    disk.info["porosity"] = measured_porosity(disk, region="disk")
     return disk
 
 
@@ -109,7 +110,7 @@ def _packed_disk(diameter: float, dim: int, seed: int, thickness: float, rmin: f
                   "every contact, particles with fewer than 2 bonds dropped",
         seed=seed, rmin_m=rmin, rmax_m=rmax, dropped_particles=dropped,
         diameter_m=diameter, thickness_m=1.0 if dim == 2 else thickness, packing=packing))
-    a.info["porosity"] = disk_porosity(a)
+    a.info["porosity"] = measured_porosity(a, region="disk")
     a.info["coordination"] = a.coordination()
     return a
 
@@ -171,29 +172,6 @@ def disk_geometry(a: Assembly) -> DiskGeometry:
         return DiskGeometry(2, c, d, 1.0, float(lo[1]), float(hi[1]))
     return DiskGeometry(3, c, d, float(hi[2] - lo[2]), float(lo[1]), float(hi[1]),
                         float(lo[2]), float(hi[2]))
-
-
-def disk_porosity(a: Assembly, margin: float | None = None) -> float:
-    """Porosity of a disk specimen's interior: 1 − (volume of the particles whose centres lie
-    in the square inscribed in the disk, shrunk by ``margin``) / (that square's area × the
-    slice's thickness in 3D). The default margin is two mean diameters, as
-    :func:`jaxdem.assembly.porosity`, whose bounding box of a disk takes in the empty
-    corners outside the rim (a round 280 mm disk read 0.33 there, 0.18 here). In 3D the slice
-    keeps its whole thickness: a 10 mm slice is only a few particles thick. Centres are
-    counted, so a square edge that cuts a lattice's rows moves the figure by about a
-    particle diameter over the square's side (tests: within 0.01 of the closed form for
-    400 particles across)."""
-    g = disk_geometry(a)
-    m = 4.0 * float(a.radius.mean()) if margin is None else margin
-    half = 0.5 * g.diameter / np.sqrt(2.0) - m
-    if half <= 0.0:
-        raise ValueError(f"margin [m] must leave an interior: at most "
-                         f"{0.5 * g.diameter / np.sqrt(2.0):.4g}, got {m:.4g}")
-    inside = np.all(np.abs(a.position[:, :2] - g.centre[:2]) <= half, axis=1)
-    r = a.radius[inside]
-    if a.dim == 2:
-        return float(1.0 - np.sum(np.pi * r**2) / (2.0 * half) ** 2)
-    return float(1.0 - np.sum(4.0 / 3.0 * np.pi * r**3) / ((2.0 * half) ** 2 * g.thickness))
 
 
 def default_loading():

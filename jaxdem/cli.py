@@ -307,7 +307,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     with xr.open_dataset(args.file, engine="netcdf4") as ds:
         ds = ds.load()
     out = args.out or args.file.rsplit(".", 1)[0] + ".png"
-    if "beta" in ds.dims and "diameter" in ds.dims:
+    if "beta" in ds.dims and "diameter" in ds.dims:  # a map (jaxdem sweep)
         fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
         bts_size_effect(ds, ax=ax[0], normalise=False)
         ax[0].set_title("peak BTS (seed mean and range)")
@@ -316,22 +316,20 @@ def cmd_plot(args: argparse.Namespace) -> int:
         failure_map(ds, ax=ax[2])
         ax[2].set_title("failure mechanisms (Figure 3.3)")
         fig.tight_layout()
-        save_figure(fig, out)
-        print(f"wrote {out}")
-        return 0
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
-    if ds.attrs.get("test") == "brazilian":
-        ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
-                 label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
-        ax1.set_xlabel("wall approach [mm]")
-        ax1.set_ylabel("2P/(pi D t) [MPa]")
     else:
-        stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
-    ax1.legend()
-    if ds.sizes.get("crack", 0):
-        crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
-                  ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
-    ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
+        if ds.attrs.get("test") == "brazilian":
+            ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
+                     label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
+            ax1.set_xlabel("wall approach [mm]")
+            ax1.set_ylabel("2P/(pi D t) [MPa]")
+        else:
+            stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
+        ax1.legend()
+        if ds.sizes.get("crack", 0):
+            crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
+                      ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
+        ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
     save_figure(fig, out)
     print(f"wrote {out}")
     return 0

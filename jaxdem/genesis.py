@@ -399,6 +399,6 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     info["container"] = container
     info["box_lo_m"] = [0.0] * dim
     info["box_hi_m"] = [float(v) for v in box]
-    info["porosity"] = measured_porosity(a)
+    info["porosity"] = measured_porosity(a, region=container)
     info["coordination"] = a.coordination()
     return a

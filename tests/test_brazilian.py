@@ -406,16 +406,17 @@ def _lattice_disk(dim: int, diameter: float, r: float, layers: int = 4):
 def test_disk_porosity_of_lattices_against_closed_form():
     """A disk of touching equal disks on a triangular lattice has porosity 1 − π/(2√3) =
     0.0931; a slice of a simple cubic lattice of spheres 1 − π/6 = 0.4764. The bounding-box
-    measure (jaxdem.assembly.porosity) counts the empty corners outside the rim."""
+    measure counts the empty corners outside the rim."""
     from jaxdem.assembly import porosity
-    from jaxdem.brazilian import disk_porosity
 
     # large enough that the lattice's rows cut by the square's edges weigh little (at
     # D = 0.1 m the counted centres give 0.064)
     flat = _lattice_disk(2, 0.4, 1e-3)
-    assert disk_porosity(flat) == pytest.approx(1 - np.pi / (2 * np.sqrt(3)), abs=0.01)
+    assert porosity(flat, region="disk") == pytest.approx(1 - np.pi / (2 * np.sqrt(3)), abs=0.01)
     assert porosity(flat) > 0.2
     slab = _lattice_disk(3, 0.2, 1e-3)
-    assert disk_porosity(slab) == pytest.approx(1 - np.pi / 6, abs=0.01)
+    assert porosity(slab, region="disk") == pytest.approx(1 - np.pi / 6, abs=0.01)
     with pytest.raises(ValueError, match="margin"):
-        disk_porosity(flat, margin=0.2)
+        porosity(flat, margin=0.2, region="disk")
+    with pytest.raises(ValueError, match="region"):
+        porosity(flat, region="ring")
