@@ -2,9 +2,9 @@
 # Issue 4: the whole 2D beta x D map (beta = 0.015, 0.05, 0.1, 1, inf; D = 40, 80, 160,
 # 280 mm; seeds 0-2) on round-rim disks with the walls at 0.6 m/s each, the speed the thesis'
 # step count implies (README). Run in three pieces and merged into one map,
-# data/brazilian_map_round_v0.6_seeds012.nc, drawn by `jaxdem plot`. Here (2 cores, each
+# results/brazilian_map_round_v0.6_seeds012.nc, drawn by `jaxdem plot`. Here (2 cores, each
 # piece on one core): 635 s for the 40-160 mm map, 341 s for the 280 mm beta = 0.05 row;
-# the 280 mm rows of the other betas are data/brazilian_D280_round_v0.6_seeds012.nc
+# the 280 mm rows of the other betas are results/brazilian_D280_round_v0.6_seeds012.nc
 # (sweeps/brazilian_rate_d280.sh). Disks are read from (or made into) $DISKS.
 set -euo pipefail
 DISKS=${DISKS:-$HOME/.cache/jaxdem-disks-round}

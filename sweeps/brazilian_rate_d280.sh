@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Issue 4: how the 280 mm Brazilian disk's strength depends on the loading walls' speed and
 # friction (2D, packed disk, seed 0). Each line is one `jaxdem sweep brazilian` call; the
-# default run (walls at 0.025 m/s, friction 0.5) is data/brazilian_map_pack_D280.nc.
+# default run (walls at 0.025 m/s, friction 0.5) is results/brazilian_map_pack_D280.nc.
 # Disks are read from (or made into) $DISKS; about 10-40 minutes per line on 2 CPU cores.
 set -euo pipefail
 DISKS=${DISKS:-$HOME/.cache/jaxdem-disks}

@@ -3,8 +3,8 @@
 - ``serial``:  one process on one core, the members one after another (plain ``jit``);
 - ``vmap``:    one process on one core, the members as one ``vmap`` batch;
 - ``sharded``: one process on all cores with ``jax_num_cpu_devices`` = cores, the batch's
-  member axis sharded over the devices (``jaxdem.loop.run_batch(devices=...)``);
-- ``dask``:    ``jaxdem.sweep.sweep`` on a Dask ``LocalCluster`` of one single-threaded
+  member axis sharded over the devices (``jaxdem.engine.loop.run_batch(devices=...)``);
+- ``dask``:    ``jaxdem.studies.maps.sweep`` on a Dask ``LocalCluster`` of one single-threaded
   worker per core, each member a task of one (``jaxdem sweep --workers N``).
 
 Every member runs a fixed number of steps (no stop condition), so each layout does the same
@@ -28,7 +28,7 @@ BETAS = (0.015, 0.1, 1.0, float("inf"))
 
 
 def _members(diameter_mm: float):
-    from jaxdem.sweep import plan
+    from jaxdem.studies.maps import plan
 
     return plan(2, BETAS, [diameter_mm * 1e-3], [0])
 
@@ -36,7 +36,7 @@ def _members(diameter_mm: float):
 def _loading(steps: int):
     import dataclasses
 
-    from jaxdem.brazilian import default_loading
+    from jaxdem.labtests.brazilian import default_loading
 
     # a stop fraction of 0 never stops a run: every member runs ``steps`` steps
     return dataclasses.replace(default_loading(), stop_fraction=0.0, max_steps=steps)
@@ -52,7 +52,7 @@ def one(layout: str, diameter_mm: float, steps: int, disks: str) -> dict:
     if layout == "sharded":
         jax.config.update("jax_num_cpu_devices", len(cores))
     jax.config.update("jax_enable_x64", True)
-    from jaxdem.sweep import run_members, sweep
+    from jaxdem.studies.maps import run_members, sweep
 
     members = _members(diameter_mm)
     loading = _loading(steps)
@@ -78,7 +78,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--diameter-mm", type=float, default=80.0)
     ap.add_argument("--steps", type=int, default=20000)
-    ap.add_argument("--assembly-dir", default="data/disks")
+    ap.add_argument("--assembly-dir", default="data/specimens/disks")
     ap.add_argument("--layouts", default="serial,vmap,sharded,dask")
     ap.add_argument("--json")
     ap.add_argument("--one", help=argparse.SUPPRESS)

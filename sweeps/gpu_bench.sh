@@ -14,5 +14,5 @@ if jax.default_backend() != "gpu":
     sys.exit(f"no GPU backend in this JAX ({jax.default_backend()}): not benchmarking")
 print("device:", jax.devices()[0].device_kind)
 PYEOF
-"$PY" -m jaxdem.cli bench --quick --all-cores --json "$OUT/bench_gpu.json" \
+"$PY" -m jaxdem.cli.main bench --quick --all-cores --json "$OUT/bench_gpu.json" \
     --markdown "$OUT/bench_gpu.md"

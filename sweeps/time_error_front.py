@@ -1,8 +1,8 @@
 """Run time against error (issue 5 §3): the time–error front of the accuracy knobs.
 
 For the uniaxial compression (E, UCS) and tension (UTS) scenes and the Brazilian disk (BTS)
-of :mod:`jaxdem.accuracy`, runs the converged reference, the project's defaults and one knob
-at a time from the defaults (:data:`jaxdem.accuracy.VARIATIONS`), float32 at the reference
+of :mod:`jaxdem.studies.accuracy`, runs the converged reference, the project's defaults and one knob
+at a time from the defaults (:data:`jaxdem.studies.accuracy.VARIATIONS`), float32 at the reference
 (its own error, apart from the time step's), then candidates combining every knob's cheapest
 value that stayed under the threshold (backing off, one knob at a time, while a candidate
 exceeds it). Writes the records as a JSON list (atomically, after every run, so that a
@@ -11,7 +11,7 @@ steps), prints a table, and reports the fastest setting whose errors all stay un
 threshold and its speed-up over the reference (the conservative setting) and the defaults::
 
     nice -n 10 taskset -c 1 python sweeps/time_error_front.py \\
-        --json data/time_error_front.json --figure data/time_error_front.png
+        --json results/time_error_front.json --figure results/time_error_front.png
 
 ``--knobs`` limits the front to some knobs (``--knobs safety,velocity_factor``); ``--plot-only``
 redraws the figure and the table from the JSON.
@@ -62,7 +62,7 @@ def _label(rec: dict) -> str:
 
 def table(records: list[dict]) -> str:
     """The records as a fixed-width table: errors in %, costs as steps and seconds."""
-    from jaxdem.accuracy import PROPERTIES
+    from jaxdem.studies.accuracy import PROPERTIES
 
     lines = [f"{'scene':6} {'setting':34} {'errors (%)':26} {'steps':>8} {'to stop':>8} "
              f"{'step s':>7} {'wall s':>7} {'n':>4} {'dt ns':>6}"]
@@ -96,11 +96,11 @@ def figure(records: list[dict], path: str, threshold: float = THRESHOLD) -> None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from jaxdem.accuracy import SCENES
-    from jaxdem.plots import save_figure
+    from jaxdem.plots.figures import save_figure
+    from jaxdem.studies.accuracy import SCENES
 
     scenes = [s for s in SCENES if any(r["scene"] == s for r in records)]
-    from jaxdem.accuracy import pick, setting_key
+    from jaxdem.studies.accuracy import pick, setting_key
 
     best = pick(records, threshold, "steps_to_stop", scenes)
     best_key = None if best is None else setting_key(best["setting"])
@@ -154,8 +154,7 @@ def figure(records: list[dict], path: str, threshold: float = THRESHOLD) -> None
 def summary(records: list[dict], threshold: float = THRESHOLD) -> str:
     """The fastest setting under the threshold, per cost, and its speed-up over the
     reference and the defaults; which scenes refuse float32."""
-    from jaxdem import accuracy as acc
-
+    from jaxdem.studies import accuracy as acc
     scenes = sorted({r["scene"] for r in records})
     ref = acc.reference_setting(scenes[0])
     dflt = acc.default_setting(scenes[0])
@@ -194,8 +193,8 @@ def summary(records: list[dict], threshold: float = THRESHOLD) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--json", default="data/time_error_front.json")
-    ap.add_argument("--figure", default="data/time_error_front.png")
+    ap.add_argument("--json", default="results/time_error_front.json")
+    ap.add_argument("--figure", default="results/time_error_front.png")
     ap.add_argument("--scenes", default="ucs2d,uts2d,bts2d")
     ap.add_argument("--knobs", default=None, help="comma-separated knobs (default: all)")
     ap.add_argument("--threshold", type=float, default=THRESHOLD)
@@ -231,8 +230,7 @@ def sweep(records: list[dict], args) -> list[dict]:
     """Run (or reuse from ``records``) the fronts and the candidates; returns the annotated
     records, also written to ``args.json``."""
     _jax_cache()
-    from jaxdem import accuracy as acc
-
+    from jaxdem.studies import accuracy as acc
     scenes = args.scenes.split(",")
     knobs = acc.VARIATIONS if args.knobs is None else {
         k: acc.VARIATIONS.get(k, ()) for k in args.knobs.split(",")}

@@ -7,17 +7,19 @@ R = 1.23 mm, λ̄ = 1, Ē_c = E_c = 50 GPa, ρ = 2630 kg/m³.
 from __future__ import annotations
 
 import functools
+import pathlib
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.materials import Strength
-from jaxdem.particles import make_particles, prescribe
-from jaxdem.records import bond_shear_vectors
-from jaxdem.scene import Scene, build_scene
-from jaxdem.simulate import make_step
+from jaxdem.engine.records import bond_shear_vectors
+from jaxdem.engine.scene import Scene, build_scene
+from jaxdem.engine.step import make_step
+from jaxdem.physics.materials import Strength
+from jaxdem.physics.particles import make_particles, prescribe
 
+REPO = pathlib.Path(__file__).resolve().parents[1]  # the checkout the tests run in
 R = 1.23e-3  # [m] MODEL.md §13
 E_BAR = 50e9  # [Pa] bond modulus = contact modulus (Table 2.1)
 KN_BAR = E_BAR / (2 * R)  # [Pa/m] k̄_n = Ē_c/(R_A + R_B) = 2.0325e13

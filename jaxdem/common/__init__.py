@@ -1,0 +1,1 @@
+"""Shared plumbing: frozen pytrees, input checks, provenance and atomic netCDF writes."""

@@ -1,0 +1,562 @@
+"""The time loop: a jitted ``lax.scan`` over a chunk of steps, recording every k steps, and a
+host loop over chunks that checks overflow, stability and stop conditions without
+recompiling.
+
+A chunk whose free-contact list overflowed is redone from its start with a larger list (the
+only case that recompiles). A chunk in which the velocities became non-finite, or a contact
+overlapped by more than half the smaller radius (``contacts.MAX_OVERLAP``), stops the run with
+:class:`SimulationUnstable`, naming the step and the cause and carrying the records kept so
+far (all from before that step).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem.engine.records import make_record_fn
+from jaxdem.engine.scene import Scene
+from jaxdem.engine.step import CAUSES, Config, Params, State, make_rebuild, make_step, rebuild_due
+from jaxdem.physics import neighbors as nbl
+
+
+class SimulationUnstable(RuntimeError):
+    """Raised when a run goes numerically unstable; ``step`` is the first bad step, ``cause``
+    what went wrong there (a sentence of :data:`jaxdem.engine.step.CAUSES`) and ``records`` what
+    was recorded before it."""
+
+    def __init__(self, step: int, records: dict[str, np.ndarray], cause: str):
+        super().__init__(f"simulation became unstable at step {step}: {cause}; "
+                         f"{len(next(iter(records.values()), []))} records kept")
+        self.step = step
+        self.cause = cause
+        self.records = records
+
+
+def _cause(code: int) -> str:
+    what = CAUSES.get(int(code), f"cause code {int(code)}")
+    if int(code) > 1:
+        what += (" (particles interpenetrate: an impact or a wall faster than the particles "
+                 "can follow, or too large a time step)")
+    return what
+
+
+@functools.lru_cache(maxsize=64)
+def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[State, dict]]:
+    """Jitted ``(params, state) -> (state, records)`` running ``n_records × record_every``
+    steps: a ``lax.scan`` over records of a ``fori_loop`` over steps."""
+    record = make_record_fn(cfg)
+    every = cfg.record_every
+    if cfg.neighbors is None:
+        step = make_step(cfg)
+
+        def block(prm: Params, s: State) -> State:
+            return jax.lax.fori_loop(0, every, lambda _, s: step(prm, s), s)
+    else:
+        # The rebuild test is not a conditional inside every step: steps run in an inner
+        # while loop that stops as soon as a rebuild is due; the outer loop rebuilds (once)
+        # and resumes, until the block's steps are done.
+        step = make_step(cfg, rebuild=False)
+        rebuild = make_rebuild(cfg)
+
+        def block(prm: Params, s: State) -> State:
+            def inner_body(c):
+                s, k, _ = c
+                s = step(prm, s)
+                return s, k + 1, rebuild_due(cfg, s)
+
+            def outer_body(c):
+                s, k = c
+                s = rebuild(prm, s)
+                s, k, _ = jax.lax.while_loop(lambda c: (c[1] < every) & ~c[2], inner_body,
+                                             (s, k, jnp.asarray(False)))
+                return s, k
+
+            s, _ = jax.lax.while_loop(lambda c: c[1] < every, outer_body,
+                                      (s, jnp.asarray(0, jnp.int32)))
+            return s
+
+    def run(prm: Params, st: State):
+        def body(s: State, _):
+            s = block(prm, s)
+            return s, record(prm, s)
+
+        return jax.lax.scan(body, st, None, length=n_records)
+
+    return jax.jit(run)
+
+
+_COMPILED: dict = {}
+
+
+def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
+                   batched: bool = False, exact: bool = False):
+    """Ahead-of-time compiled chunk for these shapes (``batched``: the chunk of
+    :func:`batched_chunk_fn`, or with ``exact`` of :func:`exact_batched_chunk_fn`, over
+    stacked params and states), cached; returns (fn, compile seconds)."""
+    leaves = jax.tree_util.tree_leaves((prm, st))
+    sharding = getattr(leaves[0], "sharding", None)  # a batch sharded over devices
+    sig = (batched, exact, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
+           tuple((a.shape, a.dtype) for a in leaves),
+           1 if sharding is None else len(sharding.device_set))
+    if sig in _COMPILED:
+        return _COMPILED[sig], 0.0
+    t0 = time.perf_counter()
+    jitted = (chunk_fn(cfg, n_records) if not batched else exact_batched_chunk_fn(
+        cfg, n_records) if exact else batched_chunk_fn(cfg, n_records))
+    fn = jitted.lower(prm, st).compile()
+    _COMPILED[sig] = fn
+    return fn, time.perf_counter() - t0
+
+
+@dataclasses.dataclass
+class RunResult:
+    """Final ``state``, ``records`` (numpy arrays with a leading record axis), ``steps`` run,
+    ``wall_time_s`` stepping time (compilation excluded), ``compile_s``, ``stopped_by``,
+    ``exact_chunks`` chunks of a batch redone exactly (:func:`batched_chunk_fn`)."""
+
+    state: State
+    records: dict[str, np.ndarray]
+    steps: int
+    wall_time_s: float
+    compile_s: float
+    stopped_by: str
+    scene: Scene
+    exact_chunks: int = 0
+
+
+MAX_REGROW = 12
+
+
+def _grown_spec(spec: nbl.NeighborSpec, overflowed: nbl.FreeContacts) -> nbl.NeighborSpec:
+    """The neighbor spec with whichever buffer overflowed enlarged (jax-md's candidates, or
+    the filtered free list)."""
+    jaxmd_full = bool(overflowed.nbrs.did_buffer_overflow)
+    list_full = int(overflowed.count) > spec.capacity
+    return dataclasses.replace(
+        spec, capacity=int(spec.capacity * 2) if list_full or not jaxmd_full else spec.capacity,
+        extra=max(1, 2 * spec.extra) if jaxmd_full else spec.extra)
+
+
+def _reallocate(scene: Scene, st: State, spec: nbl.NeighborSpec) -> tuple[Scene, State]:
+    """The scene with neighbor settings ``spec`` and the free list rebuilt for them at the
+    chunk's start (shear histories kept)."""
+    fns = nbl.neighbor_fns(spec)
+    p = st.particles
+    free = nbl.allocate(spec, fns, p.ref + p.disp, p.radius, scene.params.bond_keys,
+                        old=st.free)
+    cfg = dataclasses.replace(scene.config, neighbors=spec)
+    return dataclasses.replace(scene, config=cfg, neighbor_fns=fns), st.set(free=free)
+
+
+def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool] | None = None,
+        chunk_records: int = 50, state: State | None = None, progress: bool = False
+        ) -> RunResult:
+    """Run up to ``n_steps`` steps in chunks of ``chunk_records × record_every`` steps.
+
+    ``stop(records)`` is called on the host after every chunk with all records so far and ends
+    the run when it returns True.
+    """
+    cfg = scene.config
+    every = cfg.record_every
+    n_records_total = max(1, n_steps // every)
+    st = scene.state if state is None else state
+    start_step = int(st.step)
+    kept: dict[str, list[np.ndarray]] = {}
+    done = 0
+    compile_s = 0.0
+    t_run = 0.0
+    stopped = "steps"
+    regrow = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_records_total * every, unit="step", leave=False)
+    while done < n_records_total:
+        k = min(chunk_records, n_records_total - done)
+        fn, c_s = compiled_chunk(scene.config, k, scene.params, st)
+        compile_s += c_s
+        t0 = time.perf_counter()
+        new, rec = fn(scene.params, st)
+        jax.block_until_ready(new)
+        dt = time.perf_counter() - t0
+        if new.free is not None and bool(new.free.overflow):
+            regrow += 1
+            if regrow > MAX_REGROW:
+                raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
+                                   f"enlargements (capacity {scene.config.neighbors.capacity})")
+            scene, st = _reallocate(scene, st, _grown_spec(scene.config.neighbors, new.free))
+            continue
+        regrow = 0
+        t_run += dt
+        rec = {key: np.asarray(v) for key, v in rec.items()}
+        bad = int(new.bad_step)
+        if bad >= 0:
+            start = int(st.step)
+            keep = max(0, (bad - start) // every)
+            for key, v in rec.items():
+                kept.setdefault(key, []).append(v[:keep])
+            raise SimulationUnstable(bad, {key: np.concatenate(v) for key, v in kept.items()},
+                                     _cause(new.bad_cause))
+        for key, v in rec.items():
+            kept.setdefault(key, []).append(v)
+        st = new
+        done += k
+        if bar is not None:
+            bar.update(k * every)
+        if stop is not None and stop({key: np.concatenate(v) for key, v in kept.items()}):
+            stopped = "stop condition"
+            break
+    if bar is not None:
+        bar.close()
+    records = {key: np.concatenate(v) for key, v in kept.items()}
+    return RunResult(state=st, records=records, steps=int(st.step) - start_step,
+                     wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped, scene=scene)
+
+
+def restarted(st: State, scene: Scene) -> State:
+    """A first stage's final state as the start of ``scene`` (the next stage: confinement →
+    loading, seating → loading): the step counter, and with it the velocity ramp, restarted;
+    the particles' kinematic constraints (fixed, prescribed velocities) those of ``scene``;
+    the energy ledger carried on where both stages keep one, else that of ``scene``."""
+    p = scene.state.particles
+    ledger = st.ledger if st.ledger is not None and scene.state.ledger is not None \
+        else scene.state.ledger
+    return st.set(step=jnp.zeros_like(st.step), particles=st.particles.set(
+        prescribed_vel=p.prescribed_vel, fixed=p.fixed, fixed_rot=p.fixed_rot), ledger=ledger)
+
+
+def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
+               min_peak: float = 0.0) -> Callable[[dict[str, np.ndarray]], bool]:
+    """Stop condition: the load has fallen below ``fraction`` of its peak (after a peak above
+    ``min_peak``)."""
+
+    def cond(rec: dict[str, np.ndarray]) -> bool:
+        load = np.abs(rec[key][:, wall]) if rec[key].ndim > 1 else np.abs(rec[key])
+        peak = load.max(initial=0.0)
+        return bool(peak > min_peak and load[-1] < fraction * peak)
+
+    return cond
+
+
+
+def _stack(trees: list):
+    """Stack equal-shaped pytrees along a new leading axis. The structure of the first is used
+    for all: jax-md neighbor lists carry freshly made cell-list functions as metadata, equal
+    in effect for equal specs but not equal as objects."""
+    treedef = jax.tree_util.tree_structure(trees[0])
+    leaves = [jax.tree_util.tree_leaves(t) for t in trees]
+    if any(len(lv) != len(leaves[0]) for lv in leaves):
+        raise ValueError("batch members have different state layouts")
+    return treedef.unflatten([jnp.stack(xs) for xs in zip(*leaves, strict=True)])
+
+
+def _member(tree, b: int):
+    return jax.tree_util.tree_map(lambda x: x[b], tree)
+
+
+def _place(tree, devices: int):
+    """Shard a stacked pytree's leading member axis over ``devices`` devices (a 1-D mesh with
+    ``AxisType.Auto``, so XLA propagates the sharding through the vmapped chunk); left as it
+    is when ``devices`` is 1 or does not divide the batch."""
+    if devices <= 1:
+        return tree
+    size = jax.tree_util.tree_leaves(tree)[0].shape[0]
+    if size % devices:
+        return tree
+    from jax.sharding import AxisType, NamedSharding, PartitionSpec
+
+    mesh = jax.make_mesh((devices,), ("member",), axis_types=(AxisType.Auto,),
+                         devices=jax.local_devices()[:devices])
+    return jax.device_put(tree, NamedSharding(mesh, PartitionSpec("member")))
+
+
+def _member_axes(prm: Params):
+    return jax.tree_util.tree_map(lambda _: 0, prm)
+
+
+@functools.lru_cache(maxsize=32)
+def exact_batched_chunk_fn(cfg: Config, n_records: int):
+    """The chunk of :func:`chunk_fn` mapped whole over a leading batch axis: exact (every
+    member rebuilds its list the step it is due) but slow on a CPU, where the per-member
+    loop conditions become selects over the whole state (measured 5.7× the serial time for
+    three members with free contacts). The fallback of :func:`batched_chunk_fn`."""
+    return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+
+
+@functools.lru_cache(maxsize=32)
+def batched_chunk_fn(cfg: Config, n_records: int):
+    """The chunk over a leading member axis, with scalar loop control: the steps of a block
+    (``record_every`` steps) are a plain loop of the ``vmap``ped step; the free-contact lists
+    are rebuilt at block starts, for the members that moved more than a quarter of the skin
+    since their last build. A member that moves more than half the skin within a block
+    (the list's validity) is flagged ``stale`` and the host redoes the chunk with
+    :func:`exact_batched_chunk_fn`. Records are [member, record, ...]."""
+    if cfg.neighbors is None:
+        return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+    spec = cfg.neighbors
+    every = cfg.record_every
+    record = make_record_fn(cfg)
+    step = make_step(cfg, rebuild=False)
+
+    def each(f):
+        return lambda prm, s: jax.vmap(f, in_axes=(_member_axes(prm), 0))(prm, s)
+
+    vstep = each(step)
+    vrecord = each(record)
+
+    def _x(s: State):
+        return s.particles.ref + s.particles.disp
+
+    vmoved = each(lambda prm, s: nbl.moved2(s.free, _x(s)))
+    vrebuild = each(lambda prm, s: s.set(free=nbl.rebuild(spec, s.free, _x(s),
+                                                          s.particles.radius,
+                                                          prm.bond_keys)))
+
+    def block(prm: Params, s: State) -> State:
+        need = vmoved(prm, s) > (0.25 * spec.skin) ** 2
+
+        def rebuild_some(s: State) -> State:
+            r = vrebuild(prm, s)
+            free = jax.tree_util.tree_map(
+                lambda a, b: jnp.where(need.reshape((-1,) + (1,) * (a.ndim - 1)), a, b),
+                r.free, s.free)
+            return s.set(free=free)
+
+        s = jax.lax.cond(jnp.any(need), rebuild_some, lambda s: s, s)
+
+        def body(_, c):
+            s, worst = c
+            s = vstep(prm, s)
+            return s, jnp.maximum(worst, vmoved(prm, s))
+
+        zero = jnp.zeros_like(need, s.particles.ref.dtype)
+        s, worst = jax.lax.fori_loop(0, every, body, (s, zero))
+        stale = worst > (0.5 * spec.skin) ** 2
+        return s.set(free=s.free.set(stale=s.free.stale | stale))
+
+    def run(prm: Params, st: State):
+        def body(s: State, _):
+            s = block(prm, s)
+            return s, vrecord(prm, s)
+
+        st, rec = jax.lax.scan(body, st, None, length=n_records)
+        return st, jax.tree_util.tree_map(lambda x: jnp.swapaxes(x, 0, 1), rec)
+
+    return jax.jit(run)
+
+
+def _union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
+    """One neighbor spec serving every member: the union of their cell boxes, the largest
+    cutoff, capacity and extra slots, the smallest skin."""
+    lo = np.min([sp.origin for sp in specs], 0)
+    hi = np.max([np.add(sp.origin, sp.box) for sp in specs], 0)
+    return nbl.NeighborSpec(skin=min(sp.skin for sp in specs),
+                            cutoff=max(sp.cutoff for sp in specs),
+                            origin=tuple(lo.tolist()), box=tuple((hi - lo).tolist()),
+                            capacity=max(sp.capacity for sp in specs),
+                            extra=max(sp.extra for sp in specs))
+
+
+def _share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.NeighborSpec
+                     ) -> tuple[list[Scene], list[State]]:
+    """Free-contact lists of one shape for members of different packings: one spec, the
+    jax-md buffers of the member that needs the most, updated (not allocated) for the
+    others; enlarged until no member overflows. Shear histories are kept."""
+    fns = nbl.neighbor_fns(spec)
+    origin = jnp.asarray(spec.origin)
+    xs = [st.particles.ref + st.particles.disp for st in states]
+    for _ in range(MAX_REGROW):
+        allocs = [fns.allocate(x - origin.astype(x.dtype), extra_capacity=spec.extra)
+                  for x in xs]
+        template = max(allocs, key=lambda nb: (nb.idx.shape[-1], nb.cell_list_capacity or 0))
+        frees = [nbl.allocate(spec, fns, x, st.particles.radius, sc.params.bond_keys,
+                              old=st.free, template=template)
+                 for sc, st, x in zip(scenes, states, xs, strict=True)]
+        need = max(int(f.count) for f in frees)
+        if any(bool(f.nbrs.did_buffer_overflow) for f in frees):
+            spec = dataclasses.replace(spec, extra=max(1, 2 * spec.extra))
+        elif need > spec.capacity:
+            spec = dataclasses.replace(spec, capacity=2 * need)
+        else:
+            break
+        fns = nbl.neighbor_fns(spec)
+    else:
+        raise RuntimeError(f"free-contact lists still overflow after {MAX_REGROW} enlargements")
+    cfg = dataclasses.replace(scenes[0].config, neighbors=spec)
+    scenes = [dataclasses.replace(sc, config=cfg, neighbor_fns=fns) for sc in scenes]
+    return scenes, [st.set(free=f) for st, f in zip(states, frees, strict=True)]
+
+
+def _layout(tree) -> tuple:
+    return (jax.tree_util.tree_structure(tree),
+            tuple(np.shape(x) for x in jax.tree_util.tree_leaves(tree)))
+
+
+def run_batch(scenes: list[Scene], n_steps: int,
+              stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
+              chunk_records: int = 50, states: list[State] | None = None,
+              progress: bool = False, compact: bool = True,
+              devices: int = 1) -> list[RunResult]:
+    """Run scenes that share one configuration and array shapes as one batched (``vmap``)
+    program: members differing in β, bond strengths, seed or packing (of equal particle and
+    bond counts; pad otherwise) compile once together.
+
+    Members of different packings get one neighbor setting and free-contact lists of one
+    shape (:func:`_share_neighbors`). Each member's ``stops[b]`` is checked on the host after
+    every chunk; a stopped member's records end at the chunk where it stopped. With
+    ``compact``, finished members stop costing work: once the members still running fit in
+    half the batch, the batch is re-stacked with them only (one compilation per halving, at
+    most log₂ B), and a last member runs on the plain path. A free-contact overflow in any
+    member enlarges every member's list and redoes the chunk; a member that goes unstable
+    raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
+    which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
+    many local devices (:func:`_place`) whenever they divide the members stacked.
+    """
+    if len(scenes) == 1:
+        return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
+                    chunk_records=chunk_records, state=None if states is None else states[0],
+                    progress=progress)]
+    cfg = scenes[0].config
+    for b, sc in enumerate(scenes):
+        if dataclasses.replace(sc.config, neighbors=cfg.neighbors) != cfg:
+            raise ValueError(f"scene {b} has another configuration than scene 0; a batch "
+                             "shares one (same walls, records, softening branch)")
+    stops = stops or [None] * len(scenes)
+    sts = [sc.state for sc in scenes] if states is None else list(states)
+    if cfg.neighbors is not None and (
+            any(sc.config.neighbors != cfg.neighbors for sc in scenes)
+            or any(_layout(st) != _layout(sts[0]) for st in sts)):
+        scenes, sts = _share_neighbors(scenes, sts,
+                                       _union_spec([sc.config.neighbors for sc in scenes]))
+        cfg = scenes[0].config
+    for b, (sc, st_b) in enumerate(zip(scenes, sts, strict=True)):
+        if _layout((sc.params, st_b)) != _layout((scenes[0].params, sts[0])):
+            raise ValueError(f"scene {b} has other array shapes than scene 0 (particle or "
+                             "bond counts differ): pad the members to one size")
+    every = cfg.record_every
+    n_records_total = max(1, n_steps // every)
+    final: list[State | None] = [None] * len(scenes)
+    kept: list[dict[str, list[np.ndarray]]] = [{} for _ in scenes]
+    active = np.ones(len(scenes), bool)
+    stopped_by = ["steps"] * len(scenes)
+    live = list(range(len(scenes)))  # the members stacked in the batch now
+    params = _place(_stack([sc.params for sc in scenes]), devices)
+    st = _place(_stack(sts), devices)
+    done, compile_s, t_run, regrow, exact_chunks = 0, 0.0, 0.0, 0, 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_records_total * every, unit="step", leave=False)
+    while done < n_records_total and active.any():
+        running = [b for b in live if active[b]]
+        if compact and len(running) <= len(live) // 2:
+            pos = [live.index(b) for b in running]
+            params = _place(_stack([_member(params, i) for i in pos]), devices)
+            st = _place(_stack([_member(st, i) for i in pos]), devices)
+            live = running
+        if compact and len(live) == 1:  # the last member: the plain path is faster
+            b = live[0]
+            scenes[b] = dataclasses.replace(scenes[b], config=cfg)
+            res = run(scenes[b], (n_records_total - done) * every,
+                      stop=_continued(stops[b], kept[b]), chunk_records=chunk_records,
+                      state=_member(st, 0))
+            for key, v in res.records.items():
+                kept[b].setdefault(key, []).append(v)
+            compile_s += res.compile_s
+            t_run += res.wall_time_s
+            stopped_by[b] = res.stopped_by
+            final[b] = res.state
+            scenes[b] = res.scene
+            active[b] = False
+            break
+        k = min(chunk_records, n_records_total - done)
+        fn, c_s = compiled_chunk(cfg, k, params, st, batched=True)
+        compile_s += c_s
+        t0 = time.perf_counter()
+        new, rec = fn(params, st)
+        jax.block_until_ready(new)
+        if new.free is not None and bool(np.any(np.asarray(new.free.stale))):
+            # a member outran its list within a block: redo the chunk exactly
+            fn, c_s = compiled_chunk(cfg, k, params, st, batched=True, exact=True)
+            compile_s += c_s
+            t0 = time.perf_counter()
+            new, rec = fn(params, st)
+            jax.block_until_ready(new)
+            exact_chunks += 1
+        dt = time.perf_counter() - t0
+        if new.free is not None and bool(np.any(np.asarray(new.free.overflow))):
+            regrow += 1
+            if regrow > MAX_REGROW:
+                raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
+                                   "enlargements")
+            grown = [_grown_spec(cfg.neighbors, _member(new.free, i)) for i in range(len(live))]
+            spec = dataclasses.replace(cfg.neighbors,
+                                       capacity=max(g.capacity for g in grown),
+                                       extra=max(g.extra for g in grown))
+            members, states_b = _share_neighbors([scenes[b] for b in live],
+                                                 [_member(st, i) for i in range(len(live))],
+                                                 spec)
+            for b, sc in zip(live, members, strict=True):
+                scenes[b] = sc
+            cfg = members[0].config
+            st = _place(_stack(states_b), devices)
+            continue
+        regrow = 0
+        t_run += dt
+        rec = {key: np.asarray(v) for key, v in rec.items()}
+        bad = np.asarray(new.bad_step)
+        for i, b in enumerate(live):
+            if active[b] and bad[i] >= 0:
+                keep = max(0, (int(bad[i]) - int(np.asarray(st.step)[i])) // every)
+                for key, v in rec.items():
+                    kept[b].setdefault(key, []).append(v[i, :keep])
+                raise SimulationUnstable(int(bad[i]), {key: np.concatenate(v)
+                                                       for key, v in kept[b].items()},
+                                         f"{_cause(np.asarray(new.bad_cause)[i])} in batch "
+                                         f"member {b}")
+        for i, b in enumerate(live):
+            if not active[b]:
+                continue
+            for key, v in rec.items():
+                kept[b].setdefault(key, []).append(v[i])
+            if stops[b] is not None and stops[b]({key: np.concatenate(v)
+                                                  for key, v in kept[b].items()}):
+                active[b] = False
+                stopped_by[b] = "stop condition"
+                final[b] = _member(new, i)
+        st = new
+        done += k
+        if bar is not None:
+            bar.update(k * every)
+    if bar is not None:
+        bar.close()
+    out = []
+    for b, sc in enumerate(scenes):
+        records = {key: np.concatenate(v) for key, v in kept[b].items()}
+        n_rec = len(next(iter(records.values()))) if records else 0
+        if final[b] is None:
+            final[b] = _member(st, live.index(b))
+        out.append(RunResult(state=final[b], records=records, steps=n_rec * every,
+                             wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped_by[b],
+                             scene=sc, exact_chunks=exact_chunks))
+    return out
+
+
+def _continued(stop, kept: dict[str, list[np.ndarray]]):
+    """A stop condition that sees the records kept before as well as the new ones."""
+    if stop is None:
+        return None
+    before = {key: np.concatenate(v) for key, v in kept.items()}
+
+    def cond(rec: dict[str, np.ndarray]) -> bool:
+        return stop({key: np.concatenate([before[key], v]) if key in before else v
+                     for key, v in rec.items()})
+
+    return cond

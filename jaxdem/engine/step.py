@@ -1,0 +1,421 @@
+"""One time step of a bonded-particle scene, as an ``(init_fn, step_fn)`` pair (jax-md style).
+
+The step reads as the physics does: bonds (with their point contacts) → free contacts → walls →
+law of motion → walls move. Everything a scene does not need is left out at trace time from
+the static :class:`Config`: no softening branch when every bond is brittle (β = ∞), no
+neighbor list when no free contact can form, no wall code without walls.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+from jax import Array
+
+from jaxdem.common.struct import materialize, pytree
+from jaxdem.physics import bonds as bondlaw
+from jaxdem.physics import neighbors as nbl
+from jaxdem.physics.contacts import flag_deep, pair_kinematics, point_contact, slip_loss
+from jaxdem.physics.geometry import normal_cross, shear_vector
+from jaxdem.physics.integrator import integrate, step_work
+from jaxdem.physics.particles import Particles
+from jaxdem.physics.walls import WallParams, WallSpec, WallState, move_walls, wall_forces, wall_work
+
+# The records that read the energy ledger (:class:`Ledger`); a scene that asks for none of
+# them carries no ledger and computes none of its terms.
+LEDGER_RECORDS = ("wall_work", "driver_work", "damping_work", "friction_work",
+                  "bond_break_energy")
+
+# Why a run was stopped: the codes of ``State.bad_cause`` (what :class:`jaxdem.engine.loop.
+# SimulationUnstable` reports). An overlap deeper than ``contacts.MAX_OVERLAP`` of the smaller
+# radius (for a bond slot: of the bond radius R̄ = λ̄ min(R_A, R_B), the same for λ̄ = 1) gives
+# its contact the largest float as force (contacts.flag_deep), so that the velocities
+# overflow; in that step only, the pair forces and the wall forces are tested for it. (A
+# particle whose every velocity component is prescribed is not tested.)
+CAUSE_NONFINITE, CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP = 1, 2, 3
+CAUSES = {
+    CAUSE_NONFINITE: "non-finite particle velocities",
+    CAUSE_PAIR_OVERLAP: "two particles overlap by more than half the smaller radius",
+    CAUSE_WALL_OVERLAP: "a particle overlaps a wall by more than half its radius",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """Static (compile-time) configuration of a scene: hashable, no arrays.
+
+    ``dim`` 2 or 3; ``softening`` compile the softening branch (some bond has finite β);
+    ``neighbors`` settings of the free-contact list (None: no free contacts are searched);
+    ``walls`` one :class:`WallSpec` per wall; ``records`` names of the quantities recorded
+    every ``record_every`` steps (see :mod:`jaxdem.engine.records`); a scene that records any of
+    :data:`LEDGER_RECORDS` carries the energy :class:`Ledger` (:attr:`ledger`).
+    """
+
+    dim: int
+    softening: bool
+    neighbors: nbl.NeighborSpec | None = None
+    walls: tuple[WallSpec, ...] = ()
+    records: tuple[str, ...] = ()
+    record_every: int = 100
+
+    @property
+    def ledger(self) -> bool:
+        """Whether the step keeps the energy ledger (some record reads it)."""
+        return any(name in LEDGER_RECORDS for name in self.records)
+
+
+@pytree
+class Params:
+    """Traced parameters (may differ between sweep members without recompiling).
+
+    ``dt`` [s]; ``damping`` local damping α; ``inv_beta`` 1/β (0 for the brittle bond);
+    ``unload_alpha`` α of Eq. 40; ``friction`` μ; ``moment_factor`` β̄ of Eq. 7;
+    ``ramp_steps`` steps over which prescribed velocities ramp to their terminal value;
+    ``bonds`` per-bond constants; ``kn_self``/``ks_self`` [n] point contact of each particle
+    with its twin (a pair's stiffness is their mean); ``bond_ref`` [d, m] bond vectors x_j − x_i
+    at installation; ``bond_keys`` sorted bonded-pair keys; ``walls`` wall parameters;
+    ``probes`` [g, n, d] weights of linear read-outs Σ_i w_gi · u_i of the particle
+    displacements or forces (lateral strain, grip reactions; see :mod:`jaxdem.engine.records`).
+    """
+
+    dt: Array
+    damping: Array
+    inv_beta: Array
+    unload_alpha: Array
+    friction: Array
+    moment_factor: Array
+    ramp_steps: Array
+    bonds: bondlaw.BondParams
+    kn_self: Array
+    ks_self: Array
+    bond_ref: Array
+    bond_keys: Array
+    walls: WallParams | None
+    probes: Array | None = None
+
+
+@pytree
+class Ledger:
+    """Energies summed over the steps since the start [J] (scalars in the scene's float type:
+    in float32 the sums carry a relative rounding error of ~1e-7 per step), kept only by
+    scenes that record them (:data:`LEDGER_RECORDS`). With the kinetic and strain energies and the
+    bond dissipation of Eq. 40 they close the balance
+
+        wall_work + driver_work = Δkinetic_energy_step + Δstrain_energy + damping_work
+                                  + friction_work + bond_dissipation + bond_break_energy
+
+    (records of those names, :func:`jaxdem.engine.records.energy_balance`) up to the
+    central-difference error. ``wall_work`` work of the walls on the particles
+    (:func:`jaxdem.physics.walls.wall_work`); ``driver_work`` work of the drivers of prescribed
+    velocity components (grips, supports; :func:`jaxdem.physics.integrator.step_work`);
+    ``damping_work`` energy removed by local damping; ``friction_work`` energy dissipated by
+    Coulomb slip at point contacts (bonded pairs, free contacts, walls) and the shear energy
+    forgotten when a contact opens (:func:`jaxdem.physics.contacts.slip_loss`); ``break_energy``
+    shear, bending and twist energy held by bonds when they broke
+    (:func:`jaxdem.physics.bonds.break_release`; Eq. 40 counts the normal spring only, A13)."""
+
+    wall_work: Array
+    driver_work: Array
+    damping_work: Array
+    friction_work: Array
+    break_energy: Array
+
+
+def empty_ledger(dtype=jnp.float64) -> Ledger:
+    """A ledger with every sum at zero."""
+    z = jnp.zeros((), dtype)
+    return Ledger(wall_work=z, driver_work=z, damping_work=z, friction_work=z, break_energy=z)
+
+
+@pytree
+class State:
+    """Simulation state: particles, bonds, free contacts (or None), walls (or None), the
+    step counter, ``bad_step`` (the first step at which the run went bad, else −1) with
+    ``bad_cause`` (why: a code of :data:`CAUSES`, 0 while none), and the energy ``ledger``
+    (None unless the scene records it, :attr:`Config.ledger`).
+
+    A run goes bad when the velocities are no longer finite, or when a contact (bonded pair,
+    free contact, wall) overlaps by more than ``contacts.MAX_OVERLAP`` of the smaller radius
+    (an impact or a wall faster than the particles can follow, or a time step too large),
+    which :func:`jaxdem.physics.contacts.flag_deep` turns into an overflowing force."""
+
+    particles: Particles
+    bonds: bondlaw.BondState
+    free: nbl.FreeContacts | None
+    walls: WallState | None
+    step: Array
+    bad_step: Array
+    bad_cause: Array
+    ledger: Ledger | None = None
+
+
+def ramp_factor(step: Array, ramp_steps: Array) -> Array:
+    """Linear ramp of prescribed velocities to their terminal value over ``ramp_steps``."""
+    return jnp.clip((step + 1.0) / jnp.maximum(ramp_steps, 1.0), 0.0, 1.0)
+
+
+def _gather_columns(cols: list[Array], i: Array, j: Array) -> tuple[list[Array], list[Array]]:
+    """Gather the per-particle columns ``cols`` (each [n] or [n, c]) at both ends of m pairs;
+    returns the columns of A and of B as lists of [m] arrays.
+
+    One gather per column and end. Concatenating the columns into an [n, k] table first, to
+    gather each end once, cost more than it saved: the table is rebuilt every step (a strided
+    [n, k] write), and XLA:CPU fuses the small per-column gathers into their consumers
+    (BENCHMARKS.md, "Per-column gathers").
+    """
+    def at(idx: Array) -> list[Array]:
+        out = []
+        for c in cols:
+            g = c[idx]
+            out += [g] if c.ndim == 1 else [g[:, k] for k in range(c.shape[1])]
+        return out
+
+    return at(i), at(j)
+
+
+def _kinematics(dim: int, args: tuple, token: Array):
+    """:func:`jaxdem.physics.contacts.pair_kinematics` of ``args``, materialised once in 3D
+    (:func:`jaxdem.common.struct.materialize`) and left to XLA's fusion in 2D. Measured side by side
+    (BENCHMARKS.md): in 3D the materialised kinematics make a step 10 % shorter than
+    recomputing them in every consumer; in 2D their copies make it 4–10 % longer."""
+    kin = pair_kinematics(*args)
+    return materialize(kin, token) if dim == 3 else kin
+
+
+def _split(cols: list[Array], sizes: tuple[int, ...]) -> list:
+    out, k = [], 0
+    for s in sizes:
+        out.append(cols[k] if s == 0 else tuple(cols[k:k + s]))
+        k += max(s, 1)
+    return out
+
+
+def _scatter_pairs(n: int, parts: list[tuple]) -> list[Array]:
+    """Add per-pair columns to both pair ends (index n is dropped): one [n] array per column.
+
+    ``parts`` holds ``(i, j, columns on i, columns on j)`` of every pair list (bonds, free
+    contacts); all of them accumulate into the same arrays. Column by column, so that no
+    computed columns are stacked or concatenated: fused into a concatenation, XLA:CPU
+    re-evaluates the whole force expression for every element of every column (measured
+    several times slower in 3D).
+    """
+    out = []
+    for c in range(len(parts[0][2])):
+        z = jnp.zeros((n,), parts[0][2][c].dtype)
+        for i, j, rows_i, rows_j in parts:
+            z = z.at[i].add(rows_i[c], mode="drop").at[j].add(rows_j[c], mode="drop")
+        out.append(z)
+    return out
+
+
+def _ang(m, dim: int) -> list[Array]:
+    return [m] if dim == 2 else list(m)
+
+
+def _sub_ang(a, b):
+    return a - b if not isinstance(a, tuple) else tuple(x - y for x, y in zip(a, b, strict=True))
+
+
+def _add_ang(a, b):
+    return a + b if not isinstance(a, tuple) else tuple(x + y for x, y in zip(a, b, strict=True))
+
+
+def _unpack_forces(out: list[Array], dim: int) -> tuple[Array, Array]:
+    force = jnp.stack(out[:dim], axis=1)
+    moment = out[dim] if dim == 2 else jnp.stack(out[dim:], axis=1)
+    return force, moment
+
+
+def _pair_loads(kin, ra: Array, rb: Array, fnorm: Array, ftan: tuple):
+    """Global force on B and the moments on A and B of a contact force F_n n + F_s acting at
+    the contact point: with x_c − x_A = a n and x_c − x_B = −b n (a = R_A + δ_n/2,
+    b = R_B + δ_n/2), M_A = −a (n × F_s) and M_B = −b (n × F_s)."""
+    f = tuple(fnorm * nk + sk for nk, sk in zip(kin.n, shear_vector(ftan, kin.n), strict=True))
+    nxs = normal_cross(kin.n, ftan)
+    half = 0.5 * kin.gap
+    return f, _scale_ang(-(ra + half), nxs), _scale_ang(-(rb + half), nxs)
+
+
+def _scale_ang(s: Array, m):
+    return s * m if not isinstance(m, tuple) else tuple(s * x for x in m)
+
+
+def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
+                  ) -> tuple[bondlaw.BondState, tuple, tuple]:
+    """New bond state and the loads of all bonded pairs (bond + point contact) as
+    ``(i, j, columns on i, columns on j)`` for :func:`_scatter_pairs` (force components, then
+    moment components); ``inc_dt`` turns relative velocities into this step's increments.
+    A pair overlapping by more than ``contacts.MAX_OVERLAP`` of its bond radius R̄ = λ̄
+    min(R_A, R_B) gets the largest float as normal force (:func:`jaxdem.physics.contacts.flag_deep`),
+    which stops the run. The third
+    item is ``(slip, release)``: with :attr:`Config.ledger` the energy the pairs' point
+    contacts dissipated by slip and the shear/bending energy of the bonds that broke in this
+    step [J] (else None)."""
+    p = st.particles
+    bp = prm.bonds
+    i, j = bp.i, bp.j
+    d = cfg.dim
+    a = 0 if d == 2 else 3
+    ca, cb = _gather_columns([p.disp, p.vel, p.angvel, p.radius], i, j)
+    ua, va, wa, ra = _split(ca, (d, d, a, 0))
+    ub, vb, wb, rb = _split(cb, (d, d, a, 0))
+    dx = tuple(prm.bond_ref[k] + ub[k] - ua[k] for k in range(d))
+    kin = _kinematics(d, (dx, ra, rb, va, vb, wa, wb), prm.dt > 0)
+    bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
+                                            prm.inv_beta, prm.unload_alpha, prm.friction,
+                                            prm.moment_factor, cfg.softening)
+    # R̄ = λ̄ min(R_A, R_B), read by the bond law anyway (a min of the gathered radii costs 5 %)
+    f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fnorm, kin.gap, bp.rbar), ftan)
+    mi = _sub_ang(mi, mb)
+    mj = _add_ang(mj, mb)
+    aux = (None, None)
+    if cfg.ledger:
+        slip = tuple(inc_dt * v for v in kin.vt)
+        aux = (jnp.sum(slip_loss(slip, st.bonds.contact_shear, kin.n, bp.ks_c,
+                                 bs.contact_shear)),
+               jnp.sum(bondlaw.break_release(bp, st.bonds, bs, kin, inc_dt)))
+    return bs, (i, j, [-x for x in f] + _ang(mi, d), list(f) + _ang(mj, d)), aux
+
+
+def free_forces(cfg: Config, prm: Params, st: State, x: Array, inc_dt: Array,
+                rebuild: bool = True) -> tuple[nbl.FreeContacts, tuple, tuple]:
+    """The unbonded point contacts (Eqs. 2–3): new list state, their loads and their slip
+    loss as for :func:`bonded_forces`, after a rebuild test unless the caller has already
+    made it (``rebuild=False``)."""
+    p = st.particles
+    fc = st.free
+    if rebuild:
+        fc = nbl.maybe_rebuild(cfg.neighbors, fc, x, p.radius, prm.bond_keys)
+    n = p.radius.shape[0]
+    d = cfg.dim
+    a = 0 if d == 2 else 3
+    i, j = fc.pairs[:, 0], fc.pairs[:, 1]
+    live = i < n
+    i0 = jnp.where(live, i, 0)
+    j0 = jnp.where(live, j, 0)
+    ca, cb = _gather_columns([x, p.vel, p.angvel, p.radius, prm.kn_self, prm.ks_self], i0, j0)
+    xa, va, wa, ra, kna, ksa = _split(ca, (d, d, a, 0, 0, 0))
+    xb, vb, wb, rb, knb, ksb = _split(cb, (d, d, a, 0, 0, 0))
+    kin = _kinematics(d, (tuple(xb[k] - xa[k] for k in range(d)), ra, rb, va, vb, wa, wb),
+                      prm.dt > 0)
+    gap = jnp.where(live, kin.gap, 1.0)
+    slip = tuple(inc_dt * v for v in kin.vt)
+    ks = 0.5 * (ksa + ksb)
+    fn, fs = point_contact(gap, slip, fc.shear, kin.n, 0.5 * (kna + knb), ks, prm.friction)
+    f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fn, gap, jnp.minimum(ra, rb)), fs)
+    lost = jnp.sum(slip_loss(slip, fc.shear, kin.n, ks, fs)) if cfg.ledger else None
+    return (fc.set(shear=fs), (i, j, [-v for v in f] + _ang(mi, d), list(f) + _ang(mj, d)),
+            lost)
+
+
+def _bad_cause(pair_loads: tuple[Array, Array], wall_loads: tuple[Array, Array]) -> Array:
+    """Cause code (:data:`CAUSES`) of a step whose velocities are not finite: the particle
+    pairs' loads overflowed (an overlap flagged by contacts.flag_deep), else the walls', else
+    the velocities themselves."""
+    def ok(loads):
+        return jnp.isfinite(sum(jnp.sum(a * a) for a in loads))
+
+    return jnp.where(~ok(pair_loads), CAUSE_PAIR_OVERLAP,
+                     jnp.where(~ok(wall_loads), CAUSE_WALL_OVERLAP,
+                               CAUSE_NONFINITE)).astype(jnp.int32)
+
+
+def make_step(cfg: Config, rebuild: bool = True):
+    """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``.
+
+    With ``rebuild=False`` the step makes no neighbor-list rebuild test; the caller rebuilds
+    with :func:`make_rebuild` when :func:`rebuild_due` says so (see ``loop.chunk_fn``).
+    """
+
+    def step_fn(prm: Params, st: State) -> State:
+        p = st.particles
+        # increments are velocity × Δt since the previous step; the first step has none (a
+        # particle's initial velocity is not motion from before the bonds existed)
+        inc_dt = jnp.where(st.step > 0, prm.dt, 0.0)
+        bs, loads, (lost, release) = bonded_forces(cfg, prm, st, inc_dt)
+        parts = [loads]
+        free = st.free
+        x = None
+        if cfg.neighbors is not None or cfg.walls:
+            x = p.ref + p.disp
+        if cfg.neighbors is not None:
+            free, loads, lost_free = free_forces(cfg, prm, st, x, inc_dt, rebuild)
+            parts.append(loads)
+            if cfg.ledger:
+                lost = lost + lost_free
+        force, moment = _unpack_forces(_scatter_pairs(p.radius.shape[0], parts), cfg.dim)
+        pair_loads = wall_loads = (force, moment)
+        walls = st.walls
+        ramp = ramp_factor(st.step, prm.ramp_steps)
+        if cfg.walls:
+            f3, m3, walls, lost_wall = wall_forces(
+                cfg.walls, prm.walls, walls, x, p.vel, p.angvel, p.radius, prm.kn_self,
+                prm.ks_self, inc_dt, ledger=cfg.ledger)
+            wall_loads = (f3, m3)
+            force, moment = force + f3, moment + m3
+            walls = move_walls(cfg.walls, prm.walls, walls, ramp, prm.dt)
+            if cfg.ledger:
+                lost = lost + lost_wall
+        p_old = p
+        p = integrate(p, force, moment, prm.dt, prm.damping, ramp)
+        # Σv² overflows long before v does, so the derived records stay finite as well; so
+        # does the velocity a too deep overlap gives (contacts.flag_deep), whose cause is
+        # looked up in the step that goes bad only
+        finite = jnp.isfinite(jnp.sum(p.vel * p.vel) + jnp.sum(p.angvel * p.angvel))
+        first = (st.bad_step < 0) & ~finite
+        bad = jnp.where(first, st.step, st.bad_step)
+        cause = jax.lax.cond(first, lambda: _bad_cause(pair_loads, wall_loads),
+                             lambda: jnp.asarray(0, jnp.int32))
+        bad_cause = jnp.where(first, cause, st.bad_cause).astype(st.bad_cause.dtype)
+        ledger = st.ledger
+        if cfg.ledger:
+            if ledger is None:
+                raise ValueError("this configuration records the energy ledger "
+                                 f"({[r for r in cfg.records if r in LEDGER_RECORDS]}) but "
+                                 "the state carries none: make the state with "
+                                 "init_state(..., ledger=True)")
+            damp, drive = step_work(p_old, p, prm.dt, prm.damping)
+            w = wall_work(cfg.walls, st.walls, walls) if cfg.walls else 0.0
+            ledger = Ledger(wall_work=ledger.wall_work + w,
+                            driver_work=ledger.driver_work + drive,
+                            damping_work=ledger.damping_work + damp,
+                            friction_work=ledger.friction_work + lost,
+                            break_energy=ledger.break_energy + release)
+        return State(particles=p, bonds=bs, free=free, walls=walls, step=st.step + 1,
+                     bad_step=bad, bad_cause=bad_cause, ledger=ledger)
+
+    return step_fn
+
+
+def rebuild_due(cfg: Config, st: State) -> Array:
+    """Whether the free-contact list must be rebuilt before the next step."""
+    p = st.particles
+    return nbl.rebuild_due(cfg.neighbors, st.free, p.ref + p.disp)
+
+
+def make_rebuild(cfg: Config):
+    """``rebuild_fn(params, state) -> state``: rebuild the free-contact list if it is due."""
+
+    def rebuild_fn(prm: Params, st: State) -> State:
+        p = st.particles
+        return st.set(free=nbl.maybe_rebuild(cfg.neighbors, st.free, p.ref + p.disp, p.radius,
+                                             prm.bond_keys))
+
+    return rebuild_fn
+
+
+def init_state(particles: Particles, bonds: bondlaw.BondState, free: nbl.FreeContacts | None,
+               walls: WallState | None, ledger: bool = False) -> State:
+    """The state at step 0; with ``ledger`` an empty energy ledger (for a configuration with
+    :attr:`Config.ledger`)."""
+    return State(particles=particles, bonds=bonds, free=free, walls=walls,
+                 step=jnp.asarray(0, jnp.int32), bad_step=jnp.asarray(-1, jnp.int32),
+                 bad_cause=jnp.asarray(0, jnp.int32),
+                 ledger=empty_ledger(particles.ref.dtype) if ledger else None)
+
+
+def simulate(cfg: Config):
+    """``(init_fn, step_fn)``: ``init_fn(particles, bonds, free, walls)`` and the step."""
+    return init_state, jax.named_call(make_step(cfg), name="jaxdem_step")

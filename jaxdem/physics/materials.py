@@ -1,0 +1,158 @@
+"""Micro-parameters and the per-contact constants they give (thesis Eqs. 1, 10, 29).
+
+Everything here runs once, on the host (numpy), when a scene is assembled; nothing is traced.
+SI units throughout: m, Pa, kg, s. 2D uses unit thickness ``t = 1 m`` as PFC2D does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from jaxdem.common.validation import check_finite, check_range
+
+
+@dataclasses.dataclass(frozen=True)
+class Material:
+    """Micro-parameters of Table 2.1 (defaults) with their SI units.
+
+    ``contact_modulus`` E_c [Pa], ``bond_modulus`` Ē_c [Pa], stiffness ratios k_n/k_s and
+    k̄_n/k̄_s [-], friction μ [-], radius multiplier λ̄ [-], density ρ [kg/m³], unloading
+    factor α of Eq. 40 [-], moment contribution factor of Eq. 7 [-] (PFC's β̄, A35), and
+    ``contact_2d`` the 2D point-contact convention (A03): ``"series"`` K_n = E_c t (default:
+    PFC2D's ball stiffness 2E_c t for each disk, the two in series at a contact), ``"v4"``
+    K_n = 2E_c t (MODEL.md's recommendation), or ``"literal"`` K_n = 2E_c(R_A + R_B) as Eq. 1
+    prints it. "series" is the default because it is the one that brings the 2D modulus of
+    Table 2.2 back (measured: E′ = 45.6 GPa against 63.6 GPa with "v4", thesis 47–51 GPa; see
+    the closing note of issue 3).
+    """
+
+    contact_modulus: float = 50e9
+    contact_stiffness_ratio: float = 4.0
+    friction: float = 0.5
+    bond_modulus: float = 50e9
+    bond_stiffness_ratio: float = 4.0
+    radius_multiplier: float = 1.0
+    density: float = 2630.0
+    unload_alpha: float = 1.0
+    moment_factor: float = 1.0
+    contact_2d: str = "series"
+
+    def __post_init__(self) -> None:
+        check_range("contact_modulus", self.contact_modulus, 0.0, math.inf, low_open=True)
+        check_range("bond_modulus", self.bond_modulus, 0.0, math.inf, low_open=True)
+        check_range("contact_stiffness_ratio", self.contact_stiffness_ratio, 0.0, math.inf,
+                    low_open=True)
+        check_range("bond_stiffness_ratio", self.bond_stiffness_ratio, 0.0, math.inf,
+                    low_open=True)
+        check_range("friction", self.friction, 0.0, math.inf)
+        check_range("radius_multiplier", self.radius_multiplier, 0.0, math.inf, low_open=True)
+        check_range("density", self.density, 0.0, math.inf, low_open=True)
+        check_range("unload_alpha", self.unload_alpha, 0.0, math.inf, low_open=True)
+        check_range("moment_factor", self.moment_factor, 0.0, math.inf)
+        if self.contact_2d not in ("series", "v4", "literal"):
+            raise ValueError("contact_2d must be 'series', 'v4' or 'literal', got "
+                             f"{self.contact_2d!r}")
+
+
+def contact_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Point-contact K_n, K_s [N/m] (Eq. 1; 2D convention A03 of MODEL.md)."""
+    if dim == 2 and mat.contact_2d != "literal":
+        factor = 2.0 if mat.contact_2d == "v4" else 1.0
+        kn = np.full(np.shape(ra), factor * mat.contact_modulus * 1.0)
+    else:
+        kn = 2.0 * mat.contact_modulus * (np.asarray(ra) + np.asarray(rb))
+    return kn, kn / mat.contact_stiffness_ratio
+
+
+@dataclasses.dataclass(frozen=True)
+class BondGeometry:
+    """Parallel-bond cross-section (§3 of MODEL.md): R̄, A, I, J per bond."""
+
+    rbar: np.ndarray
+    area: np.ndarray
+    inertia: np.ndarray
+    polar: np.ndarray
+
+
+def bond_geometry(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int) -> BondGeometry:
+    """R̄ = λ̄ min(R_A, R_B); 2D (t = 1): A = 2R̄, I = 2R̄³/3; 3D: A = πR̄², I = πR̄⁴/4, J = 2I."""
+    rbar = mat.radius_multiplier * np.minimum(ra, rb)
+    if dim == 2:
+        area = 2.0 * rbar
+        inertia = 2.0 * rbar**3 / 3.0
+        polar = np.zeros_like(rbar)
+    else:
+        area = np.pi * rbar**2
+        inertia = np.pi * rbar**4 / 4.0
+        polar = 2.0 * inertia
+    return BondGeometry(rbar, area, inertia, polar)
+
+
+def bond_normal_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray) -> np.ndarray:
+    """k̄_n = Ē_c/(R_A + R_B) [Pa/m] (Eq. 1, with Ē_c meant, A02)."""
+    return mat.bond_modulus / (np.asarray(ra) + np.asarray(rb))
+
+
+def scaled_strength(sigma_inf: float, beta: float) -> float:
+    """Eq. 10: σ̄_c(β) = √(β/(1+β)) σ̄_c(∞), keeping the triangle oAB's area (the bond's
+    fracture energy) equal to that of the brittle bond. ``beta = inf`` returns ``sigma_inf``."""
+    check_range("beta", beta, 0.0, math.inf, low_open=True, high_open=False)
+    if math.isinf(beta):
+        return float(sigma_inf)
+    return float(math.sqrt(beta / (1.0 + beta)) * sigma_inf)
+
+
+def sample_gaussian(rng: np.random.Generator, n: int, mean: float, std: float) -> np.ndarray:
+    """Gaussian strengths (mean ± std) per bond; non-positive draws are redrawn (§14.1)."""
+    check_range("strength mean", mean, 0.0, math.inf, low_open=True)
+    check_range("strength std", std, 0.0, math.inf)
+    out = rng.normal(mean, std, n)
+    bad = out <= 0
+    while bad.any():
+        out[bad] = rng.normal(mean, std, int(bad.sum()))
+        bad = out <= 0
+    return out
+
+
+def sample_weibull(rng: np.random.Generator, n: int, scale: float, shape: float) -> np.ndarray:
+    """Eq. 29: σ̄_c = σ̄ [−ln(1 − α)]^(1/m), α uniform in [0, 1)."""
+    check_range("weibull scale", scale, 0.0, math.inf, low_open=True)
+    check_range("weibull shape", shape, 0.0, math.inf, low_open=True)
+    alpha = rng.uniform(0.0, 1.0, n)
+    return scale * (-np.log1p(-alpha)) ** (1.0 / shape)
+
+
+@dataclasses.dataclass(frozen=True)
+class Strength:
+    """A per-bond strength law: ``kind`` 'gaussian' (mean, std) or 'weibull' (scale, shape) [Pa]."""
+
+    kind: str = "gaussian"
+    a: float = 50e6
+    b: float = 5e6
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        if self.kind == "gaussian":
+            return sample_gaussian(rng, n, self.a, self.b)
+        if self.kind == "weibull":
+            return sample_weibull(rng, n, self.a, self.b)
+        raise ValueError(f"strength kind must be 'gaussian' or 'weibull', got {self.kind!r}")
+
+    @staticmethod
+    def gaussian(mean: float, std: float) -> Strength:
+        return Strength("gaussian", mean, std)
+
+    @staticmethod
+    def weibull(scale: float, shape: float) -> Strength:
+        return Strength("weibull", scale, shape)
+
+
+def check_radii(radius: np.ndarray) -> None:
+    """Radii must be finite and strictly positive."""
+    check_finite("radius", radius)
+    if np.any(np.asarray(radius) <= 0):
+        bad = int(np.argmin(radius))
+        raise ValueError(f"radius must be > 0 m; particle {bad} has radius {radius[bad]!r}")

@@ -1,0 +1,2 @@
+"""Studies built from many tests: β sweeps, failure envelopes, β × D maps and their merging,
+the time–error front."""

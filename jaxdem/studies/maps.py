@@ -1,0 +1,380 @@
+"""Batched β × D maps of the Brazilian test (Chapter III), as one xarray Dataset.
+
+A map is a set of members (β, D, seed). Members of one diameter form a size bucket: their
+disks (one packing per seed, :func:`jaxdem.labtests.brazilian.cached_disk`) are padded to the
+bucket's largest particle and bond counts (:func:`jaxdem.labtests.brazilian.pad`) and run as batched
+``vmap`` calls (:func:`jaxdem.engine.loop.run_batch`): members differing in β, seed, packing and bond
+strengths share one compiled program, and finished members are dropped from the batch as it
+halves. Buckets, not one padded batch for all sizes: a 40 mm disk padded to a 280 mm one
+would cost 50× its own work.
+
+On a CPU one XLA process uses about one core, so the members are spread over Dask workers
+(a ``LocalCluster`` with one single-threaded worker process per core by default, or an
+existing cluster at ``scheduler``); the map is cut into tasks of one bucket's members, a
+batch each, which the workers take as they come free. Every finished member is written
+at once to ``OUT.parts/`` (atomically); a sweep started again
+skips the members found there, and the map is written (atomically) when all are done.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import shutil
+import time
+from collections.abc import Iterable
+
+import numpy as np
+
+from jaxdem.common.validation import check_range
+
+
+@dataclasses.dataclass(frozen=True)
+class Member:
+    """One run of a map: ``beta``, ``diameter`` [m], ``seed`` (packing and bond strengths)."""
+
+    dim: int
+    beta: float
+    diameter: float
+    seed: int
+
+    @property
+    def key(self) -> str:
+        b = "inf" if math.isinf(self.beta) else f"{self.beta:g}"
+        return f"{self.dim}d_beta{b}_D{round(self.diameter * 1e3, 3):g}mm_seed{self.seed}"
+
+
+def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: Iterable[int]
+         ) -> list[Member]:
+    """The members of a map, with every value checked before any compute."""
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    betas = [float(b) for b in betas]
+    diameters = [float(d) for d in diameters]
+    seeds = [int(s) for s in seeds]
+    for b in betas:
+        check_range("beta", b, 0.0, math.inf, low_open=True)
+    for d in diameters:
+        check_range("diameter [m]", d, 0.01, 10.0)
+    for s in seeds:
+        check_range("seed", s, 0, 2**31 - 1)
+    if not (betas and diameters and seeds):
+        raise ValueError("a map needs at least one beta, one diameter and one seed")
+    return [Member(dim, b, d, s) for d in diameters for b in betas for s in seeds]
+
+
+def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
+                progress: bool = False, bucket_seeds: dict | None = None,
+                on_done=None, devices: int = 1, packing: str = "genesis") -> list:
+    """Run members (on this process) bucket by bucket as padded batches of at most
+    ``batch_size``; returns their Datasets (:func:`jaxdem.labtests.brazilian.result`) in order.
+
+    Padding, time step and neighbor setting are those of the whole bucket (every seed of the
+    diameter in ``bucket_seeds``, default the members' own), so a member's run does not
+    depend on how the map was split between workers. ``on_done(member, dataset)`` is called
+    as each batch finishes. ``devices`` > 1 shards each batch over that many local devices
+    (:func:`jaxdem.engine.loop.run_batch`)."""
+    import jax.numpy as jnp
+
+    from jaxdem.engine.loop import _share_neighbors, _union_spec
+    from jaxdem.labtests.brazilian import (
+        build,
+        cached_disk,
+        default_loading,
+        pad,
+        result,
+        run_tests,
+    )
+
+    loading = default_loading() if loading is None else loading
+    out: dict[Member, object] = {}
+    buckets: dict[tuple[int, float], list[Member]] = {}
+    for m in members:
+        buckets.setdefault((m.dim, m.diameter), []).append(m)
+    for (dim, diameter), group in buckets.items():
+        seeds = set(bucket_seeds.get(diameter, ())) if bucket_seeds else set()
+        disks = {s: cached_disk(assembly_dir, dim, diameter, s, packing)
+                 for s in sorted(seeds | {m.seed for m in group})}
+        n_max = max(a.n_particles for a in disks.values())
+        m_max = max(a.n_bonds for a in disks.values())
+        ragged = len({(a.n_particles, a.n_bonds) for a in disks.values()}) > 1
+        n_pad = n_max + (2 if ragged else 0)
+        soft = any(not math.isinf(m.beta) for m in group)
+        padded = {s: pad(a, n_pad, m_max) if ragged else (a, 0, 0) for s, a in disks.items()}
+        # the bucket's time step (the smallest packing's: each member runs below its limit)
+        # and neighbor setting (the union of the packings')
+        probe = [build(p, math.inf, loading=loading, ghosts=gh, padded_bonds=ex)[0]
+                 for p, gh, ex in padded.values()]
+        dt = min(float(sc.params.dt) for sc in probe)
+        spec = None if probe[0].config.neighbors is None else _union_spec(
+            [sc.config.neighbors for sc in probe])
+        scenes, seats, geos = [], [], []
+        for m in group:
+            p, ghosts, extra = padded[m.seed]
+            kw = dict(seed=m.seed, loading=loading, dt=dt, dtype=jnp.float64, softening=soft,
+                      ghosts=ghosts, padded_bonds=extra)
+            sc, g = build(p, m.beta, **kw)
+            scenes.append(sc)
+            seats.append(build(p, m.beta, stage=1, **kw)[0] if loading.seating_stress > 0
+                         else None)
+            geos.append(g)
+        first = seats if loading.seating_stress > 0 else scenes
+        states = [sc.state for sc in first]
+        if spec is not None:
+            # one neighbor setting and list shape for the members: one compilation serves
+            # them all, batched or not
+            first, states = _share_neighbors(first, states, spec)
+            if loading.seating_stress > 0:
+                seats = first
+            else:
+                scenes = first
+        for lo in range(0, len(group), batch_size):
+            part = slice(lo, lo + batch_size)
+            chunk = group[part]
+            t0 = time.perf_counter()
+            runs = run_tests(seats[part], scenes[part], geos[part],
+                             [disks[m.seed].n_bonds for m in chunk], loading,
+                             states=states[part], progress=progress, devices=devices)
+            wall = time.perf_counter() - t0
+            for m, (res, g, seat_steps) in zip(chunk, runs, strict=True):
+                ds = result(disks[m.seed], res, g, m.beta, None, None, m.seed, loading, wall,
+                            seat_steps)
+                ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
+                                padded_bonds=m_max)
+                out[m] = ds
+                if on_done is not None:
+                    on_done(m, ds)
+    return [out[m] for m in members]
+
+
+def _make_disk(assembly_dir: str, dim: int, diameter: float, seed: int,
+               packing: str = "genesis") -> str:
+    from jaxdem.labtests.brazilian import cached_disk, specimen_file
+
+    cached_disk(assembly_dir, dim, diameter, seed, packing)
+    return specimen_file(assembly_dir, dim, diameter, seed, packing)
+
+
+def _bucket_seeds(members: list[Member]) -> dict[float, list[int]]:
+    return {d: sorted({m.seed for m in members if m.diameter == d})
+            for d in {m.diameter for m in members}}
+
+
+def _shares(todo: list[Member], batch_size: int) -> list[list[Member]]:
+    """The tasks of a map: each size bucket's members in batches of ``batch_size``, biggest
+    buckets first (a finished batch is written at once)."""
+    shares = []
+    for d in sorted({m.diameter for m in todo}, reverse=True):
+        group = [m for m in todo if m.diameter == d]
+        shares += [group[k: k + batch_size] for k in range(0, len(group), batch_size)]
+    return shares
+
+
+def default_batch_size() -> int:
+    """Members per batched call: on a CPU one per local device (1 unless the process was
+    started with ``jax_num_cpu_devices`` > 1; then the batch is sharded over them, one
+    member per core: a batch on one core buys no throughput, three 80 mm members batched
+    stepped in 0.96–1.22× the time of the three in series); 64 on an accelerator. One
+    compilation serves a bucket's members either way."""
+    import jax
+
+    return jax.local_device_count() if jax.default_backend() == "cpu" else 64
+
+
+def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
+          scheduler: str | None = None, loading=None, batch_size: int | None = None,
+          progress: bool = False, devices: int | None = None, packing: str = "genesis"):
+    """Run a map and write it to ``out`` (netCDF); returns the map Dataset (:func:`combine`).
+
+    ``workers`` 0 runs every member in this process; N > 0 starts a Dask ``LocalCluster``
+    of N single-threaded worker processes; ``scheduler`` (an address) uses a running Dask
+    cluster instead. Finished members are kept in ``out + '.parts'`` as they arrive; members
+    found there are not run again. ``batch_size`` members per batched call (default
+    :func:`default_batch_size`). In this process each batch is sharded over ``devices``
+    local devices (default: all of them; on a CPU as many as ``jax_num_cpu_devices``).
+    ``packing`` how missing disks are made (:func:`jaxdem.labtests.brazilian.disk_specimen`).
+    """
+    import jax
+
+    from jaxdem.specimens.assembly import write_netcdf
+
+    check_range("workers", workers, 0, 1024)
+    batch_size = default_batch_size() if batch_size is None else batch_size
+    check_range("batch_size", batch_size, 1, 100_000)
+    parts = out + ".parts"
+    os.makedirs(parts, exist_ok=True)
+    done = {m for m in members if os.path.exists(os.path.join(parts, m.key + ".nc"))}
+    todo = [m for m in members if m not in done]
+    t0 = time.perf_counter()
+
+    def keep(m: Member, ds) -> None:
+        write_netcdf(ds, os.path.join(parts, m.key + ".nc"))
+
+    seeds = _bucket_seeds(members)
+    if todo and workers == 0 and scheduler is None:
+        for d in sorted({m.diameter for m in todo}, reverse=True):
+            run_members([m for m in todo if m.diameter == d], assembly_dir, loading,
+                        batch_size, progress, seeds, on_done=keep,
+                        devices=jax.local_device_count() if devices is None else devices,
+                        packing=packing)
+    elif todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        client = Client(scheduler if scheduler is not None else cluster)
+        try:
+            specs = sorted({(m.dim, m.diameter, m.seed) for m in todo})
+            client.gather(client.map(_make_disk, [assembly_dir] * len(specs),
+                                     *zip(*specs, strict=True), [packing] * len(specs),
+                                     pure=False))
+            shares = _shares(todo, batch_size)
+            futures = {client.submit(run_members, s, assembly_dir, loading, batch_size,
+                                     False, seeds, packing=packing, pure=False): s
+                       for s in shares}
+            for fut in as_completed(futures):
+                for m, ds in zip(futures[fut], fut.result(), strict=True):
+                    keep(m, ds)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    ds = combine([_load(os.path.join(parts, m.key + ".nc")) for m in members], members)
+    ds.attrs.update(wall_time_s=time.perf_counter() - t0, members_run=len(todo), packing=packing,
+                    members_resumed=len(done), workers=workers,
+                    scheduler=scheduler or ("local cluster" if workers else "in process"))
+    write_netcdf(ds, out)
+    shutil.rmtree(parts, ignore_errors=True)
+    return ds
+
+
+def _load(path: str):
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()
+
+
+SCALARS = {"bts_peak_pa": ("bts_peak", "Pa", "nominal strength 2P/(pi D t) at the peak load"),
+           "bts_initiation_pa": ("bts_initiation", "Pa", "nominal stress at crack initiation"),
+           "scenario_f_centre": ("f_centre", "1", "share of the first cracks near the centre"),
+           "scenario_f_wall": ("f_wall", "1", "share of the first cracks near the walls"),
+           "n_particles": ("n_particles", "1", "particles of the disk"),
+           "n_broken_at_peak": ("n_broken_at_peak", "1", "N_b at the peak"),
+           "steps": ("steps", "1", "steps run"),
+           "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch")}
+HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken")
+CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
+
+
+def combine(datasets: list, members: list[Member]):
+    """One Dataset for the map: dimensions ``beta``, ``diameter``, ``seed`` (and ``record``
+    for the histories, ``crack`` for the crack catalogs, padded with NaN / −1)."""
+    import xarray as xr
+
+    from jaxdem import __version__
+
+    betas = sorted({m.beta for m in members})
+    diams = sorted({m.diameter for m in members})
+    seeds = sorted({m.seed for m in members})
+    shape = (len(betas), len(diams), len(seeds))
+    dims = ("beta", "diameter", "seed")
+    ix = {m: (betas.index(m.beta), diams.index(m.diameter), seeds.index(m.seed))
+          for m in members}
+    n_rec = max(ds.sizes["record"] for ds in datasets)
+    n_crack = max(max(ds.sizes.get("crack", 0) for ds in datasets), 1)
+    dim = members[0].dim
+    data = {}
+    for attr, (name, units, long) in SCALARS.items():
+        v = np.full(shape, np.nan)
+        for m, ds in zip(members, datasets, strict=True):
+            v[ix[m]] = ds.attrs[attr]
+        data[name] = (dims, v, {"units": units, "long_name": long})
+    scen = np.full(shape, "", dtype=object)
+    for m, ds in zip(members, datasets, strict=True):
+        scen[ix[m]] = ds.attrs["scenario"]
+    data["scenario"] = (dims, scen, {"long_name": "failure scenario: I, II, transition, "
+                                                  "undetermined (MODEL.md 14.5 rule)"})
+    for h in HISTORIES:
+        v = np.full(shape + (n_rec,), np.nan)
+        for m, ds in zip(members, datasets, strict=True):
+            v[ix[m] + (slice(0, ds.sizes["record"]),)] = ds[h].values
+        data[h] = (dims + ("record",), v, dict(datasets[0][h].attrs))
+    for c in CRACKS:
+        tail = (dim,) if c == "crack_position" else ()
+        fill = -1 if c in ("crack_step", "crack_mode") else np.nan
+        v = np.full(shape + (n_crack,) + tail, fill,
+                    dtype=np.int64 if fill == -1 else np.float64)
+        for m, ds in zip(members, datasets, strict=True):
+            if ds.sizes.get("crack", 0):
+                v[ix[m] + (slice(0, ds.sizes["crack"]),)] = ds[c].values
+        extra = ("axis",) if tail else ()
+        data[c] = (dims + ("crack",) + extra, v, dict(datasets[0][c].attrs))
+    first = datasets[0].attrs
+    attrs = {k: first[k] for k in ("dim", "thickness_m", "wall_velocity_m_s", "ramp_steps",
+                                   "stop_fraction", "record_every", "dt_s") if k in first}
+    attrs.update(jaxdem_version=__version__, n_members=len(members))
+    coords = {"beta": ("beta", np.array(betas), {"long_name": "softening coefficient"}),
+              "diameter": ("diameter", np.array(diams), {"units": "m"}),
+              "seed": ("seed", np.array(seeds)), "axis": list("xyz"[:dim])}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+# attributes that must agree for maps to be merged: they define the test, not the run
+MERGE_KEYS = ("dim", "thickness_m", "wall_velocity_m_s", "ramp_steps", "stop_fraction",
+              "record_every", "packing")
+
+
+def merge_maps(maps: list):
+    """One map from maps run separately (other diameters, β or seeds of the same test, say a
+    280 mm row added to a 40–160 mm map): the union of their ``beta``, ``diameter`` and
+    ``seed`` coordinates, histories and crack catalogs padded as :func:`combine` pads them,
+    cells no map ran left NaN (``scenario`` ''). Raises ``ValueError`` when the maps differ
+    in a test attribute (:data:`MERGE_KEYS`) or two maps both hold a cell."""
+    import xarray as xr
+
+    if not maps:
+        raise ValueError("maps: give at least one map to merge")
+    first = maps[0].attrs
+    for k in MERGE_KEYS:
+        vals = {str(m.attrs.get(k)) for m in maps}
+        if len(vals) > 1:
+            raise ValueError(f"maps differ in {k!r} ({', '.join(sorted(vals))}): only maps of "
+                             "one test can be merged")
+    axes = {d: np.array(sorted({v for m in maps for v in m[d].values.tolist()}))
+            for d in ("beta", "diameter", "seed")}
+    held = np.zeros(tuple(len(a) for a in axes.values()), bool)
+    where = []
+    for m in maps:
+        ix = tuple(np.searchsorted(axes[d], m[d].values) for d in axes)
+        ran = np.isfinite(m["bts_peak"].values)
+        cells = held[np.ix_(*ix)]
+        if np.any(cells & ran):
+            raise ValueError("maps: a (beta, diameter, seed) cell is in more than one map")
+        held[np.ix_(*ix)] = cells | ran
+        where.append(ix)
+    sizes = {d: max(m.sizes.get(d, 0) for m in maps) for d in ("record", "crack")}
+    sizes["crack"] = max(sizes["crack"], 1)
+    data = {}
+    for name, var in maps[0].data_vars.items():
+        dims = var.dims
+        shape = tuple(len(axes[d]) if d in axes else sizes.get(d, var.sizes[d]) for d in dims)
+        kind = var.dtype.kind
+        fill = "" if kind in "OUS" else -1 if kind in "iu" else np.nan
+        out = np.full(shape, fill, dtype=object if kind in "OUS" else var.dtype)
+        for m, ix in zip(maps, where, strict=True):
+            v = m[name].values
+            grid = np.ix_(*ix, *(np.arange(n) for n in v.shape[3:]))
+            out[grid] = v
+        data[name] = (dims, out, dict(var.attrs))
+    coords = {d: (d, axes[d], dict(maps[0][d].attrs)) for d in axes}
+    if "axis" in maps[0].coords:
+        coords["axis"] = maps[0]["axis"].values
+    attrs = {k: first[k] for k in MERGE_KEYS + ("jaxdem_version",) if k in first}
+    attrs.update(n_members=int(held.sum()),
+                 wall_time_s=float(sum(m.attrs.get("wall_time_s", 0.0) for m in maps)),
+                 merged_from=len(maps))
+    return xr.Dataset(data, coords=coords, attrs=attrs)

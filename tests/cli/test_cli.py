@@ -1,0 +1,44 @@
+"""The command line: a short tension run written to netCDF, its plot, and refused input."""
+
+from __future__ import annotations
+
+import pytest
+import xarray as xr
+
+from jaxdem.cli.main import main
+from jaxdem.specimens.shipped import shipped_dir
+
+DATA = shipped_dir()
+
+
+def test_uniaxial_writes_a_result_file_and_plot_draws_it(tmp_path):
+    out = tmp_path / "uts.nc"
+    rc = main(["uniaxial", "--assembly", str(DATA / "rect2d_25x50mm_seed0.nc"), "--mode",
+               "tension", "--beta", "inf", "--max-steps", "4000", "--out", str(out)])
+    assert rc == 0 and out.exists()
+    with xr.open_dataset(out) as ds:
+        assert {"axial_strain", "lateral_strain", "axial_stress", "n_softening",
+                "n_broken"} <= set(ds.data_vars)
+        for key in ("peak_stress_pa", "young_modulus_pa", "poisson_ratio", "n_particles",
+                    "n_bonds", "steps", "wall_time_s", "jaxdem_version",
+                    "material_contact_modulus"):
+            assert key in ds.attrs
+        assert ds.attrs["n_particles"] == 198 and ds.attrs["steps"] == 4000
+        assert ds.attrs["mode"] == "tension" and ds.axial_stress.min() < 0  # tension < 0
+    fig = tmp_path / "uts.png"
+    assert main(["plot", str(out), "--out", str(fig)]) == 0
+    assert fig.stat().st_size > 10_000
+    assert not list(tmp_path.glob("*.partial")) and not list(tmp_path.glob("*.tmp*"))
+
+
+@pytest.mark.parametrize("argv", [["uniaxial", "--beta", "-1"],
+                                  ["uniaxial", "--beta", "nan"],
+                                  ["triaxial", "--confining-mpa", "0"],
+                                  ["uniaxial", "--confining-mpa", "-5"],
+                                  ["uniaxial", "--mode", "shear"]])
+def test_bad_arguments_are_refused(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert ("--beta" in err or "--confining-mpa" in err or "--mode" in err)

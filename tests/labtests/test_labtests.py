@@ -1,0 +1,213 @@
+"""Genesis, specimens and the laboratory tests of Chapter II, on small assemblies."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from jaxdem.engine.scene import contact_pairs
+from jaxdem.labtests.uniaxial import Loading, beta_sweep, specimen_geometry, uniaxial
+from jaxdem.physics.materials import Material
+from jaxdem.specimens.assembly import (
+    Assembly,
+    carve_box,
+    carve_cylinder,
+    load,
+    porosity,
+    random_crop,
+    save,
+)
+from jaxdem.specimens.genesis import make_assembly
+from jaxdem.specimens.shipped import shipped_dir
+
+DATA = shipped_dir()
+SMALL_2D = DATA / "rect2d_25x50mm_seed0.nc"
+
+
+@pytest.fixture(scope="module")
+def genesis_pair():
+    kw = dict(round_steps=2000)
+    return (make_assembly((0.025, 0.025), seed=3, **kw),
+            make_assembly((0.025, 0.025), seed=3, **kw),
+            make_assembly((0.025, 0.025), seed=4, **kw))
+
+
+def test_genesis_porosity_coordination_and_bonds_at_contacts(genesis_pair):
+    a, _, _ = genesis_pair
+    assert a.info["equilibrium_reached"]
+    # the isotropic stress was installed within the tolerance
+    assert a.info["isotropic_stress_reached_pa"] == pytest.approx(0.5e6, rel=0.05)
+    assert 0.10 < porosity(a) < 0.25
+    assert 3.0 < a.coordination() < 4.5
+    # bonds only where particles touch (gap within 1e-6 mean radius), and at every contact
+    tol = 1e-6 * a.radius.mean()
+    i, j = a.bonds[:, 0], a.bonds[:, 1]
+    gap = np.linalg.norm(a.position[j] - a.position[i], axis=1) - a.radius[i] - a.radius[j]
+    assert np.all(gap <= tol)
+    np.testing.assert_array_equal(a.bonds, contact_pairs(a.position, a.radius, tol))
+    # radii stay in the Table 2.1 range, up to the small isotropic-stress scaling and the
+    # growth of floaters
+    assert a.radius.min() > 0.75e-3 and a.radius.max() < 1.9e-3
+
+
+def test_genesis_is_deterministic_by_seed(genesis_pair):
+    a, b, c = genesis_pair
+    np.testing.assert_array_equal(a.position, b.position)
+    np.testing.assert_array_equal(a.bonds, b.bonds)
+    assert a.n_particles != c.n_particles or not np.allclose(a.position, c.position)
+
+
+def test_netcdf_round_trip_and_carving(tmp_path, genesis_pair):
+    a, _, _ = genesis_pair
+    path = tmp_path / "a.nc"
+    save(a, path)
+    b = load(path)
+    np.testing.assert_array_equal(a.position, b.position)
+    np.testing.assert_array_equal(a.bonds, b.bonds)
+    assert b.info["seed"] == 3 and not list(tmp_path.glob("*.partial"))
+    disk = carve_cylinder(a, (0.0125, 0.0125), 0.008)
+    assert np.all(np.linalg.norm(disk.position - 0.0125, axis=1) <= 0.008)
+    box = carve_box(a, (0.005, 0.005), (0.02, 0.015))
+    assert np.all((box.position >= (0.005, 0.005)) & (box.position <= (0.02, 0.015)))
+    # every carved bond is a parent bond between the same two particles
+    parent = {tuple(np.round(np.r_[a.position[i], a.position[j]], 12)) for i, j in a.bonds}
+    for i, j in disk.bonds:
+        assert tuple(np.round(np.r_[disk.position[i], disk.position[j]], 12)) in parent
+    crop = random_crop(a, (0.01, 0.01), seed=1)
+    lo, hi = crop.bounds()
+    assert np.all(hi - lo <= 0.01 + 2 * a.radius.max())
+    with pytest.raises(ValueError, match="does not fit"):
+        random_crop(a, (0.05, 0.01), seed=1)
+
+
+def _triangular_lattice(nx: int = 16, ny: int = 30, r: float = 1.2e-3) -> Assembly:
+    pts = [((2 * i + (j % 2)) * r + r, j * math.sqrt(3) * r + r)
+           for j in range(ny) for i in range(nx)]
+    x = np.array(pts)
+    rad = np.full(len(x), r)
+    return Assembly(x, rad, contact_pairs(x, rad, 1e-9))
+
+
+@pytest.mark.parametrize("ratio", [4.0, 1.0])
+def test_triangular_lattice_elastic_constants(ratio):
+    """A bonded triangular lattice pulled by its grips (point contacts made negligible):
+    ν = (1 − α)/(3 + α) and E = 2√3 k (1 + α)/(3 + α), α = k̄_s/k̄_n, k = k̄_n A = Ē_c t."""
+    a = _triangular_lattice()
+    mat = Material(contact_modulus=1e3, friction=0.0, bond_stiffness_ratio=ratio)
+    ds = uniaxial(a, mode="tension", beta=math.inf, material=mat,
+                  loading=Loading(max_steps=6000))
+    alpha = 1.0 / ratio
+    nu = (1 - alpha) / (3 + alpha)
+    e = 2 * math.sqrt(3) * mat.bond_modulus * (1 + alpha) / (3 + alpha)
+    assert ds.attrs["poisson_ratio"] == pytest.approx(nu, abs=0.015)
+    assert ds.attrs["young_modulus_pa"] == pytest.approx(e, rel=0.05)
+
+
+@pytest.fixture(scope="module")
+def small_runs():
+    a = load(SMALL_2D)
+    summary, runs = beta_sweep(a, [0.1, math.inf], seeds=[0],
+                               loading=Loading(stop_fraction=0.6, max_steps=120_000))
+    return a, summary, runs
+
+
+def test_compression_and_tension_fail_by_their_mechanisms(small_runs):
+    a, summary, runs = small_runs
+    g = specimen_geometry(a)
+    comp = runs[("compression", math.inf, 0)]
+    tens = runs[("tension", math.inf, 0)]
+    for ds in (comp, tens):
+        s = ds.axial_stress.values * (1 if ds.attrs["mode"] == "compression" else -1)
+        k = ds.attrs["peak_index"]
+        assert ds.attrs["stopped_by"] == "stop condition"
+        assert s[-1] < 0.6 * s[k]  # run past the peak until the stress fell
+        # pre-peak stress rises with the strain the loading direction gives
+        assert ds.attrs["strain_at_peak"] > 0
+    # tension: a few cracks at the peak, then one band whose bond normals lie along the axis
+    assert tens.attrs["n_broken_at_peak"] <= 5
+    n_axis = np.abs(tens.crack_normal.values[:, -1])
+    assert n_axis.mean() > 0.7
+    band = tens.crack_position.values[:, -1]
+    assert np.percentile(band, 90) - np.percentile(band, 10) < 0.5 * g.height
+    # compression: many more cracks, spread over the specimen, opening across the axis
+    assert comp.sizes["crack"] > 3 * tens.sizes["crack"]
+    assert np.abs(comp.crack_normal.values[:, -1]).mean() < 0.6
+    # and the strength ratio of a bonded rock
+    assert summary.strength_ratio.sel(beta=math.inf).item() > 2.5
+
+
+def test_softening_trends_of_figure_2_13(small_runs):
+    """Lowering β (with σ̄_c from Table 2.2) lowers the UTS, raises the UCS and the ratio."""
+    _, summary, _ = small_runs
+    ps = summary.peak_stress
+    assert ps.sel(mode="tension", beta=0.1).item() < ps.sel(mode="tension", beta=math.inf).item()
+    assert ps.sel(mode="compression", beta=0.1).item() > \
+        ps.sel(mode="compression", beta=math.inf).item()
+    assert summary.strength_ratio.sel(beta=0.1).item() > \
+        1.5 * summary.strength_ratio.sel(beta=math.inf).item()
+
+
+def test_batched_member_matches_its_single_run(small_runs):
+    a, _, runs = small_runs
+    single = uniaxial(a, mode="tension", beta=0.1, seed=0,
+                      loading=Loading(stop_fraction=0.6, max_steps=120_000), softening=True)
+    batched = runs[("tension", 0.1, 0)]
+    # the same program up to the order of rounding: the first record agrees to round-off;
+    # contacts opening and closing amplify the difference (measured 1e-3 after 700 steps),
+    # so the figures a user reads are compared: peak within 1 %, modulus within 2 %
+    assert single.axial_stress.values[0] == pytest.approx(batched.axial_stress.values[0],
+                                                          rel=1e-9)
+    assert single.attrs["peak_stress_pa"] == pytest.approx(batched.attrs["peak_stress_pa"],
+                                                           rel=0.01)
+    assert single.attrs["young_modulus_pa"] == pytest.approx(batched.attrs["young_modulus_pa"],
+                                                             rel=0.02)
+
+
+def test_confined_compression_holds_its_lateral_stress():
+    a = load(SMALL_2D)
+    ds = uniaxial(a, mode="compression", beta=math.inf, confining=5e6,
+                  loading=Loading(max_steps=60_000, stop_fraction=0.8))
+    lateral = ds.lateral_stress.values
+    k = ds.attrs["peak_index"]
+    # the servo holds σ_3 on the way to the peak: 1.3 % mean error, 5.2 % at worst measured
+    err = np.abs(lateral[k // 2: k] - 5e6) / 5e6
+    assert err.mean() < 0.02 and err.max() < 0.08
+    unconfined = uniaxial(a, mode="compression", beta=math.inf,
+                          loading=Loading(max_steps=60_000, stop_fraction=0.8))
+    assert ds.attrs["peak_stress_pa"] > unconfined.attrs["peak_stress_pa"] + 5e6
+
+
+def test_bad_input_is_refused_before_compute():
+    a = load(SMALL_2D)
+    with pytest.raises(ValueError, match="mode"):
+        uniaxial(a, mode="shear")
+    with pytest.raises(ValueError, match="confining"):
+        uniaxial(a, confining=-1.0)
+    with pytest.raises(ValueError, match="velocity"):
+        Loading(velocity=0.0)
+    with pytest.raises(ValueError, match="stop_fraction"):
+        Loading(stop_fraction=1.5)
+
+
+def test_failure_envelope_and_hoek_brown_fit():
+    """Section 2.3.3 on the small specimen: confinement raises σ_1 in compression and lowers
+    the tensile strength under lateral compression; the Hoek–Brown fit passes through them."""
+    from jaxdem.labtests.uniaxial import failure_envelope
+
+    a = load(SMALL_2D)
+    summary, runs = failure_envelope(a, beta=math.inf, compression_confining=(0.0, 5e6),
+                                     tension_confining=(0.0, 5e6),
+                                     loading=Loading(stop_fraction=0.8, max_steps=60_000))
+    keys = list(zip(summary["mode"].values, summary.confining.values, strict=True))
+    s1 = dict(zip(keys, summary.sigma1.values, strict=True))
+    s3 = dict(zip(keys, summary.sigma3.values, strict=True))
+    assert s1[("compression", 5e6)] > s1[("compression", 0.0)] + 5e6
+    assert s3[("tension", 5e6)] < 0  # a tensile failure, past the initial axial squeeze
+    assert -s3[("tension", 5e6)] < -s3[("tension", 0.0)]  # weaker in tension when confined
+    at = summary.attrs
+    assert at["hb_m"] > 0 and 0.2 < at["hb_s"] < 5.0
+    assert at["hb_rms_pa"] < 0.1 * at["hb_sigma_c_pa"]
+    assert 20.0 < at["friction_angle_deg"] < 70.0
+    assert at["strength_ratio"] == pytest.approx(at["hb_sigma_c_pa"] / at["sigma_t_pa"])

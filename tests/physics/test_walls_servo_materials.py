@@ -1,0 +1,93 @@
+"""Servo-controlled and cylindrical walls, density scaling, and reproducible strength draws."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from jaxdem.engine.loop import load_below, run
+from jaxdem.engine.scene import build_scene
+from jaxdem.physics.materials import Material, Strength, contact_stiffness
+from jaxdem.physics.particles import make_particles, prescribe
+from jaxdem.physics.walls import Wall
+
+R = 1.0e-3
+
+
+def test_servo_wall_holds_its_target_load():
+    """A servo plane presses on a fixed particle: the wall load settles on the target."""
+    p = prescribe(make_particles(np.zeros((1, 2)), [R]), np.array([True]), (0.0, 0.0))
+    kn = float(contact_stiffness(Material(), np.array([R]), np.array([R]), 2)[0][0])
+    dt = 1e-8
+    target = 1.0e4  # [N] per metre of thickness
+    wall = Wall.plane((0.0, R + 1e-7), (0.0, -1.0), servo=True, target_load=target,
+                      gain=0.2 / (kn * dt), vmax=1.0)
+    sc = build_scene(p, np.zeros((0, 2)), walls=[wall], free_contacts=False, dt=dt,
+                     records=("wall_load",), record_every=50)
+    res = run(sc, 20000, chunk_records=40)
+    load = res.records["wall_load"][:, 0]
+    assert load[-1] == pytest.approx(target, rel=1e-3)
+    assert np.all(np.abs(load[-20:] - target) < 5e-3 * target)
+
+
+def test_cylinder_wall_load_is_stiffness_times_overlap():
+    """A particle held against the inside of a circular wall (2D) with overlap δ: P = K_n δ;
+    the same particle outside a circular nose: P = K_n δ as well."""
+    kn = float(contact_stiffness(Material(), np.array([R]), np.array([R]), 2)[0][0])
+    overlap = 2e-7
+    for inside in (True, False):
+        x = 5 * R - R + overlap if inside else 5 * R + R - overlap
+        p = prescribe(make_particles(np.array([[x, 0.0]]), [R]), np.array([True]), (0.0, 0.0))
+        wall = Wall.cylinder((0.0, 0.0), 5 * R, inside=inside)
+        sc = build_scene(p, np.zeros((0, 2)), walls=[wall], free_contacts=False, dt=1e-8,
+                         records=("wall_load", "wall_force"), record_every=10)
+        res = run(sc, 20, chunk_records=2)
+        assert res.records["wall_load"][-1, 0] == pytest.approx(kn * overlap, rel=1e-9)
+        fx = res.records["wall_force"][-1, 0, 0]  # the particle pushes the wall along ±x
+        assert fx == pytest.approx(kn * overlap if inside else -kn * overlap, rel=1e-9)
+
+
+def test_density_scaling_makes_a_larger_step_stable():
+    """With mass scaling a step 4× the critical one is accepted and stays stable; without it
+    the same step is refused."""
+    pos = np.array([[0.0, 0.0], [2 * R, 0.0]])
+    p = make_particles(pos, [R, R], velocity=np.array([[0.0, 0.0], [1e-3, 0.0]]))
+    base = build_scene(p, np.array([[0, 1]]), free_contacts=False)
+    dt = 4 * base.dt_crit
+    with pytest.raises(ValueError, match="dt"):
+        build_scene(p, np.array([[0, 1]]), free_contacts=False, dt=dt)
+    sc = build_scene(p, np.array([[0, 1]]), free_contacts=False, dt=dt, mass_scaling=True,
+                     damping=0.0, normal_strength=Strength.gaussian(1e12, 0.0),
+                     records=("kinetic_energy",), record_every=100)
+    assert sc.dt_crit >= dt * (1 - 1e-12)
+    res = run(sc, 5000)
+    ke = res.records["kinetic_energy"]
+    ke0 = 0.5 * float(sc.state.particles.mass[1]) * 1e-3**2
+    # bounded oscillation (leapfrog at ω Δt = √2 overshoots the true kinetic energy by ≤ 2×);
+    # an unstable step would grow without bound
+    assert np.all(np.isfinite(ke)) and ke.max() < 3 * ke0
+    assert ke.max() > 0.3 * ke0
+
+
+def test_strength_draws_are_reproducible_and_follow_their_law():
+    rng = lambda s: np.random.default_rng(s)  # noqa: E731
+    g = Strength.gaussian(50e6, 5e6)
+    assert np.array_equal(g.sample(rng(3), 1000), g.sample(rng(3), 1000))
+    assert not np.array_equal(g.sample(rng(3), 1000), g.sample(rng(4), 1000))
+    x = g.sample(rng(0), 20000)
+    assert x.min() > 0 and x.mean() == pytest.approx(50e6, rel=5e-3)
+    assert x.std() == pytest.approx(5e6, rel=3e-2)
+    w = Strength.weibull(110e6, 1.5).sample(rng(0), 20000)  # Eq. 29, §3.7.3
+    assert w.mean() == pytest.approx(110e6 * math.gamma(1 + 1 / 1.5), rel=2e-2)
+    # the median of Eq. 29 is σ̄ (ln 2)^(1/m)
+    assert np.median(w) == pytest.approx(110e6 * math.log(2) ** (1 / 1.5), rel=2e-2)
+
+
+def test_load_below_stop_condition():
+    cond = load_below(0.5)
+    rec = {"wall_load": np.array([[1.0], [3.0], [2.0]])}
+    assert not cond(rec)
+    rec = {"wall_load": np.array([[1.0], [3.0], [1.4]])}
+    assert cond(rec)

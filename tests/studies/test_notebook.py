@@ -1,0 +1,21 @@
+"""The failure-mechanism notebook runs on the small map shipped in results/ (issue 4)."""
+
+import os
+
+import nbformat
+from helpers import REPO
+from nbclient import NotebookClient
+
+NOTEBOOKS = os.fspath(REPO / "notebooks")
+
+
+def test_failure_mechanism_notebook_executes():
+    path = os.path.join(NOTEBOOKS, "failure_mechanism_map.ipynb")
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=300, kernel_name="python3",
+                   resources={"metadata": {"path": NOTEBOOKS}}
+                   ).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
+    assert "BTS peak" in text and "scenarios" in text
