@@ -8,7 +8,7 @@
 # (sweeps/brazilian_rate_d280.sh). Disks are read from (or made into) $DISKS.
 set -euo pipefail
 DISKS=${DISKS:-$HOME/.cache/jaxdem-disks-round}
-OUT=${OUT:-data}
+OUT=${OUT:-results}
 TMP=${TMP:-$(mktemp -d)}
 common=(--dim 2 --seeds 3 --packing round --assembly-dir "$DISKS" --wall-speed-m-per-s 0.6
         --record-every 25)

@@ -5,7 +5,7 @@
 # Disks are read from (or made into) $DISKS; about 10-40 minutes per line on 2 CPU cores.
 set -euo pipefail
 DISKS=${DISKS:-$HOME/.cache/jaxdem-disks}
-OUT=${OUT:-data}
+OUT=${OUT:-results}
 common=(--dim 2 --diameter-mm 280 --seeds 1 --packing pack --assembly-dir "$DISKS")
 # walls 10x faster than the default
 jaxdem sweep brazilian "${common[@]}" --beta 0.015,0.1,1,inf --wall-speed-m-per-s 0.25 \

@@ -29,7 +29,8 @@ def main() -> None:
 
     from jaxdem.labtests.uniaxial import beta_sweep
     from jaxdem.plots.figures import save_figure
-    from jaxdem.specimens.assembly import load, write_netcdf
+    from jaxdem.common.netcdf import write_netcdf
+    from jaxdem.specimens.assembly import load
 
     a = load(ROOT / "data" / "rect2d_60x120mm_seed0.nc")
     summary, _ = beta_sweep(a, BETAS, seeds=list(range(args.seeds)), progress=True)

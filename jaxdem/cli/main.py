@@ -101,7 +101,8 @@ def _loading(args: argparse.Namespace, mode: str | None = None):
     default) unless --platen-speed-m-per-s is given."""
     import dataclasses
 
-    from jaxdem.labtests.uniaxial import Loading, default_loading
+    from jaxdem.labtests.loading import Loading
+    from jaxdem.labtests.uniaxial import default_loading
 
     speed = args.platen_speed_m_per_s
     if mode is None and speed is None:
@@ -119,7 +120,7 @@ def _loading(args: argparse.Namespace, mode: str | None = None):
 
 def _write(ds, path: str | None) -> None:
     """Write a result (atomically) when a path was given, and say so."""
-    from jaxdem.specimens.assembly import write_netcdf
+    from jaxdem.common.netcdf import write_netcdf
 
     if path:
         write_netcdf(ds, path)
@@ -158,7 +159,7 @@ def cmd_genesis(args: argparse.Namespace) -> int:
 
 def cmd_beta_sweep(args: argparse.Namespace) -> int:
     """UCS and UTS for every beta x seed, one batched call per mode."""
-    from jaxdem.labtests.uniaxial import beta_sweep
+    from jaxdem.studies.beta_sweep import beta_sweep
 
     betas = [_beta(b) for b in args.beta.split(",")]
     summary, _ = beta_sweep(_assembly(args), betas, seeds=list(range(args.seeds)),
@@ -173,7 +174,7 @@ def cmd_beta_sweep(args: argparse.Namespace) -> int:
 
 def cmd_envelope(args: argparse.Namespace) -> int:
     """Confined compression and tension at several confinements; Hoek-Brown fit (Table 2.4)."""
-    from jaxdem.labtests.uniaxial import failure_envelope
+    from jaxdem.studies.envelope import failure_envelope
 
     comp = tuple(float(c) * 1e6 for c in args.compression_confining_mpa.split(","))
     tens = tuple(float(c) * 1e6 for c in args.tension_confining_mpa.split(","))
@@ -217,7 +218,8 @@ def _brazilian_loading(args: argparse.Namespace):
 
 def cmd_brazilian(args: argparse.Namespace) -> int:
     """One Brazilian test: a disk of --diameter-mm between two flat walls."""
-    from jaxdem.labtests.brazilian import brazilian, cached_disk
+    from jaxdem.labtests.brazilian import brazilian
+    from jaxdem.specimens.disks import cached_disk
     from jaxdem.specimens.assembly import load
 
     loading = _brazilian_loading(args)
@@ -273,7 +275,7 @@ def cmd_merge(args: argparse.Namespace) -> int:
     """Merge maps run separately (other diameters, β or seeds of one test) into one file."""
     import xarray as xr
 
-    from jaxdem.specimens.assembly import write_netcdf
+    from jaxdem.common.netcdf import write_netcdf
     from jaxdem.studies.maps import merge_maps
 
     maps = []
@@ -424,8 +426,9 @@ def main(argv: list[str] | None = None) -> int:
     def brazilian_flags(q: argparse.ArgumentParser) -> None:
         q.add_argument("--dim", type=int, choices=(2, 3), default=2)
         q.add_argument("--thickness-mm", type=float, default=10.0, help="3D disk thickness")
-        q.add_argument("--assembly-dir", default=os.path.join("data", "disks"),
-                       help="where disks are kept (made by the genesis when absent)")
+        q.add_argument("--assembly-dir", default="specimens",
+                       help="where made disks are kept (default ./specimens); a disk found "
+                            "neither there nor among the shipped ones is made and saved there")
         q.add_argument("--wall-speed-m-per-s", type=float, default=0.025,
                        help="terminal speed of each wall (the thesis' V/2)")
         q.add_argument("--ramp-steps", type=int, default=2000)
@@ -483,13 +486,17 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--parts", default="throughput,blocks,batch,specialisations",
                    help="comma-separated parts: throughput, blocks, batch, specialisations")
     b.add_argument("--peer", action="store_true",
-                   help="also run the YADE peer side by side (installs Debian's yade if absent)")
+                   help="also run the YADE peer side by side (scripts/install_yade.sh "
+                        "installs it)")
     b.add_argument("--peer-full", action="store_true",
                    help="with --quick, still run the peer on its full 38 x 76 mm cylinder")
     b.add_argument("--all-cores", action="store_true",
                    help="let XLA use every core (default: one core, measured faster here)")
     b.set_defaults(func=cmd_bench)
     args = parser.parse_args(argv)
+    from jaxdem.common.provenance import set_command
+
+    set_command(sys.argv[1:] if argv is None else list(argv))
     if getattr(args, "height_mm", 0) is None:
         args.height_mm = 120.0 if args.dim == 2 else 80.0
     if getattr(args, "confining_mpa", 0.0) < 0:

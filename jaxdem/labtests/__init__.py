@@ -1,2 +1,16 @@
 """Numerical laboratory tests: the shared loading, set-up and result layer, and one module per
-test (uniaxial and confined compression/tension, the Brazilian disk)."""
+test (uniaxial and confined compression/tension, the Brazilian disk).
+
+Every test speaks :class:`jaxdem.labtests.protocol.LabTest`; :func:`run_test` runs one,
+:func:`run_tests` a batch of members as one compiled program.
+"""
+
+from jaxdem.labtests.brazilian import Brazilian, brazilian
+from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.protocol import LabTest, Stage
+from jaxdem.labtests.runner import run_test, run_tests
+from jaxdem.labtests.setup import Setup, thesis_strengths
+from jaxdem.labtests.uniaxial import Uniaxial, triaxial, uniaxial
+
+__all__ = ["Brazilian", "LabTest", "Loading", "Setup", "Stage", "Uniaxial", "brazilian",
+           "run_test", "run_tests", "thesis_strengths", "triaxial", "uniaxial"]

@@ -13,6 +13,7 @@ import os
 
 import numpy as np
 
+from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.validation import check_range
 
 
@@ -196,21 +197,3 @@ def load(path: str | os.PathLike) -> Assembly:
                     np.asarray(ds["radius"].values, np.float64),
                     np.asarray(ds["bonds"].values, np.int64).reshape(-1, 2),
                     float(ds.attrs["density_kg_m3"]), info)
-
-
-def write_netcdf(ds, path: str | os.PathLike) -> None:
-    """Write an xarray Dataset to ``path`` atomically: a temporary file in the same folder is
-    renamed into place only once it is complete. Numeric variables are stored deflated
-    (netCDF4 zlib, level 4): padded maps are mostly fill values."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.partial")
-    try:
-        enc = {k: {"zlib": True, "complevel": 4} for k, v in ds.variables.items()
-               if v.dtype.kind in "fiub" and v.ndim > 0}
-        ds.to_netcdf(tmp, engine="netcdf4", encoding=enc)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)

@@ -27,7 +27,15 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from jaxdem.common.netcdf import write_netcdf
+from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
+from jaxdem.engine import loop as _loop  # TEMP
+union_spec = getattr(_loop, "union_spec", None) or _loop._union_spec  # TEMP
+from jaxdem.labtests.brazilian import Brazilian, default_loading
+from jaxdem.labtests.runner import build_stage, run_tests
+from jaxdem.labtests.setup import Setup
+from jaxdem.specimens.disks import cached_disk, pad, specimen_file
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,25 +76,27 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
                 progress: bool = False, bucket_seeds: dict | None = None,
                 on_done=None, devices: int = 1, packing: str = "genesis") -> list:
     """Run members (on this process) bucket by bucket as padded batches of at most
-    ``batch_size``; returns their Datasets (:func:`jaxdem.labtests.brazilian.result`) in order.
+    ``batch_size``; returns their result Datasets in order.
 
     Padding, time step and neighbor setting are those of the whole bucket (every seed of the
     diameter in ``bucket_seeds``, default the members' own), so a member's run does not
-    depend on how the map was split between workers. ``on_done(member, dataset)`` is called
-    as each batch finishes. ``devices`` > 1 shards each batch over that many local devices
-    (:func:`jaxdem.engine.loop.run_batch`)."""
-    import jax.numpy as jnp
+    depend on how the map was split between workers.
 
-    from jaxdem.engine.loop import _share_neighbors, _union_spec
-    from jaxdem.labtests.brazilian import (
-        build,
-        cached_disk,
-        default_loading,
-        pad,
-        result,
-        run_tests,
-    )
+    Args:
+        members: the members to run.
+        assembly_dir: folder of made disks (:func:`jaxdem.specimens.disks.cached_disk`).
+        loading: default :func:`jaxdem.labtests.brazilian.default_loading`.
+        batch_size: members per batched call.
+        progress: show a progress bar.
+        bucket_seeds: every seed of each diameter in the whole map.
+        on_done: ``on_done(member, dataset)`` called as each batch finishes.
+        devices: shard each batch over this many local devices.
+        packing: how missing disks are made.
 
+    Returns:
+        The members' Datasets.
+    """
+    test = Brazilian()
     loading = default_loading() if loading is None else loading
     out: dict[Member, object] = {}
     buckets: dict[tuple[int, float], list[Member]] = {}
@@ -104,42 +114,20 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         padded = {s: pad(a, n_pad, m_max) if ragged else (a, 0, 0) for s, a in disks.items()}
         # the bucket's time step (the smallest packing's: each member runs below its limit)
         # and neighbor setting (the union of the packings')
-        probe = [build(p, math.inf, loading=loading, ghosts=gh, padded_bonds=ex)[0]
-                 for p, gh, ex in padded.values()]
-        dt = min(float(sc.params.dt) for sc in probe)
-        spec = None if probe[0].config.neighbors is None else _union_spec(
-            [sc.config.neighbors for sc in probe])
-        scenes, seats, geos = [], [], []
-        for m in group:
-            p, ghosts, extra = padded[m.seed]
-            kw = dict(seed=m.seed, loading=loading, dt=dt, dtype=jnp.float64, softening=soft,
-                      ghosts=ghosts, padded_bonds=extra)
-            sc, g = build(p, m.beta, **kw)
-            scenes.append(sc)
-            seats.append(build(p, m.beta, stage=1, **kw)[0] if loading.seating_stress > 0
-                         else None)
-            geos.append(g)
-        first = seats if loading.seating_stress > 0 else scenes
-        states = [sc.state for sc in first]
-        if spec is not None:
-            # one neighbor setting and list shape for the members: one compilation serves
-            # them all, batched or not
-            first, states = _share_neighbors(first, states, spec)
-            if loading.seating_stress > 0:
-                seats = first
-            else:
-                scenes = first
+        probes = [build_stage(test, Setup(p, loading=loading, ghosts=gh, padded_bonds=ex),
+                              test.geometry(Setup(p, ghosts=gh, padded_bonds=ex)), "load",
+                              None)[0] for p, gh, ex in padded.values()]
+        dt = min(float(sc.params.dt) for sc in probes)
+        spec = None if probes[0].config.neighbors is None else union_spec(
+            [sc.config.neighbors for sc in probes])
+        setups = [Setup(padded[m.seed][0], beta=m.beta, seed=m.seed, loading=loading, dt=dt,
+                        softening=soft, ghosts=padded[m.seed][1],
+                        padded_bonds=padded[m.seed][2]) for m in group]
         for lo in range(0, len(group), batch_size):
-            part = slice(lo, lo + batch_size)
-            chunk = group[part]
-            t0 = time.perf_counter()
-            runs = run_tests(seats[part], scenes[part], geos[part],
-                             [disks[m.seed].n_bonds for m in chunk], loading,
-                             states=states[part], progress=progress, devices=devices)
-            wall = time.perf_counter() - t0
-            for m, (res, g, seat_steps) in zip(chunk, runs, strict=True):
-                ds = result(disks[m.seed], res, g, m.beta, None, None, m.seed, loading, wall,
-                            seat_steps)
+            chunk = group[lo: lo + batch_size]
+            runs = run_tests(test, setups[lo: lo + batch_size], progress=progress,
+                             devices=devices, neighbors=spec)
+            for m, ds in zip(chunk, runs, strict=True):
                 ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
                                 padded_bonds=m_max)
                 out[m] = ds
@@ -150,8 +138,6 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
 
 def _make_disk(assembly_dir: str, dim: int, diameter: float, seed: int,
                packing: str = "genesis") -> str:
-    from jaxdem.labtests.brazilian import cached_disk, specimen_file
-
     cached_disk(assembly_dir, dim, diameter, seed, packing)
     return specimen_file(assembly_dir, dim, diameter, seed, packing)
 
@@ -196,8 +182,6 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
     ``packing`` how missing disks are made (:func:`jaxdem.labtests.brazilian.disk_specimen`).
     """
     import jax
-
-    from jaxdem.specimens.assembly import write_netcdf
 
     check_range("workers", workers, 0, 1024)
     batch_size = default_batch_size() if batch_size is None else batch_size
@@ -266,7 +250,7 @@ SCALARS = {"bts_peak_pa": ("bts_peak", "Pa", "nominal strength 2P/(pi D t) at th
            "n_broken_at_peak": ("n_broken_at_peak", "1", "N_b at the peak"),
            "steps": ("steps", "1", "steps run"),
            "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch")}
-HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken")
+HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken", "time")
 CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
 
 
@@ -274,8 +258,6 @@ def combine(datasets: list, members: list[Member]):
     """One Dataset for the map: dimensions ``beta``, ``diameter``, ``seed`` (and ``record``
     for the histories, ``crack`` for the crack catalogs, padded with NaN / −1)."""
     import xarray as xr
-
-    from jaxdem import __version__
 
     betas = sorted({m.beta for m in members})
     diams = sorted({m.diameter for m in members})
@@ -294,10 +276,19 @@ def combine(datasets: list, members: list[Member]):
             v[ix[m]] = ds.attrs[attr]
         data[name] = (dims, v, {"units": units, "long_name": long})
     scen = np.full(shape, "", dtype=object)
+    stopped = np.full(shape, "", dtype=object)
     for m, ds in zip(members, datasets, strict=True):
         scen[ix[m]] = ds.attrs["scenario"]
+        stopped[ix[m]] = ds.attrs["stopped_by"]
     data["scenario"] = (dims, scen, {"long_name": "failure scenario: I, II, transition, "
                                                   "undetermined (MODEL.md 14.5 rule)"})
+    data["stopped_by"] = (dims, stopped, {"long_name": "what ended the member's run: "
+                                                       "'stop condition' or 'steps' (its "
+                                                       "max_steps)"})
+    step = np.full(shape + (n_rec,), -1, np.int64)
+    for m, ds in zip(members, datasets, strict=True):
+        step[ix[m] + (slice(0, ds.sizes["record"]),)] = ds["step"].values
+    data["step"] = (dims + ("record",), step, {"long_name": "step of the record (-1: none)"})
     for h in HISTORIES:
         v = np.full(shape + (n_rec,), np.nan)
         for m, ds in zip(members, datasets, strict=True):
@@ -314,9 +305,8 @@ def combine(datasets: list, members: list[Member]):
         extra = ("axis",) if tail else ()
         data[c] = (dims + ("crack",) + extra, v, dict(datasets[0][c].attrs))
     first = datasets[0].attrs
-    attrs = {k: first[k] for k in ("dim", "thickness_m", "wall_velocity_m_s", "ramp_steps",
-                                   "stop_fraction", "record_every", "dt_s") if k in first}
-    attrs.update(jaxdem_version=__version__, n_members=len(members))
+    attrs = {k: first[k] for k in MERGE_KEYS + ("dt_s", "max_steps") if k in first}
+    attrs.update(provenance(), n_members=len(members))
     coords = {"beta": ("beta", np.array(betas), {"long_name": "softening coefficient"}),
               "diameter": ("diameter", np.array(diams), {"units": "m"}),
               "seed": ("seed", np.array(seeds)), "axis": list("xyz"[:dim])}
@@ -325,7 +315,8 @@ def combine(datasets: list, members: list[Member]):
 
 # attributes that must agree for maps to be merged: they define the test, not the run
 MERGE_KEYS = ("dim", "thickness_m", "wall_velocity_m_s", "ramp_steps", "stop_fraction",
-              "record_every", "packing")
+              "record_every", "packing", "wall_friction", "seating_stress_pa", "safety",
+              "density_scale", "neighbor_skin_radii", "rebuild_at", "dtype")
 
 
 def merge_maps(maps: list):
@@ -373,8 +364,8 @@ def merge_maps(maps: list):
     coords = {d: (d, axes[d], dict(maps[0][d].attrs)) for d in axes}
     if "axis" in maps[0].coords:
         coords["axis"] = maps[0]["axis"].values
-    attrs = {k: first[k] for k in MERGE_KEYS + ("jaxdem_version",) if k in first}
-    attrs.update(n_members=int(held.sum()),
+    attrs = {k: first[k] for k in MERGE_KEYS if k in first}
+    attrs.update(provenance(), n_members=int(held.sum()),
                  wall_time_s=float(sum(m.attrs.get("wall_time_s", 0.0) for m in maps)),
                  merged_from=len(maps))
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -287,7 +287,7 @@ def test_sweep_resumes_without_redoing_finished_members(tmp_path, monkeypatch):
     # an earlier, interrupted sweep finished the first member only
     first = sw.run_members(members[:1], str(adir), _small_loading())
     os.makedirs(out + ".parts")
-    from jaxdem.specimens.assembly import write_netcdf
+    from jaxdem.common.netcdf import write_netcdf
     write_netcdf(first[0], os.path.join(out + ".parts", members[0].key + ".nc"))
     asked = []
     real = sw.run_members

@@ -1,0 +1,206 @@
+"""One staged run for every test: build each stage's scene from the test's fixtures, run the
+first stages (confinement, seating) to their servo-settled stop, carry the state and the
+grown neighbor list into the loading stage, and write the common result Dataset. One member
+and a batch of members (one compiled program, :func:`jaxdem.engine.loop.run_batch`) take the
+same path."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem.engine.loop import RunResult, restarted, run_batch
+from jaxdem.engine import loop as _loop  # TEMP
+share_neighbors = getattr(_loop, "share_neighbors", None) or _loop._share_neighbors  # TEMP
+from jaxdem.engine.scene import Scene, build_scene
+from jaxdem.labtests.protocol import LabTest, Stage, loading_of
+from jaxdem.labtests.result import result_dataset
+from jaxdem.labtests.setup import Setup
+from jaxdem.physics.neighbors import NeighborSpec
+from jaxdem.physics.particles import make_particles, prescribe
+
+
+def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
+                ) -> tuple[Scene, Stage]:
+    """The scene of stage ``name`` of ``test`` for ``setup``.
+
+    Args:
+        test: the laboratory test.
+        setup: its set-up.
+        geo: the specimen's geometry (``test.geometry``).
+        name: one of ``test.stages(setup)``.
+        dt: time step [s]; None: the loading's safety × the critical step.
+
+    Returns:
+        (scene, stage fixtures).
+    """
+    a = setup.specimen
+    loading = loading_of(test, setup)
+    stage = test.stage(setup, geo, name, dt)
+    p = make_particles(a.position, a.radius, density=a.density, dtype=jnp.dtype(setup.dtype))
+    if setup.ghosts:
+        p = prescribe(p, np.arange(a.n_particles) >= a.n_particles - setup.ghosts,
+                      (0.0,) * a.dim)
+    for mask, velocity in stage.prescribed:
+        p = prescribe(p, mask, velocity)
+    normal, shear = setup.strengths
+    sc = build_scene(p, a.bonds, material=setup.material, beta=setup.beta,
+                     normal_strength=normal, shear_strength=shear, seed=setup.seed,
+                     walls=list(stage.walls), dt=dt, safety=loading.safety,
+                     ramp_steps=loading.ramp_steps if stage.ramp else 0, records=stage.records,
+                     record_every=loading.record_every, probes=stage.probes,
+                     softening=setup.compile_softening, padded_bonds=setup.padded_bonds,
+                     **loading.scene_kwargs(a.radius))
+    if stage.tune is not None:
+        sc = stage.tune(sc)
+    return sc, stage
+
+
+def time_step(test: LabTest, setup: Setup) -> tuple[float, Scene | None]:
+    """The time step [s] of ``setup`` (its own ``dt``, else that of its loading stage) and, when
+    it was built on the way and does not depend on the step, the loading scene.
+
+    Returns:
+        (dt, loading scene or None).
+    """
+    if setup.dt is not None:
+        return setup.dt, None
+    geo = test.geometry(setup)
+    sc, stage = build_stage(test, setup, geo, test.stages(setup)[-1], None)
+    return float(sc.params.dt), None if stage.uses_dt else sc
+
+
+def servo_settled(walls, tol: float = 0.01, persist: int = 1):
+    """Stop rule of a first stage: every servo wall (gain > 0) within ``tol`` of its target
+    load for the last ``persist`` records.
+
+    Args:
+        walls: the scene's wall parameters (``scene.params.walls``).
+        tol: relative tolerance on the load.
+        persist: records the condition must hold for.
+
+    Returns:
+        ``cond(records) -> bool``.
+    """
+    servo = np.asarray(walls.gain) > 0
+    targets = np.asarray(walls.target)[servo]
+
+    def cond(rec: dict) -> bool:
+        load = rec["wall_load"][-persist:][:, servo]
+        return bool(len(load) == persist and np.all(np.abs(load - targets) <= tol * targets))
+
+    return cond
+
+
+def _carry(scene: Scene, res: RunResult) -> Scene:
+    """``scene`` with the neighbor setting its previous stage ended with (grown, never
+    shrunk), so the next stage starts from the list that stage built."""
+    if scene.config.neighbors is None:
+        return scene
+    return dataclasses.replace(scene, config=dataclasses.replace(
+        scene.config, neighbors=res.scene.config.neighbors))
+
+
+def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
+               neighbors: NeighborSpec | None = None) -> list[tuple[RunResult, object, dict]]:
+    """Run every stage of ``test`` for the members ``setups`` (one batched program per stage).
+
+    Args:
+        test: the laboratory test.
+        setups: the members (one configuration and array shapes: pad otherwise); a member
+            without ``dt`` takes the first member's time step.
+        progress: show a progress bar.
+        devices: shard the batch over this many local devices.
+        neighbors: one neighbor setting for all members (their free-contact lists are made
+            of one shape); None: :func:`jaxdem.engine.loop.run_batch` decides.
+
+    Returns:
+        Per member: (loading-stage RunResult, geometry after the first stages, steps run
+        per first stage).
+    """
+    for s in setups:
+        test.check(s)
+    dt0, first_scene = time_step(test, setups[0])
+    setups = [s if s.dt is not None else s.replace(dt=dt0) for s in setups]
+    names = test.stages(setups[0])
+    geos = [test.geometry(s) for s in setups]
+    loads = [first_scene if b == 0 and first_scene is not None
+             else build_stage(test, s, g, names[-1], s.dt)[0]
+             for b, (s, g) in enumerate(zip(setups, geos, strict=True))]
+    loading = loading_of(test, setups[0])
+    states = None
+    stage_steps: list[dict] = [{} for _ in setups]
+    for k, name in enumerate(names):
+        last = k == len(names) - 1
+        if last:
+            scenes = loads
+            stops = [test.stop(s, g) for s, g in zip(setups, geos, strict=True)]
+            chunk = test.stage(setups[0], geos[0], name, setups[0].dt).chunk_records
+        else:
+            built = [build_stage(test, s, g, name, s.dt) for s, g in zip(setups, geos,
+                                                                        strict=True)]
+            scenes = [b[0] for b in built]
+            stage = built[0][1]
+            stops = [servo_settled(sc.params.walls, *stage.settle) for sc in scenes]
+            chunk = stage.chunk_records
+        if k == 0 and neighbors is not None and scenes[0].config.neighbors is not None:
+            scenes, states = share_neighbors(scenes, [sc.state for sc in scenes], neighbors)
+            if last:
+                loads = scenes
+        results = run_batch(scenes, loading.max_steps if last else loading.confine_steps,
+                            stops=stops, chunk_records=chunk, states=states,
+                            progress=progress, devices=devices)
+        if last:
+            return list(zip(results, geos, stage_steps, strict=True))
+        for b, r in enumerate(results):
+            if stage.must_settle and r.stopped_by != "stop condition":
+                raise RuntimeError(f"member {b}: the {name} stage did not settle within "
+                                   f"{loading.confine_steps} steps (confine_steps)")
+            stage_steps[b][name] = r.steps
+        geos = [test.seated(g, r.state) for g, r in zip(geos, results, strict=True)]
+        states = [restarted(r.state, sc) for r, sc in zip(results, loads, strict=True)]
+        loads = [_carry(sc, r) for sc, r in zip(loads, results, strict=True)]
+    raise AssertionError("a test has at least one stage")
+
+
+def _call(test: LabTest, setup: Setup) -> str:
+    """The Python call of a run, for the file's ``history``."""
+    info = setup.specimen.info
+    name = info.get("file") or info.get("procedure", "an assembly")
+    return (f"jaxdem.labtests.run_test({test!r}, Setup(<{name}>, beta={setup.beta!r}, "
+            f"seed={setup.seed}, loading={setup.loading!r}, dtype={setup.dtype!r}))")
+
+
+def run_test(test: LabTest, setup: Setup, progress: bool = False):
+    """Run one laboratory test.
+
+    Args:
+        test: e.g. :class:`jaxdem.labtests.uniaxial.Uniaxial` or
+            :class:`jaxdem.labtests.brazilian.Brazilian`.
+        setup: the set-up.
+        progress: show a progress bar.
+
+    Returns:
+        The result Dataset (:func:`jaxdem.labtests.result.result_dataset`).
+    """
+    t0 = time.perf_counter()
+    ((res, geo, steps),) = run_staged(test, [setup], progress=progress)
+    return result_dataset(test, setup, res, geo, steps, time.perf_counter() - t0,
+                          call=_call(test, setup))
+
+
+def run_tests(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
+              neighbors: NeighborSpec | None = None) -> list:
+    """Run members of one test as one batched program per stage (:func:`run_staged`).
+
+    Returns:
+        The members' result Datasets, in order (``wall_time_s``: the whole batch's).
+    """
+    t0 = time.perf_counter()
+    out = run_staged(test, setups, progress=progress, devices=devices, neighbors=neighbors)
+    wall = time.perf_counter() - t0
+    return [result_dataset(test, s, res, geo, steps, wall, call=_call(test, s))
+            for s, (res, geo, steps) in zip(setups, out, strict=True)]
