@@ -62,7 +62,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from jaxdem.common.validation import check_range
-from jaxdem.engine.loop import compiled_chunk, run
+from jaxdem.engine.chunks import compiled_chunk
+from jaxdem.engine.loop import run
 from jaxdem.engine.scene import Scene, build_scene, contact_pairs
 from jaxdem.physics.integrator import critical_time_step, node_stiffness
 from jaxdem.physics.materials import Material, Strength

@@ -21,7 +21,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.engine.loop import _stack, compiled_chunk
+from jaxdem.engine.chunks import compiled_chunk
+from jaxdem.engine.loop import stack_members
 from jaxdem.engine.scene import Scene, build_scene
 from jaxdem.physics.materials import Strength, scaled_strength
 from jaxdem.physics.particles import make_particles
@@ -182,7 +183,7 @@ def time_scene(sc: Scene, steps: int, chunk_records: int = 10, repeats: int = 5,
     every = sc.config.record_every
     prm, st = sc.params, sc.state if state is None else state
     if batch > 1:
-        prm, st = _stack([prm] * batch), _stack([st] * batch)
+        prm, st = stack_members([prm] * batch), stack_members([st] * batch)
     fn, compile_s = compiled_chunk(sc.config, chunk_records, prm, st, batched=batch > 1)
     st, _ = fn(prm, st)  # warm-up
     jax.block_until_ready(st)

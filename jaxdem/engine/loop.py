@@ -1,6 +1,6 @@
-"""The time loop: a jitted ``lax.scan`` over a chunk of steps, recording every k steps, and a
-host loop over chunks that checks overflow, stability and stop conditions without
-recompiling.
+"""The time loop: a host loop over jitted chunks of steps (:mod:`jaxdem.engine.chunks`, a
+``lax.scan`` recording every k steps) that checks overflow, stability and stop conditions
+without recompiling; serial (:func:`run`) and batched over members (:func:`run_batch`).
 
 A chunk whose free-contact list overflowed is redone from its start with a larger list (the
 only case that recompiles). A chunk in which the velocities became non-finite, or a contact
@@ -12,7 +12,6 @@ far (all from before that step).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 from collections.abc import Callable
 
@@ -20,15 +19,27 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.engine.records import make_record_fn
+from jaxdem.engine.chunks import (
+    batched_chunk_fn,
+    chunk_fn,
+    compiled_chunk,
+    exact_batched_chunk_fn,
+)
 from jaxdem.engine.scene import Scene
-from jaxdem.engine.step import CAUSES, Config, Params, State, make_rebuild, make_step, rebuild_due
+from jaxdem.engine.state import CAUSES, State
 from jaxdem.physics import neighbors as nbl
+
+# The chunk builders live in jaxdem.engine.chunks and are re-exported here.
+__all__ = [
+    "MAX_REGROW", "RunResult", "SimulationUnstable", "batched_chunk_fn", "chunk_fn",
+    "compiled_chunk", "exact_batched_chunk_fn", "load_below", "restarted", "run", "run_batch",
+    "share_neighbors", "stack_members", "union_spec",
+]
 
 
 class SimulationUnstable(RuntimeError):
     """Raised when a run goes numerically unstable; ``step`` is the first bad step, ``cause``
-    what went wrong there (a sentence of :data:`jaxdem.engine.step.CAUSES`) and ``records`` what
+    what went wrong there (a sentence of :data:`jaxdem.engine.state.CAUSES`) and ``records`` what
     was recorded before it."""
 
     def __init__(self, step: int, records: dict[str, np.ndarray], cause: str):
@@ -47,79 +58,12 @@ def _cause(code: int) -> str:
     return what
 
 
-@functools.lru_cache(maxsize=64)
-def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[State, dict]]:
-    """Jitted ``(params, state) -> (state, records)`` running ``n_records × record_every``
-    steps: a ``lax.scan`` over records of a ``fori_loop`` over steps."""
-    record = make_record_fn(cfg)
-    every = cfg.record_every
-    if cfg.neighbors is None:
-        step = make_step(cfg)
-
-        def block(prm: Params, s: State) -> State:
-            return jax.lax.fori_loop(0, every, lambda _, s: step(prm, s), s)
-    else:
-        # The rebuild test is not a conditional inside every step: steps run in an inner
-        # while loop that stops as soon as a rebuild is due; the outer loop rebuilds (once)
-        # and resumes, until the block's steps are done.
-        step = make_step(cfg, rebuild=False)
-        rebuild = make_rebuild(cfg)
-
-        def block(prm: Params, s: State) -> State:
-            def inner_body(c):
-                s, k, _ = c
-                s = step(prm, s)
-                return s, k + 1, rebuild_due(cfg, s)
-
-            def outer_body(c):
-                s, k = c
-                s = rebuild(prm, s)
-                s, k, _ = jax.lax.while_loop(lambda c: (c[1] < every) & ~c[2], inner_body,
-                                             (s, k, jnp.asarray(False)))
-                return s, k
-
-            s, _ = jax.lax.while_loop(lambda c: c[1] < every, outer_body,
-                                      (s, jnp.asarray(0, jnp.int32)))
-            return s
-
-    def run(prm: Params, st: State):
-        def body(s: State, _):
-            s = block(prm, s)
-            return s, record(prm, s)
-
-        return jax.lax.scan(body, st, None, length=n_records)
-
-    return jax.jit(run)
-
-
-_COMPILED: dict = {}
-
-
-def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
-                   batched: bool = False, exact: bool = False):
-    """Ahead-of-time compiled chunk for these shapes (``batched``: the chunk of
-    :func:`batched_chunk_fn`, or with ``exact`` of :func:`exact_batched_chunk_fn`, over
-    stacked params and states), cached; returns (fn, compile seconds)."""
-    leaves = jax.tree_util.tree_leaves((prm, st))
-    sharding = getattr(leaves[0], "sharding", None)  # a batch sharded over devices
-    sig = (batched, exact, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
-           tuple((a.shape, a.dtype) for a in leaves),
-           1 if sharding is None else len(sharding.device_set))
-    if sig in _COMPILED:
-        return _COMPILED[sig], 0.0
-    t0 = time.perf_counter()
-    jitted = (chunk_fn(cfg, n_records) if not batched else exact_batched_chunk_fn(
-        cfg, n_records) if exact else batched_chunk_fn(cfg, n_records))
-    fn = jitted.lower(prm, st).compile()
-    _COMPILED[sig] = fn
-    return fn, time.perf_counter() - t0
-
-
 @dataclasses.dataclass
 class RunResult:
     """Final ``state``, ``records`` (numpy arrays with a leading record axis), ``steps`` run,
     ``wall_time_s`` stepping time (compilation excluded), ``compile_s``, ``stopped_by``,
-    ``exact_chunks`` chunks of a batch redone exactly (:func:`batched_chunk_fn`)."""
+    ``exact_chunks`` chunks of a batch redone exactly
+    (:func:`jaxdem.engine.chunks.batched_chunk_fn`)."""
 
     state: State
     records: dict[str, np.ndarray]
@@ -245,8 +189,7 @@ def load_below(fraction: float, key: str = "wall_load", wall: int = 0,
     return cond
 
 
-
-def _stack(trees: list):
+def stack_members(trees: list):
     """Stack equal-shaped pytrees along a new leading axis. The structure of the first is used
     for all: jax-md neighbor lists carry freshly made cell-list functions as metadata, equal
     in effect for equal specs but not equal as objects."""
@@ -277,82 +220,7 @@ def _place(tree, devices: int):
     return jax.device_put(tree, NamedSharding(mesh, PartitionSpec("member")))
 
 
-def _member_axes(prm: Params):
-    return jax.tree_util.tree_map(lambda _: 0, prm)
-
-
-@functools.lru_cache(maxsize=32)
-def exact_batched_chunk_fn(cfg: Config, n_records: int):
-    """The chunk of :func:`chunk_fn` mapped whole over a leading batch axis: exact (every
-    member rebuilds its list the step it is due) but slow on a CPU, where the per-member
-    loop conditions become selects over the whole state (measured 5.7× the serial time for
-    three members with free contacts). The fallback of :func:`batched_chunk_fn`."""
-    return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
-
-
-@functools.lru_cache(maxsize=32)
-def batched_chunk_fn(cfg: Config, n_records: int):
-    """The chunk over a leading member axis, with scalar loop control: the steps of a block
-    (``record_every`` steps) are a plain loop of the ``vmap``ped step; the free-contact lists
-    are rebuilt at block starts, for the members that moved more than a quarter of the skin
-    since their last build. A member that moves more than half the skin within a block
-    (the list's validity) is flagged ``stale`` and the host redoes the chunk with
-    :func:`exact_batched_chunk_fn`. Records are [member, record, ...]."""
-    if cfg.neighbors is None:
-        return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
-    spec = cfg.neighbors
-    every = cfg.record_every
-    record = make_record_fn(cfg)
-    step = make_step(cfg, rebuild=False)
-
-    def each(f):
-        return lambda prm, s: jax.vmap(f, in_axes=(_member_axes(prm), 0))(prm, s)
-
-    vstep = each(step)
-    vrecord = each(record)
-
-    def _x(s: State):
-        return s.particles.ref + s.particles.disp
-
-    vmoved = each(lambda prm, s: nbl.moved2(s.free, _x(s)))
-    vrebuild = each(lambda prm, s: s.set(free=nbl.rebuild(spec, s.free, _x(s),
-                                                          s.particles.radius,
-                                                          prm.bond_keys)))
-
-    def block(prm: Params, s: State) -> State:
-        need = vmoved(prm, s) > (0.25 * spec.skin) ** 2
-
-        def rebuild_some(s: State) -> State:
-            r = vrebuild(prm, s)
-            free = jax.tree_util.tree_map(
-                lambda a, b: jnp.where(need.reshape((-1,) + (1,) * (a.ndim - 1)), a, b),
-                r.free, s.free)
-            return s.set(free=free)
-
-        s = jax.lax.cond(jnp.any(need), rebuild_some, lambda s: s, s)
-
-        def body(_, c):
-            s, worst = c
-            s = vstep(prm, s)
-            return s, jnp.maximum(worst, vmoved(prm, s))
-
-        zero = jnp.zeros_like(need, s.particles.ref.dtype)
-        s, worst = jax.lax.fori_loop(0, every, body, (s, zero))
-        stale = worst > (0.5 * spec.skin) ** 2
-        return s.set(free=s.free.set(stale=s.free.stale | stale))
-
-    def run(prm: Params, st: State):
-        def body(s: State, _):
-            s = block(prm, s)
-            return s, vrecord(prm, s)
-
-        st, rec = jax.lax.scan(body, st, None, length=n_records)
-        return st, jax.tree_util.tree_map(lambda x: jnp.swapaxes(x, 0, 1), rec)
-
-    return jax.jit(run)
-
-
-def _union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
+def union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
     """One neighbor spec serving every member: the union of their cell boxes, the largest
     cutoff, capacity and extra slots, the smallest skin."""
     lo = np.min([sp.origin for sp in specs], 0)
@@ -364,8 +232,8 @@ def _union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
                             extra=max(sp.extra for sp in specs))
 
 
-def _share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.NeighborSpec
-                     ) -> tuple[list[Scene], list[State]]:
+def share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.NeighborSpec
+                    ) -> tuple[list[Scene], list[State]]:
     """Free-contact lists of one shape for members of different packings: one spec, the
     jax-md buffers of the member that needs the most, updated (not allocated) for the
     others; enlarged until no member overflows. Shear histories are kept."""
@@ -409,7 +277,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
     bond counts; pad otherwise) compile once together.
 
     Members of different packings get one neighbor setting and free-contact lists of one
-    shape (:func:`_share_neighbors`). Each member's ``stops[b]`` is checked on the host after
+    shape (:func:`share_neighbors`). Each member's ``stops[b]`` is checked on the host after
     every chunk; a stopped member's records end at the chunk where it stopped. With
     ``compact``, finished members stop costing work: once the members still running fit in
     half the batch, the batch is re-stacked with them only (one compilation per halving, at
@@ -433,8 +301,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
     if cfg.neighbors is not None and (
             any(sc.config.neighbors != cfg.neighbors for sc in scenes)
             or any(_layout(st) != _layout(sts[0]) for st in sts)):
-        scenes, sts = _share_neighbors(scenes, sts,
-                                       _union_spec([sc.config.neighbors for sc in scenes]))
+        scenes, sts = share_neighbors(scenes, sts,
+                                      union_spec([sc.config.neighbors for sc in scenes]))
         cfg = scenes[0].config
     for b, (sc, st_b) in enumerate(zip(scenes, sts, strict=True)):
         if _layout((sc.params, st_b)) != _layout((scenes[0].params, sts[0])):
@@ -447,8 +315,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
     active = np.ones(len(scenes), bool)
     stopped_by = ["steps"] * len(scenes)
     live = list(range(len(scenes)))  # the members stacked in the batch now
-    params = _place(_stack([sc.params for sc in scenes]), devices)
-    st = _place(_stack(sts), devices)
+    params = _place(stack_members([sc.params for sc in scenes]), devices)
+    st = _place(stack_members(sts), devices)
     done, compile_s, t_run, regrow, exact_chunks = 0, 0.0, 0.0, 0, 0
     bar = None
     if progress:
@@ -458,8 +326,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
         running = [b for b in live if active[b]]
         if compact and len(running) <= len(live) // 2:
             pos = [live.index(b) for b in running]
-            params = _place(_stack([_member(params, i) for i in pos]), devices)
-            st = _place(_stack([_member(st, i) for i in pos]), devices)
+            params = _place(stack_members([_member(params, i) for i in pos]), devices)
+            st = _place(stack_members([_member(st, i) for i in pos]), devices)
             live = running
         if compact and len(live) == 1:  # the last member: the plain path is faster
             b = live[0]
@@ -500,13 +368,13 @@ def run_batch(scenes: list[Scene], n_steps: int,
             spec = dataclasses.replace(cfg.neighbors,
                                        capacity=max(g.capacity for g in grown),
                                        extra=max(g.extra for g in grown))
-            members, states_b = _share_neighbors([scenes[b] for b in live],
-                                                 [_member(st, i) for i in range(len(live))],
-                                                 spec)
+            members, states_b = share_neighbors([scenes[b] for b in live],
+                                                [_member(st, i) for i in range(len(live))],
+                                                spec)
             for b, sc in zip(live, members, strict=True):
                 scenes[b] = sc
             cfg = members[0].config
-            st = _place(_stack(states_b), devices)
+            st = _place(stack_members(states_b), devices)
             continue
         regrow = 0
         t_run += dt
@@ -560,3 +428,9 @@ def _continued(stop, kept: dict[str, list[np.ndarray]]):
                      for key, v in rec.items()})
 
     return cond
+
+
+# The former private names, kept until every caller uses the public ones.
+_stack = stack_members
+_share_neighbors = share_neighbors
+_union_spec = union_spec

@@ -1,11 +1,12 @@
 """What a scene records every ``record_every`` steps, chosen at trace time.
 
-Only the names a scene asks for are computed. Each function maps ``(params, state)`` to an
-array; :data:`RECORDS` lists them with their units.
+Only the names a scene asks for are computed. :data:`REGISTRY` holds one :class:`Record` per
+name: its function ``(config, params, state) -> array``, unit and description
+(:data:`RECORDS`, name → description, is derived from it).
 
 Energy balance. The records ``wall_work``, ``driver_work``, ``damping_work``,
 ``friction_work`` and ``bond_break_energy`` read sums the step keeps in the state's energy
-ledger (:class:`jaxdem.engine.step.Ledger`), only in scenes that record one of them (the others
+ledger (:class:`jaxdem.engine.state.Ledger`), only in scenes that record one of them (the others
 compute none of their terms). With ``kinetic_energy_step``, ``strain_energy`` and
 ``bond_dissipation`` they close the balance of a run from its start:
 
@@ -14,19 +15,20 @@ compute none of their terms). With ``kinetic_energy_step``, ``strain_energy`` an
 
 (:func:`energy_balance`; MODEL.md §11's U_t = Σ F·Δx of the loading walls and U_s, with
 Eq. 40 for the bonds): exactly for linear springs (the central-difference identities), to
-the integration error where contacts open and close and bonds break (in the damped
-compression of tests/test_stability.py, 1.1e-4 of the platens' work).
+the integration error where contacts open and close and bonds break (a measured residual:
+docs/engine_notes.md, records).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
-from jaxdem.engine.step import Config, Params, State
+from jaxdem.engine.state import LEDGER_RECORDS, Config, Params, State
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics.geometry import comps, norm, shear_vector, stack
 from jaxdem.physics.walls import wall_geometry
@@ -105,40 +107,81 @@ def dissipated_bond_energy(prm: Params, st: State) -> Array:
                                              prm.unload_alpha))
 
 
-RECORDS: dict[str, str] = {
-    "step": "step number",
-    "wall_force": "force of the particles on each wall [N], [w, d]",
-    "wall_load": "compressive normal load on each wall [N], [w]",
-    "wall_position": "reference point of each wall [m], [w, d]",
-    "wall_radius": "radius of each cylindrical wall [m], [w]",
-    "kinetic_energy": "kinetic energy [J] (half-step velocities)",
-    "kinetic_energy_step": "kinetic energy at the configuration of strain_energy, "
-                           "½Σ m v₊·(v₊ − FΔt/m) (the central-difference pair of "
-                           "strain_energy in the energy balance) [J]",
-    "strain_energy": "elastic energy in bonds, contacts and walls [J]",
-    "bond_counts": "softening now, ever softened (N_d), broken (N_b)",
-    "bond_dissipation": "energy dissipated by bonds (Eq. 40) [J]",
-    "max_speed": "largest particle speed [m/s]",
-    "particle_moment_max": "largest particle moment magnitude",
-    "probe_disp": "Σ_i w_gi · u_i for each probe g of the scene (displacements) [m], [g]",
-    "probe_force": "Σ_i w_gi · F_i for each probe g (contact forces; grip reactions) [N], [g]",
-    "wall_work": "work done by the walls on the particles since the start, Σ F·Δx of the "
-                 "walls (U_t of MODEL.md §11, Eq. 44) [J]",
-    "driver_work": "work done by the drivers of prescribed velocity components (grips, "
-                   "supports) since the start [J]",
-    "damping_work": "energy removed by local damping since the start, Σ −F_d·v̄ Δt [J]",
-    "friction_work": "energy dissipated by Coulomb slip at point contacts (Eq. 3; bonded "
-                     "pairs, free contacts, walls) since the start, with the shear energy "
-                     "dropped when a contact opens [J]",
-    "bond_break_energy": "shear, bending and twist energy the bonds held when they broke "
-                         "(released at breakage; not in Eq. 40, MODEL.md A13) [J]",
+@dataclasses.dataclass(frozen=True)
+class Record:
+    """One recordable quantity: ``fn(cfg, prm, st) -> Array``, its ``unit`` (SI; "" for a
+    count or a number) and a ``description`` (with the shape beyond the record axis)."""
+
+    fn: Callable[[Config, Params, State], Array]
+    unit: str
+    description: str
+
+
+def _ledger(field: str) -> Callable[[Config, Params, State], Array]:
+    return lambda cfg, prm, st: getattr(st.ledger, field)
+
+
+def _moment_max(cfg: Config, prm: Params, st: State) -> Array:
+    m = st.particles.moment
+    return jnp.max(jnp.abs(m) if m.ndim == 1 else norm(m))
+
+
+# The records a scene may ask for (``Config.records``), by name.
+REGISTRY: dict[str, Record] = {
+    "step": Record(lambda cfg, prm, st: st.step, "", "step number"),
+    "wall_force": Record(lambda cfg, prm, st: st.walls.force, "N",
+                         "force of the particles on each wall, [w, d]"),
+    "wall_load": Record(lambda cfg, prm, st: st.walls.load, "N",
+                        "compressive normal load on each wall, [w]"),
+    "wall_position": Record(lambda cfg, prm, st: st.walls.origin + st.walls.disp, "m",
+                            "reference point of each wall, [w, d]"),
+    "wall_radius": Record(lambda cfg, prm, st: st.walls.radius, "m",
+                          "radius of each cylindrical wall, [w]"),
+    "kinetic_energy": Record(lambda cfg, prm, st: kinetic_energy(prm, st), "J",
+                             "kinetic energy (half-step velocities)"),
+    "kinetic_energy_step": Record(lambda cfg, prm, st: kinetic_energy_step(prm, st), "J",
+                                  "kinetic energy at the configuration of strain_energy, "
+                                  "½Σ m v₊·(v₊ − FΔt/m) (the central-difference pair of "
+                                  "strain_energy in the energy balance)"),
+    "strain_energy": Record(strain_energy, "J",
+                            "elastic energy in bonds, contacts and walls"),
+    "bond_counts": Record(lambda cfg, prm, st: bond_counts(prm, st), "",
+                          "softening now, ever softened (N_d), broken (N_b), [3]"),
+    "bond_dissipation": Record(lambda cfg, prm, st: dissipated_bond_energy(prm, st), "J",
+                               "energy dissipated by bonds (Eq. 40)"),
+    "max_speed": Record(lambda cfg, prm, st: jnp.max(norm(st.particles.vel)), "m/s",
+                        "largest particle speed"),
+    "particle_moment_max": Record(_moment_max, "N·m",
+                                  "largest particle moment magnitude"),
+    "probe_disp": Record(lambda cfg, prm, st: jnp.einsum("gnd,nd->g", prm.probes,
+                                                         st.particles.disp), "m",
+                         "Σ_i w_gi · u_i for each probe g of the scene (displacements), [g]"),
+    "probe_force": Record(lambda cfg, prm, st: jnp.einsum("gnd,nd->g", prm.probes,
+                                                          st.particles.force), "N",
+                          "Σ_i w_gi · F_i for each probe g (contact forces; grip reactions), "
+                          "[g]"),
+    "wall_work": Record(_ledger("wall_work"), "J",
+                        "work done by the walls on the particles since the start, Σ F·Δx of "
+                        "the walls (U_t of MODEL.md §11, Eq. 44)"),
+    "driver_work": Record(_ledger("driver_work"), "J",
+                          "work done by the drivers of prescribed velocity components (grips, "
+                          "supports) since the start"),
+    "damping_work": Record(_ledger("damping_work"), "J",
+                           "energy removed by local damping since the start, Σ −F_d·v̄ Δt"),
+    "friction_work": Record(_ledger("friction_work"), "J",
+                            "energy dissipated by Coulomb slip at point contacts (Eq. 3; "
+                            "bonded pairs, free contacts, walls) since the start, with the "
+                            "shear energy dropped when a contact opens"),
+    "bond_break_energy": Record(_ledger("break_energy"), "J",
+                                "shear, bending and twist energy the bonds held when they "
+                                "broke (released at breakage; not in Eq. 40, MODEL.md A13)"),
 }
 
-_LEDGER_FIELDS = {"wall_work": "wall_work", "driver_work": "driver_work",
-                  "damping_work": "damping_work", "friction_work": "friction_work",
-                  "bond_break_energy": "break_energy"}
+# name -> description with its unit, derived from the registry
+RECORDS: dict[str, str] = {name: f"{r.description} [{r.unit}]" if r.unit else r.description
+                           for name, r in REGISTRY.items()}
 
-BALANCE_RECORDS = ("kinetic_energy_step", "strain_energy", "bond_dissipation", *_LEDGER_FIELDS)
+BALANCE_RECORDS = ("kinetic_energy_step", "strain_energy", "bond_dissipation", *LEDGER_RECORDS)
 
 
 def energy_balance(rec: dict[str, np.ndarray], initial: float = 0.0) -> dict[str, np.ndarray]:
@@ -158,46 +201,15 @@ def energy_balance(rec: dict[str, np.ndarray], initial: float = 0.0) -> dict[str
 
 
 def make_record_fn(cfg: Config) -> Callable[[Params, State], dict[str, Array]]:
-    """The recording function of a configuration: computes only ``cfg.records``."""
-    unknown = set(cfg.records) - set(RECORDS)
+    """The recording function of a configuration: computes only ``cfg.records``
+    (:data:`REGISTRY`), in their order."""
+    unknown = set(cfg.records) - set(REGISTRY)
     if unknown:
-        raise ValueError(f"unknown record names {sorted(unknown)}; allowed: {sorted(RECORDS)}")
+        raise ValueError(f"unknown record names {sorted(unknown)}; allowed: {sorted(REGISTRY)}")
+    fns = [(name, REGISTRY[name].fn) for name in cfg.records]
 
     def record(prm: Params, st: State) -> dict[str, Array]:
-        out: dict[str, Array] = {}
-        for name in cfg.records:
-            if name == "step":
-                out[name] = st.step
-            elif name == "wall_force":
-                out[name] = st.walls.force
-            elif name == "wall_load":
-                out[name] = st.walls.load
-            elif name == "wall_position":
-                out[name] = st.walls.origin + st.walls.disp
-            elif name == "wall_radius":
-                out[name] = st.walls.radius
-            elif name == "kinetic_energy":
-                out[name] = kinetic_energy(prm, st)
-            elif name == "kinetic_energy_step":
-                out[name] = kinetic_energy_step(prm, st)
-            elif name == "strain_energy":
-                out[name] = strain_energy(cfg, prm, st)
-            elif name == "bond_counts":
-                out[name] = bond_counts(prm, st)
-            elif name == "bond_dissipation":
-                out[name] = dissipated_bond_energy(prm, st)
-            elif name == "max_speed":
-                out[name] = jnp.max(norm(st.particles.vel))
-            elif name == "particle_moment_max":
-                m = st.particles.moment
-                out[name] = jnp.max(jnp.abs(m) if m.ndim == 1 else norm(m))
-            elif name == "probe_disp":
-                out[name] = jnp.einsum("gnd,nd->g", prm.probes, st.particles.disp)
-            elif name == "probe_force":
-                out[name] = jnp.einsum("gnd,nd->g", prm.probes, st.particles.force)
-            elif name in _LEDGER_FIELDS:
-                out[name] = getattr(st.ledger, _LEDGER_FIELDS[name])
-        return out
+        return {name: fn(cfg, prm, st) for name, fn in fns}
 
     return record
 

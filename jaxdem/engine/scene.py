@@ -13,7 +13,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from jaxdem.common.validation import check_finite, check_range
-from jaxdem.engine.step import Config, Params, State, init_state
+from jaxdem.engine.state import Config, Params, State, init_state
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import MAX_OVERLAP

@@ -2,168 +2,53 @@
 
 The step reads as the physics does: bonds (with their point contacts) → free contacts → walls →
 law of motion → walls move. Everything a scene does not need is left out at trace time from
-the static :class:`Config`: no softening branch when every bond is brittle (β = ∞), no
+the static :class:`~jaxdem.engine.state.Config` (the state types live in
+:mod:`jaxdem.engine.state`): no softening branch when every bond is brittle (β = ∞), no
 neighbor list when no free contact can form, no wall code without walls.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
 import jax
 import jax.numpy as jnp
 from jax import Array
 
-from jaxdem.common.struct import materialize, pytree
+from jaxdem.common.struct import materialize
+from jaxdem.engine.state import (
+    CAUSE_NONFINITE,
+    CAUSE_PAIR_OVERLAP,
+    CAUSE_WALL_OVERLAP,
+    CAUSES,
+    LEDGER_RECORDS,
+    Config,
+    Ledger,
+    Params,
+    State,
+    empty_ledger,
+    init_state,
+    ramp_factor,
+)
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import flag_deep, pair_kinematics, point_contact, slip_loss
 from jaxdem.physics.geometry import normal_cross, shear_vector
 from jaxdem.physics.integrator import integrate, step_work
-from jaxdem.physics.particles import Particles
-from jaxdem.physics.walls import WallParams, WallSpec, WallState, move_walls, wall_forces, wall_work
+from jaxdem.physics.walls import move_walls, wall_forces, wall_work
 
-# The records that read the energy ledger (:class:`Ledger`); a scene that asks for none of
-# them carries no ledger and computes none of its terms.
-LEDGER_RECORDS = ("wall_work", "driver_work", "damping_work", "friction_work",
-                  "bond_break_energy")
-
-# Why a run was stopped: the codes of ``State.bad_cause`` (what :class:`jaxdem.engine.loop.
-# SimulationUnstable` reports). An overlap deeper than ``contacts.MAX_OVERLAP`` of the smaller
-# radius (for a bond slot: of the bond radius R̄ = λ̄ min(R_A, R_B), the same for λ̄ = 1) gives
-# its contact the largest float as force (contacts.flag_deep), so that the velocities
-# overflow; in that step only, the pair forces and the wall forces are tested for it. (A
-# particle whose every velocity component is prescribed is not tested.)
-CAUSE_NONFINITE, CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP = 1, 2, 3
-CAUSES = {
-    CAUSE_NONFINITE: "non-finite particle velocities",
-    CAUSE_PAIR_OVERLAP: "two particles overlap by more than half the smaller radius",
-    CAUSE_WALL_OVERLAP: "a particle overlaps a wall by more than half its radius",
-}
-
-
-@dataclasses.dataclass(frozen=True)
-class Config:
-    """Static (compile-time) configuration of a scene: hashable, no arrays.
-
-    ``dim`` 2 or 3; ``softening`` compile the softening branch (some bond has finite β);
-    ``neighbors`` settings of the free-contact list (None: no free contacts are searched);
-    ``walls`` one :class:`WallSpec` per wall; ``records`` names of the quantities recorded
-    every ``record_every`` steps (see :mod:`jaxdem.engine.records`); a scene that records any of
-    :data:`LEDGER_RECORDS` carries the energy :class:`Ledger` (:attr:`ledger`).
-    """
-
-    dim: int
-    softening: bool
-    neighbors: nbl.NeighborSpec | None = None
-    walls: tuple[WallSpec, ...] = ()
-    records: tuple[str, ...] = ()
-    record_every: int = 100
-
-    @property
-    def ledger(self) -> bool:
-        """Whether the step keeps the energy ledger (some record reads it)."""
-        return any(name in LEDGER_RECORDS for name in self.records)
-
-
-@pytree
-class Params:
-    """Traced parameters (may differ between sweep members without recompiling).
-
-    ``dt`` [s]; ``damping`` local damping α; ``inv_beta`` 1/β (0 for the brittle bond);
-    ``unload_alpha`` α of Eq. 40; ``friction`` μ; ``moment_factor`` β̄ of Eq. 7;
-    ``ramp_steps`` steps over which prescribed velocities ramp to their terminal value;
-    ``bonds`` per-bond constants; ``kn_self``/``ks_self`` [n] point contact of each particle
-    with its twin (a pair's stiffness is their mean); ``bond_ref`` [d, m] bond vectors x_j − x_i
-    at installation; ``bond_keys`` sorted bonded-pair keys; ``walls`` wall parameters;
-    ``probes`` [g, n, d] weights of linear read-outs Σ_i w_gi · u_i of the particle
-    displacements or forces (lateral strain, grip reactions; see :mod:`jaxdem.engine.records`).
-    """
-
-    dt: Array
-    damping: Array
-    inv_beta: Array
-    unload_alpha: Array
-    friction: Array
-    moment_factor: Array
-    ramp_steps: Array
-    bonds: bondlaw.BondParams
-    kn_self: Array
-    ks_self: Array
-    bond_ref: Array
-    bond_keys: Array
-    walls: WallParams | None
-    probes: Array | None = None
-
-
-@pytree
-class Ledger:
-    """Energies summed over the steps since the start [J] (scalars in the scene's float type:
-    in float32 the sums carry a relative rounding error of ~1e-7 per step), kept only by
-    scenes that record them (:data:`LEDGER_RECORDS`). With the kinetic and strain energies and the
-    bond dissipation of Eq. 40 they close the balance
-
-        wall_work + driver_work = Δkinetic_energy_step + Δstrain_energy + damping_work
-                                  + friction_work + bond_dissipation + bond_break_energy
-
-    (records of those names, :func:`jaxdem.engine.records.energy_balance`) up to the
-    central-difference error. ``wall_work`` work of the walls on the particles
-    (:func:`jaxdem.physics.walls.wall_work`); ``driver_work`` work of the drivers of prescribed
-    velocity components (grips, supports; :func:`jaxdem.physics.integrator.step_work`);
-    ``damping_work`` energy removed by local damping; ``friction_work`` energy dissipated by
-    Coulomb slip at point contacts (bonded pairs, free contacts, walls) and the shear energy
-    forgotten when a contact opens (:func:`jaxdem.physics.contacts.slip_loss`); ``break_energy``
-    shear, bending and twist energy held by bonds when they broke
-    (:func:`jaxdem.physics.bonds.break_release`; Eq. 40 counts the normal spring only, A13)."""
-
-    wall_work: Array
-    driver_work: Array
-    damping_work: Array
-    friction_work: Array
-    break_energy: Array
-
-
-def empty_ledger(dtype=jnp.float64) -> Ledger:
-    """A ledger with every sum at zero."""
-    z = jnp.zeros((), dtype)
-    return Ledger(wall_work=z, driver_work=z, damping_work=z, friction_work=z, break_energy=z)
-
-
-@pytree
-class State:
-    """Simulation state: particles, bonds, free contacts (or None), walls (or None), the
-    step counter, ``bad_step`` (the first step at which the run went bad, else −1) with
-    ``bad_cause`` (why: a code of :data:`CAUSES`, 0 while none), and the energy ``ledger``
-    (None unless the scene records it, :attr:`Config.ledger`).
-
-    A run goes bad when the velocities are no longer finite, or when a contact (bonded pair,
-    free contact, wall) overlaps by more than ``contacts.MAX_OVERLAP`` of the smaller radius
-    (an impact or a wall faster than the particles can follow, or a time step too large),
-    which :func:`jaxdem.physics.contacts.flag_deep` turns into an overflowing force."""
-
-    particles: Particles
-    bonds: bondlaw.BondState
-    free: nbl.FreeContacts | None
-    walls: WallState | None
-    step: Array
-    bad_step: Array
-    bad_cause: Array
-    ledger: Ledger | None = None
-
-
-def ramp_factor(step: Array, ramp_steps: Array) -> Array:
-    """Linear ramp of prescribed velocities to their terminal value over ``ramp_steps``."""
-    return jnp.clip((step + 1.0) / jnp.maximum(ramp_steps, 1.0), 0.0, 1.0)
+# The state names are defined in jaxdem.engine.state and re-exported here, so that
+# ``from jaxdem.engine.step import Config, Params, State`` keeps working.
+__all__ = [
+    "CAUSES", "CAUSE_NONFINITE", "CAUSE_PAIR_OVERLAP", "CAUSE_WALL_OVERLAP", "LEDGER_RECORDS",
+    "Config", "Ledger", "Params", "State", "bonded_forces", "empty_ledger", "free_forces",
+    "init_state", "make_rebuild", "make_step", "ramp_factor", "rebuild_due", "simulate",
+]
 
 
 def _gather_columns(cols: list[Array], i: Array, j: Array) -> tuple[list[Array], list[Array]]:
     """Gather the per-particle columns ``cols`` (each [n] or [n, c]) at both ends of m pairs;
     returns the columns of A and of B as lists of [m] arrays.
 
-    One gather per column and end. Concatenating the columns into an [n, k] table first, to
-    gather each end once, cost more than it saved: the table is rebuilt every step (a strided
-    [n, k] write), and XLA:CPU fuses the small per-column gathers into their consumers
-    (BENCHMARKS.md, "Per-column gathers").
+    One gather per column and end, not one [n, k] table (docs/engine_notes.md, step).
     """
     def at(idx: Array) -> list[Array]:
         out = []
@@ -177,9 +62,8 @@ def _gather_columns(cols: list[Array], i: Array, j: Array) -> tuple[list[Array],
 
 def _kinematics(dim: int, args: tuple, token: Array):
     """:func:`jaxdem.physics.contacts.pair_kinematics` of ``args``, materialised once in 3D
-    (:func:`jaxdem.common.struct.materialize`) and left to XLA's fusion in 2D. Measured side by side
-    (BENCHMARKS.md): in 3D the materialised kinematics make a step 10 % shorter than
-    recomputing them in every consumer; in 2D their copies make it 4–10 % longer."""
+    (:func:`jaxdem.common.struct.materialize`) and left to XLA's fusion in 2D (the faster
+    choice in each, docs/engine_notes.md); ``token`` a traced boolean true at run time."""
     kin = pair_kinematics(*args)
     return materialize(kin, token) if dim == 3 else kin
 
@@ -197,9 +81,7 @@ def _scatter_pairs(n: int, parts: list[tuple]) -> list[Array]:
 
     ``parts`` holds ``(i, j, columns on i, columns on j)`` of every pair list (bonds, free
     contacts); all of them accumulate into the same arrays. Column by column, so that no
-    computed columns are stacked or concatenated: fused into a concatenation, XLA:CPU
-    re-evaluates the whole force expression for every element of every column (measured
-    several times slower in 3D).
+    computed columns are stacked or concatenated (docs/engine_notes.md, step).
     """
     out = []
     for c in range(len(parts[0][2])):
@@ -247,12 +129,12 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     """New bond state and the loads of all bonded pairs (bond + point contact) as
     ``(i, j, columns on i, columns on j)`` for :func:`_scatter_pairs` (force components, then
     moment components); ``inc_dt`` turns relative velocities into this step's increments.
-    A pair overlapping by more than ``contacts.MAX_OVERLAP`` of its bond radius R̄ = λ̄
-    min(R_A, R_B) gets the largest float as normal force (:func:`jaxdem.physics.contacts.flag_deep`),
-    which stops the run. The third
-    item is ``(slip, release)``: with :attr:`Config.ledger` the energy the pairs' point
-    contacts dissipated by slip and the shear/bending energy of the bonds that broke in this
-    step [J] (else None)."""
+    A pair overlapping by more than ``contacts.MAX_OVERLAP`` of its bond radius
+    R̄ = λ̄ min(R_A, R_B) gets the largest float as normal force
+    (:func:`jaxdem.physics.contacts.flag_deep`), which stops the run. The third item is
+    ``(slip, release)``: with :attr:`Config.ledger` the energy the pairs' point contacts
+    dissipated by slip and the shear/bending energy of the bonds that broke in this step [J]
+    (else None)."""
     p = st.particles
     bp = prm.bonds
     i, j = bp.i, bp.j
@@ -266,7 +148,7 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
                                             prm.inv_beta, prm.unload_alpha, prm.friction,
                                             prm.moment_factor, cfg.softening)
-    # R̄ = λ̄ min(R_A, R_B), read by the bond law anyway (a min of the gathered radii costs 5 %)
+    # R̄ = λ̄ min(R_A, R_B), read by the bond law anyway (cheaper than a min of the radii)
     f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fnorm, kin.gap, bp.rbar), ftan)
     mi = _sub_ang(mi, mb)
     mj = _add_ang(mj, mb)
@@ -326,7 +208,8 @@ def make_step(cfg: Config, rebuild: bool = True):
     """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``.
 
     With ``rebuild=False`` the step makes no neighbor-list rebuild test; the caller rebuilds
-    with :func:`make_rebuild` when :func:`rebuild_due` says so (see ``loop.chunk_fn``).
+    with :func:`make_rebuild` when :func:`rebuild_due` says so (see
+    :func:`jaxdem.engine.chunks.chunk_fn`).
     """
 
     def step_fn(prm: Params, st: State) -> State:
@@ -404,16 +287,6 @@ def make_rebuild(cfg: Config):
                                              prm.bond_keys))
 
     return rebuild_fn
-
-
-def init_state(particles: Particles, bonds: bondlaw.BondState, free: nbl.FreeContacts | None,
-               walls: WallState | None, ledger: bool = False) -> State:
-    """The state at step 0; with ``ledger`` an empty energy ledger (for a configuration with
-    :attr:`Config.ledger`)."""
-    return State(particles=particles, bonds=bonds, free=free, walls=walls,
-                 step=jnp.asarray(0, jnp.int32), bad_step=jnp.asarray(-1, jnp.int32),
-                 bad_cause=jnp.asarray(0, jnp.int32),
-                 ledger=empty_ledger(particles.ref.dtype) if ledger else None)
 
 
 def simulate(cfg: Config):

@@ -86,9 +86,8 @@ MAX_OVERLAP = 0.5
 def flag_deep(fn: Array, gap: Array, rmin: Array) -> Array:
     """The normal force ``fn`` set to the largest float where a contact overlaps by more than
     :data:`MAX_OVERLAP` × ``rmin``: its square overflows in the step's finiteness test of the
-    forces, which stops the run at once (an elementwise select costs the step little, about
-    1–2 % on the 2D benchmark block; a reduction over every contact cost 5 %, and +inf in the
-    select more)."""
+    forces, which stops the run at once (an elementwise select, the cheapest of the flags
+    tried: docs/engine_notes.md, contacts). ``fn``, ``gap`` [m] and ``rmin`` [m] are [m]."""
     return jnp.where(gap < -MAX_OVERLAP * rmin, jnp.finfo(fn.dtype).max, fn)
 
 

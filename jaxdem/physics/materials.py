@@ -24,9 +24,8 @@ class Material:
     ``contact_2d`` the 2D point-contact convention (A03): ``"series"`` K_n = E_c t (default:
     PFC2D's ball stiffness 2E_c t for each disk, the two in series at a contact), ``"v4"``
     K_n = 2E_c t (MODEL.md's recommendation), or ``"literal"`` K_n = 2E_c(R_A + R_B) as Eq. 1
-    prints it. "series" is the default because it is the one that brings the 2D modulus of
-    Table 2.2 back (measured: E′ = 45.6 GPa against 63.6 GPa with "v4", thesis 47–51 GPa; see
-    the closing note of issue 3).
+    prints it. "series" is the default: it is the one that brings the 2D modulus of
+    Table 2.2 back (docs/engine_notes.md, materials).
     """
 
     contact_modulus: float = 50e9

@@ -1,11 +1,11 @@
 """Free (unbonded) point contacts found through a jax-md neighbor list.
 
-Bonded pairs carry their own point contact (see :mod:`jaxdem.physics.bonds`), so this list holds only
-pairs that are *not* bonded and whose gap is below the skin at the last build. It is rebuilt
-only when some particle has moved more than half the skin since that build. The list has a
-fixed capacity; when the candidates outgrow it (or jax-md's own buffer overflows) the
-``overflow`` flag is set inside ``jit`` and the host loop reallocates and redoes the chunk, so
-no contact is ever dropped silently. Shear histories follow their pair across rebuilds.
+Bonded pairs carry their own point contact (see :mod:`jaxdem.physics.bonds`), so this list
+holds only pairs that are *not* bonded and whose gap is below the skin at the last build. It
+is rebuilt only when some particle has moved more than half the skin since that build. The
+list has a fixed capacity; when the candidates outgrow it (or jax-md's own buffer overflows)
+the ``overflow`` flag is set inside ``jit`` and the host loop reallocates and redoes the
+chunk, so no contact is ever dropped silently. Shear histories follow their pair across rebuilds.
 
 ``import jax_md`` costs seconds; it is imported only by scenes that have free contacts.
 """
@@ -30,7 +30,7 @@ class FreeContacts:
     ``ref_position`` [n, d] positions at the last build, ``count`` pairs found at the last
     build, ``overflow`` set when a build did not fit, ``n_builds`` builds so far, ``stale``
     set when a batched block ran past the list's validity (see
-    :func:`jaxdem.engine.loop.batched_chunk_fn`)."""
+    :func:`jaxdem.engine.chunks.batched_chunk_fn`)."""
 
     pairs: Array
     shear: Array
@@ -50,7 +50,7 @@ class NeighborSpec:
     overflow), and the rebuild test: the list is rebuilt once some particle has moved more
     than ``rebuild_at`` × ``skin`` since the last build. 0.5 (default) is exact: no pair
     outside the list can touch before the rebuild; above 0.5 a pair closing from both sides
-    can touch unseen until then. The batched chunks of :mod:`jaxdem.engine.loop` keep their own
+    can touch unseen until then. The batched chunks of :mod:`jaxdem.engine.chunks` keep their own
     tests (rebuild past a quarter of the skin, redo past half) whatever ``rebuild_at``."""
 
     skin: float

@@ -238,6 +238,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
 
     from jaxdem.engine.loop import run
     from jaxdem.engine.scene import build_scene
+    from jaxdem.physics.integrator import critical_time_step
     from jaxdem.physics.materials import Material, contact_stiffness
     from jaxdem.physics.particles import disk_mass, make_particles
     from jaxdem.physics.walls import Wall
@@ -266,8 +267,11 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     p = make_particles(x, r, density=density)
     kn = float(np.max(contact_stiffness(mat, r, r, dim)[0]))
     contact_overlap = isotropic_stress * (2.0 * rmean) ** (dim - 1) / kn
-    # the step is set for the coordination a dense packing reaches (6 in 2D, 12 in 3D)
-    dt = 0.8 * math.sqrt(float(np.min(np.asarray(p.mass))) / ((6.0 if dim == 2 else 12.0) * kn))
+    # the step is set for the coordination a dense packing reaches (6 in 2D, 12 in 3D): the
+    # critical step of particles each held by that many of the stiffest contacts
+    mass = np.asarray(p.mass)
+    k_dense = np.full(mass.shape, (6.0 if dim == 2 else 12.0) * kn)
+    dt = 0.8 * critical_time_step(mass, np.asarray(p.inertia), k_dense, np.zeros(mass.shape))
     walls = []
     faces = []
     if container == "box":

@@ -29,7 +29,7 @@ from helpers import KN_BAR, R, bond_area
 from jaxdem.engine.loop import SimulationUnstable, load_below, run
 from jaxdem.engine.records import BALANCE_RECORDS, energy_balance, kinetic_energy, strain_energy
 from jaxdem.engine.scene import Scene, build_scene
-from jaxdem.engine.step import CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP, CAUSES, State
+from jaxdem.engine.state import CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP, CAUSES, State
 from jaxdem.labtests.uniaxial import specimen_geometry
 from jaxdem.physics.bonds import triangle_energy
 from jaxdem.physics.contacts import MAX_OVERLAP
