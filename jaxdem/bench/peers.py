@@ -200,7 +200,8 @@ def peer_cache_dir() -> pathlib.Path:
     return pathlib.Path(d) if d else pathlib.Path.home() / ".cache" / "jaxdem" / "peers"
 
 
-_PACK_WRAPPER = '''# written by jaxdem.bench.peers: the shared YADE script, with the packing's stress
+_PACK_WRAPPER = '''# written by jaxdem.bench.peers: the shared YADE script, with the packing's
+# stress
 # tolerances set
 import os as _os
 _PTC = PeriTriaxController
@@ -260,8 +261,10 @@ def run_yade(mode: str, spec: UcsSpec, packfile: str | os.PathLike,
     except ValueError as e:
         raise PeerUnavailable(f"YADE ({' '.join(cmd)}) exited {p.returncode} without a "
                               f"result:\n{out[-3000:]}") from e
+    # names, not this machine's paths: the record is read on other machines
+    shown = ["yade", *cmd[1:-1], pathlib.Path(cmd[-1]).name]
     res["_cmd"] = " ".join(f"{k}={v}" for k, v in spec.env().items()) + f" MODE={mode} " + \
-        " ".join(cmd)
+        " ".join(shown)
     res["_log"] = out[-3000:]
     return res
 
@@ -663,7 +666,8 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
             peak_stress_ratio=res["peak_stress_pa"] / (1e6 * peer["peak_MPa"]),
             other_load_cores=res["other_load_cores"], core=core,
             loadavg_start=list(load0), loadavg_end=list(os.getloadavg()),
-            machine=_machine(), packfile=str(packfile), pack_stress_tol=pack_stress_tol)
+            machine=_machine(), packfile=f"{packfile.parent.name}/{packfile.name}",
+            pack_stress_tol=pack_stress_tol)
         out.append(rec)
         print(f"{SCENE} {rec['dtype']:8s} n={rec['n_particles']} bonds={rec['n_bonds']} "
               f"jaxdem {rec['particle_steps_per_s']:.3e} p-steps/s, peak "

@@ -24,10 +24,17 @@ import numpy as np
 from jaxdem.engine.chunks import compiled_chunk
 from jaxdem.engine.loop import stack_members
 from jaxdem.engine.scene import Scene, build_scene
+from jaxdem.labtests.brazilian import Brazilian
+from jaxdem.labtests.brazilian import default_loading as brazilian_loading
+from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.runner import build_stage
+from jaxdem.labtests.setup import Setup
+from jaxdem.labtests.uniaxial import Uniaxial
 from jaxdem.physics.materials import Strength, scaled_strength
 from jaxdem.physics.particles import make_particles
 from jaxdem.physics.walls import Wall
-from jaxdem.specimens.assembly import Assembly
+from jaxdem.specimens.assembly import Assembly, load
+from jaxdem.specimens.disks import cached_disk
 from jaxdem.specimens.genesis import install_bonds, pack_box
 from jaxdem.specimens.shipped import shipped_path
 
@@ -61,14 +68,10 @@ def block_scene(dim: int, size: tuple[float, ...], beta: float, dtype, seed: int
 
 
 def _specimen(name: str) -> Assembly:
-    from jaxdem.specimens.assembly import load
-
     return load(shipped_path(f"{name}.nc"))
 
 
 def _disk280() -> Assembly:
-    from jaxdem.labtests.brazilian import cached_disk
-
     cache = os.environ.get("JAXDEM_DISKS", os.path.join(os.path.expanduser("~"), ".cache",
                                                         "jaxdem-disks"))
     return cached_disk(cache, 2, 0.28, 0, packing="pack")
@@ -88,21 +91,16 @@ def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = 
     ``records`` replaces the scene's records (``()`` records the step number only),
     ``free_contacts=False`` leaves the neighbor list out, ``record_every`` overrides the
     recording interval."""
-    from jaxdem.labtests.uniaxial import brazilian as bz
-    from jaxdem.labtests.uniaxial import uniaxial as lt
     if scene == "brazilian2d-D280":
-        loading = bz.default_loading()
-        if record_every is not None:
-            loading = dataclasses.replace(loading, record_every=record_every)
-        sc, _ = bz.build(_disk280(), beta, loading=loading, dtype=dtype)
+        test, a, loading = Brazilian(), _disk280(), brazilian_loading()
     else:
         a = _specimen({"uniaxial2d": "rect2d_60x120mm_seed0",
                        "cylinder3d": "cyl3d_40x80mm_seed0"}[scene])
-        loading = lt.Loading()
-        if record_every is not None:
-            loading = dataclasses.replace(loading, record_every=record_every)
-        sc, _ = lt._build(a, "compression", beta, lt.Material(), lt.thesis_strengths(beta), 0,
-                          loading, 0.0, 2, None, dtype)
+        test, loading = Uniaxial("compression"), Loading()
+    if record_every is not None:
+        loading = dataclasses.replace(loading, record_every=record_every)
+    setup = Setup(a, beta=beta, loading=loading, dtype=str(jnp.dtype(dtype)))
+    sc, _ = build_stage(test, setup, test.geometry(setup), "load", None)
     if records is None and free_contacts:
         return sc
     cfg = sc.config
@@ -119,13 +117,13 @@ def uniaxial_post_peak(beta: float, dtype, fraction: float = 0.7):
     ``fraction`` of it: returns (scene, state, steps run) to time the cracked specimen as a
     real test leaves it (broken bonds, free contacts, neighbor rebuilds)."""
     from jaxdem.engine.loop import run
-    from jaxdem.labtests.uniaxial import uniaxial as lt
 
-    a = _specimen("rect2d_60x120mm_seed0")
-    sc, g = lt._build(a, "compression", beta, lt.Material(), lt.thesis_strengths(beta), 0,
-                      lt.Loading(), 0.0, 2, None, dtype)
-    res = run(sc, 2_000_000, stop=lt._stop("compression", g, fraction,
-                                          lt._gauge(a, g, "compression")))
+    test = Uniaxial("compression")
+    setup = Setup(_specimen("rect2d_60x120mm_seed0"), beta=beta,
+                  loading=Loading(stop_fraction=fraction), dtype=str(jnp.dtype(dtype)))
+    g = test.geometry(setup)
+    sc, _ = build_stage(test, setup, g, "load", None)
+    res = run(sc, 2_000_000, stop=test.stop(setup, g))
     if res.stopped_by != "stop condition":
         raise RuntimeError(f"the uniaxial scene did not pass its peak ({res.stopped_by})")
     return res.scene, res.state, res.steps

@@ -34,8 +34,16 @@ def provenance_attrs(material: Material, a: Assembly) -> dict:
                for key, val in a.info.items()}}
 
 
-def result_dataset(test: LabTest, setup: Setup, res: RunResult, geo, stage_steps: dict,
-                   wall_time: float, call: str | None = None):
+def _stage_attrs(stages: dict[str, RunResult]) -> dict:
+    out = {}
+    for name, r in stages.items():
+        out.update({f"{name}_steps": r.steps, f"{name}_stepping_time_s": r.wall_time_s,
+                    f"{name}_compile_s": r.compile_s, f"{name}_stopped_by": r.stopped_by})
+    return out
+
+
+def result_dataset(test: LabTest, setup: Setup, res: RunResult, geo,
+                   stages: dict[str, RunResult], wall_time: float, call: str | None = None):
     """The result Dataset of one run of ``test``.
 
     Args:
@@ -44,7 +52,8 @@ def result_dataset(test: LabTest, setup: Setup, res: RunResult, geo, stage_steps
             its records and catalog are the specimen's; the counts exclude the padding).
         res: the loading stage's run.
         geo: the geometry after the first stages.
-        stage_steps: steps run per first stage (``{'confinement': 1200}``).
+        stages: the first stages' runs by name (``{'confinement': RunResult}``): their steps,
+            stepping and compile times are written as ``<name>_steps`` and so on.
         wall_time: seconds from set-up to the end of the run [s].
         call: the Python call, for ``history`` when not run from the command line.
 
@@ -81,7 +90,7 @@ def result_dataset(test: LabTest, setup: Setup, res: RunResult, geo, stage_steps
         n_particles=a.n_particles - setup.ghosts, n_bonds=a.n_bonds - setup.padded_bonds,
         n_broken_at_peak=int(counts[k, 2]) if len(counts) else 0,
         n_damaged_at_peak=int(counts[k, 1]) if len(counts) else 0,
-        steps=res.steps, **{f"{name}_steps": n for name, n in stage_steps.items()},
+        steps=res.steps, **_stage_attrs(stages),
         wall_time_s=wall_time, stepping_time_s=res.wall_time_s, compile_s=res.compile_s,
         stopped_by=res.stopped_by, dt_s=dt, dt_crit_s=res.scene.dt_crit,
         damping=float(res.scene.params.damping),

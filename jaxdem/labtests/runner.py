@@ -12,9 +12,7 @@ import time
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.engine.loop import RunResult, restarted, run_batch
-from jaxdem.engine import loop as _loop  # TEMP
-share_neighbors = getattr(_loop, "share_neighbors", None) or _loop._share_neighbors  # TEMP
+from jaxdem.engine.loop import RunResult, restarted, run_batch, share_neighbors
 from jaxdem.engine.scene import Scene, build_scene
 from jaxdem.labtests.protocol import LabTest, Stage, loading_of
 from jaxdem.labtests.result import result_dataset
@@ -57,6 +55,19 @@ def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
     if stage.tune is not None:
         sc = stage.tune(sc)
     return sc, stage
+
+
+def stage_scene(test: LabTest, setup: Setup, name: str | None = None,
+                dt: float | None = None) -> tuple[Scene, object]:
+    """The scene of one stage (default: the loading stage) and the specimen's geometry, for
+    callers that step a test's scene themselves (benchmarks, tests).
+
+    Returns:
+        (scene, geometry).
+    """
+    geo = test.geometry(setup)
+    name = test.stages(setup)[-1] if name is None else name
+    return build_stage(test, setup, geo, name, setup.dt if dt is None else dt)[0], geo
 
 
 def time_step(test: LabTest, setup: Setup) -> tuple[float, Scene | None]:
@@ -105,21 +116,26 @@ def _carry(scene: Scene, res: RunResult) -> Scene:
 
 
 def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
-               neighbors: NeighborSpec | None = None) -> list[tuple[RunResult, object, dict]]:
-    """Run every stage of ``test`` for the members ``setups`` (one batched program per stage).
+               neighbors: NeighborSpec | None = None, batch_size: int | None = None,
+               on_batch=None) -> list[tuple[RunResult, object, dict[str, RunResult]]]:
+    """Run every stage of ``test`` for the members ``setups``, in batches of ``batch_size``
+    (one batched program per stage and batch).
 
     Args:
         test: the laboratory test.
         setups: the members (one configuration and array shapes: pad otherwise); a member
             without ``dt`` takes the first member's time step.
         progress: show a progress bar.
-        devices: shard the batch over this many local devices.
-        neighbors: one neighbor setting for all members (their free-contact lists are made
-            of one shape); None: :func:`jaxdem.engine.loop.run_batch` decides.
+        devices: shard each batch over this many local devices.
+        neighbors: one neighbor setting for all members: their free-contact lists are made
+            of one shape over all of them (not batch by batch), so every batch shares one
+            compiled program; None: :func:`jaxdem.engine.loop.run_batch` decides.
+        batch_size: members per batched call (default: all).
+        on_batch: ``on_batch(first_index, results)`` called as each batch finishes.
 
     Returns:
-        Per member: (loading-stage RunResult, geometry after the first stages, steps run
-        per first stage).
+        Per member: (loading-stage RunResult, geometry after the first stages, the first
+        stages' RunResults by stage name).
     """
     for s in setups:
         test.check(s)
@@ -130,36 +146,52 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
     loads = [first_scene if b == 0 and first_scene is not None
              else build_stage(test, s, g, names[-1], s.dt)[0]
              for b, (s, g) in enumerate(zip(setups, geos, strict=True))]
-    loading = loading_of(test, setups[0])
+    firsts = loads if len(names) == 1 else [
+        build_stage(test, s, g, names[0], s.dt)[0] for s, g in zip(setups, geos, strict=True)]
     states = None
-    stage_steps: list[dict] = [{} for _ in setups]
+    if neighbors is not None and firsts[0].config.neighbors is not None:
+        firsts, states = share_neighbors(firsts, [sc.state for sc in firsts], neighbors)
+        if len(names) == 1:
+            loads = firsts
+    out = []
+    size = len(setups) if batch_size is None else batch_size
+    for lo in range(0, len(setups), size):
+        part = slice(lo, lo + size)
+        res = _stages(test, names, setups[part], geos[part], loads[part], firsts[part],
+                      None if states is None else states[part], progress, devices)
+        if on_batch is not None:
+            on_batch(lo, res)
+        out += res
+    return out
+
+
+def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: list,
+            loads: list[Scene], firsts: list[Scene], states, progress: bool, devices: int
+            ) -> list[tuple[RunResult, object, dict[str, RunResult]]]:
+    """The stages of one batch: each first stage to its servo-settled stop, its state
+    restarted into the next stage with the neighbor setting it grew to, then the loading."""
+    loading = loading_of(test, setups[0])
+    stage_runs: list[dict[str, RunResult]] = [{} for _ in setups]
     for k, name in enumerate(names):
         last = k == len(names) - 1
+        stage = test.stage(setups[0], geos[0], name, setups[0].dt)
         if last:
             scenes = loads
             stops = [test.stop(s, g) for s, g in zip(setups, geos, strict=True)]
-            chunk = test.stage(setups[0], geos[0], name, setups[0].dt).chunk_records
         else:
-            built = [build_stage(test, s, g, name, s.dt) for s, g in zip(setups, geos,
-                                                                        strict=True)]
-            scenes = [b[0] for b in built]
-            stage = built[0][1]
+            scenes = firsts if k == 0 else [build_stage(test, s, g, name, s.dt)[0]
+                                            for s, g in zip(setups, geos, strict=True)]
             stops = [servo_settled(sc.params.walls, *stage.settle) for sc in scenes]
-            chunk = stage.chunk_records
-        if k == 0 and neighbors is not None and scenes[0].config.neighbors is not None:
-            scenes, states = share_neighbors(scenes, [sc.state for sc in scenes], neighbors)
-            if last:
-                loads = scenes
         results = run_batch(scenes, loading.max_steps if last else loading.confine_steps,
-                            stops=stops, chunk_records=chunk, states=states,
+                            stops=stops, chunk_records=stage.chunk_records, states=states,
                             progress=progress, devices=devices)
         if last:
-            return list(zip(results, geos, stage_steps, strict=True))
+            return list(zip(results, geos, stage_runs, strict=True))
         for b, r in enumerate(results):
             if stage.must_settle and r.stopped_by != "stop condition":
                 raise RuntimeError(f"member {b}: the {name} stage did not settle within "
                                    f"{loading.confine_steps} steps (confine_steps)")
-            stage_steps[b][name] = r.steps
+            stage_runs[b][name] = r
         geos = [test.seated(g, r.state) for g, r in zip(geos, results, strict=True)]
         states = [restarted(r.state, sc) for r, sc in zip(results, loads, strict=True)]
         loads = [_carry(sc, r) for sc, r in zip(loads, results, strict=True)]
@@ -193,14 +225,35 @@ def run_test(test: LabTest, setup: Setup, progress: bool = False):
 
 
 def run_tests(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
-              neighbors: NeighborSpec | None = None) -> list:
-    """Run members of one test as one batched program per stage (:func:`run_staged`).
+              neighbors: NeighborSpec | None = None, batch_size: int | None = None,
+              on_done=None) -> list:
+    """Run members of one test as batched programs (:func:`run_staged`).
+
+    Args:
+        test: the laboratory test.
+        setups: the members.
+        progress: show a progress bar.
+        devices: shard each batch over this many local devices.
+        neighbors: one neighbor setting for all members (see :func:`run_staged`).
+        batch_size: members per batched call (default: all).
+        on_done: ``on_done(index, dataset)`` called for each member as its batch finishes.
 
     Returns:
-        The members' result Datasets, in order (``wall_time_s``: the whole batch's).
+        The members' result Datasets, in order (``wall_time_s``: their batch's).
     """
-    t0 = time.perf_counter()
-    out = run_staged(test, setups, progress=progress, devices=devices, neighbors=neighbors)
-    wall = time.perf_counter() - t0
-    return [result_dataset(test, s, res, geo, steps, wall, call=_call(test, s))
-            for s, (res, geo, steps) in zip(setups, out, strict=True)]
+    out: list = [None] * len(setups)
+    t0 = [time.perf_counter()]
+
+    def finish(lo: int, results: list) -> None:
+        wall = time.perf_counter() - t0[0]
+        for k, (res, geo, stages) in enumerate(results):
+            s = setups[lo + k]
+            out[lo + k] = result_dataset(test, s, res, geo, stages, wall, call=_call(test, s))
+            out[lo + k].attrs["batch_size"] = len(results)
+            if on_done is not None:
+                on_done(lo + k, out[lo + k])
+        t0[0] = time.perf_counter()
+
+    run_staged(test, setups, progress=progress, devices=devices, neighbors=neighbors,
+               batch_size=batch_size, on_batch=finish)
+    return out

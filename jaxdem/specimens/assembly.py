@@ -14,6 +14,7 @@ import os
 import numpy as np
 
 from jaxdem.common.netcdf import write_netcdf
+from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
 
 
@@ -164,7 +165,8 @@ def _attr(v):
 
 
 def to_dataset(a: Assembly):
-    """The assembly as an xarray Dataset (SI units in the attributes)."""
+    """The assembly as an xarray Dataset (SI units in the attributes; ``Conventions``,
+    ``history``, version and commit, unless ``info`` already holds those of its making)."""
     import xarray as xr
 
     axes = "xyz"[: a.dim]
@@ -174,8 +176,9 @@ def to_dataset(a: Assembly):
          "bonds": (("bond", "end"), a.bonds.astype(np.int32),
                    {"long_name": "bonded particle pairs (i < j)"})},
         coords={"axis": list(axes)},
-        attrs={"density_kg_m3": a.density, "dim": a.dim, "n_particles": a.n_particles,
-               "n_bonds": a.n_bonds, **{k: _attr(v) for k, v in a.info.items()}},
+        attrs={**provenance(), "density_kg_m3": a.density, "dim": a.dim,
+               "n_particles": a.n_particles, "n_bonds": a.n_bonds,
+               **{k: _attr(v) for k, v in a.info.items()}},
     )
     return ds
 

@@ -26,7 +26,8 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
     particles (radii ``rmin``–``rmax``) by default.
 
     ``packing`` 'pack' carves the disk from a dense random packing of a square
-    (:func:`jaxdem.specimens.genesis.pack_box`, geometric overlap relaxation, porosity 0.18 in 2D) and
+    (:func:`jaxdem.specimens.genesis.pack_box`, geometric overlap relaxation, porosity 0.18 in
+    2D) and
     bonds every contact, dropping particles with fewer than two bonds until none is left: a
     280 mm disk in 52 s here (10,246 disks), where the genesis below ran at about 70
     steps/s, some two hours for the rounds it needs. A carved rim is as rough as a particle:

@@ -8,7 +8,8 @@ bond strengths at β = 0.1 (the softening branch compiled) and bond-strength see
   25 × 50 mm rectangle ``data/specimens/rect2d_25x50mm_seed0.nc`` (198 disks, 349 bonds); measures
   E (pre-peak fit over 10–50 % of the peak) and the UCS (peak axial stress);
 * ``uts2d``: direct tension of the same rectangle by grips; measures the UTS;
-* ``bts2d``: the Brazilian test (:mod:`jaxdem.labtests.brazilian`: seating at 0.02 MPa, then walls at
+* ``bts2d``: the Brazilian test (:mod:`jaxdem.labtests.brazilian`: seating at 0.02 MPa, then
+  walls at
   ±V/2 with friction 0.5) of a 40 mm disk carved from a dense random packing
   (``disk_specimen(0.04, packing='pack', seed=0)``); measures the BTS (peak 2P/(πDt)).
 
@@ -35,7 +36,20 @@ import math
 import time
 from collections.abc import Callable, Iterable, Mapping
 
+import jax.numpy as jnp
 import numpy as np
+
+from jaxdem.common.validation import check_range
+from jaxdem.labtests.brazilian import Brazilian
+from jaxdem.labtests.brazilian import default_loading as brazilian_loading
+from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.result import result_dataset
+from jaxdem.labtests.runner import run_staged
+from jaxdem.labtests.setup import Setup
+from jaxdem.labtests.uniaxial import uniaxial
+from jaxdem.specimens.assembly import load
+from jaxdem.specimens.disks import disk_specimen
+from jaxdem.specimens.shipped import shipped_path
 
 SCENES = ("ucs2d", "uts2d", "bts2d")
 PROPERTIES = {"ucs2d": ("E", "UCS"), "uts2d": ("UTS",), "bts2d": ("BTS",)}
@@ -68,16 +82,14 @@ def _check_scene(scene: str) -> None:
 
 def _base_loading(scene: str):
     """The project's default loading of ``scene``."""
-    from jaxdem.labtests.brazilian import default_loading
-    from jaxdem.labtests.uniaxial import Loading
-
     _check_scene(scene)
-    return default_loading() if scene == "bts2d" else Loading()
+    return brazilian_loading() if scene == "bts2d" else Loading()
 
 
 def default_setting(scene: str) -> dict:
     """The knobs as the project's defaults set them for ``scene`` (float64; the loading of
-    :class:`jaxdem.labtests.uniaxial.Loading` or :func:`jaxdem.labtests.brazilian.default_loading`)."""
+    :class:`jaxdem.labtests.loading.Loading` or
+    :func:`jaxdem.labtests.brazilian.default_loading`)."""
     ld = _base_loading(scene)
     return dict(safety=ld.safety, velocity_factor=1.0, ramp_steps=ld.ramp_steps,
                 density_scale=ld.density_scale, dtype="float64",
@@ -111,15 +123,13 @@ def make_setting(scene: str, base: Mapping | str = "default", **knobs) -> dict:
         raise ValueError(f"setting lacks knob(s) {missing}")
     if s["dtype"] not in DTYPES:
         raise ValueError(f"dtype must be one of {DTYPES}, got {s['dtype']!r}")
-    from jaxdem.common.validation import check_range
-
     check_range("velocity_factor", s["velocity_factor"], 0.0, 100.0, low_open=True)
     loading(scene, s)  # the Loading checks the other knobs' ranges
     return {k: s[k] for k in KNOBS}
 
 
 def loading(scene: str, setting: Mapping):
-    """The :class:`jaxdem.labtests.uniaxial.Loading` of ``setting`` for ``scene``; the step limits
+    """The :class:`jaxdem.labtests.loading.Loading` of ``setting`` for ``scene``; the step limits
     (``max_steps``, ``confine_steps``) grow with the steps a slower platen or a smaller
     safety factor needs."""
     ld = _base_loading(scene)
@@ -143,9 +153,6 @@ def setting_key(setting: Mapping) -> tuple:
 @functools.lru_cache(maxsize=4)
 def specimen(scene: str):
     """The fixed specimen of ``scene`` (see the module docstring)."""
-    from jaxdem.labtests.brazilian import disk_specimen
-    from jaxdem.specimens.assembly import load
-
     _check_scene(scene)
     if scene == "bts2d":
         return disk_specimen(DISK_DIAMETER, dim=2, seed=0, packing="pack")
@@ -153,7 +160,8 @@ def specimen(scene: str):
 
 
 def steps_to_stop_uniaxial(step: np.ndarray, stress: np.ndarray, fraction: float) -> int:
-    """Step of the first record at which :func:`jaxdem.labtests.uniaxial._stop`'s test holds (stress in
+    """Step of the first record at which the uniaxial stop rule holds
+    (:meth:`jaxdem.labtests.uniaxial.Uniaxial.stop`; stress in
     the loading sense past its positive peak and below ``fraction`` of it); the last record's
     step when it never held."""
     for i in range(len(stress)):
@@ -175,28 +183,15 @@ def steps_to_stop(rec: dict, stop: Callable[[dict], bool]) -> int:
 
 
 def _brazilian(a, setting: Mapping, ld, dtype) -> tuple:
-    """:func:`jaxdem.labtests.brazilian.brazilian`'s single-disk path (seat, then load) with each
-    stage's stepping time and the loading stage's records kept. Returns (Dataset, seating
-    RunResult, loading RunResult, stop condition)."""
-    from jaxdem.engine.loop import run
-    from jaxdem.labtests.uniaxial import brazilian as bz
-    from jaxdem.labtests.uniaxial import servo_settled
-
+    """The single-disk Brazilian test (seat, then load; :func:`jaxdem.labtests.runner.run_staged`)
+    with each stage's run kept. Returns (Dataset, seating RunResult, loading RunResult, stop
+    condition)."""
     t0 = time.perf_counter()
-    sc, g = bz.build(a, BETA, seed=SEED, loading=ld, dtype=dtype)
-    seat, _ = bz.build(a, BETA, seed=SEED, loading=ld, dt=float(sc.params.dt), dtype=dtype,
-                       stage=1)
-    r1 = run(seat, ld.confine_steps, stop=servo_settled(seat.params.walls, bz.SEAT_TOLERANCE,
-                                                        bz.SEAT_PERSIST))
-    if r1.stopped_by != "stop condition":
-        raise RuntimeError(f"the disk was not seated within {ld.confine_steps} steps")
-    state, g = bz.seated(r1, sc, g)
-    sc = dataclasses.replace(sc, config=dataclasses.replace(
-        sc.config, neighbors=r1.scene.config.neighbors))
-    stop = bz.stop_condition(g, ld.stop_fraction, a.n_bonds)
-    r2 = run(sc, ld.max_steps, stop=stop, state=state)
-    ds = bz.result(a, r2, g, BETA, None, None, SEED, ld, time.perf_counter() - t0, r1.steps)
-    return ds, r1, r2, stop
+    test = Brazilian()
+    setup = Setup(a, beta=BETA, seed=SEED, loading=ld, dtype=str(jnp.dtype(dtype)))
+    ((r2, g, stages),) = run_staged(test, [setup])
+    ds = result_dataset(test, setup, r2, g, stages, time.perf_counter() - t0)
+    return ds, stages["seating"], r2, test.stop(setup, g)
 
 
 def run_setting(scene: str, setting: Mapping | None = None, assembly=None) -> dict:
@@ -206,10 +201,6 @@ def run_setting(scene: str, setting: Mapping | None = None, assembly=None) -> di
     bond counts, ``wall_time_s`` (all of it: building, compiling, stepping, read-outs),
     ``stepping_time_s`` (stepping only, all stages), ``compile_s``, the time step and how
     the run stopped. ``assembly`` replaces the fixed specimen (tests)."""
-    import jax.numpy as jnp
-
-    from jaxdem.labtests.uniaxial import uniaxial
-
     setting = make_setting(scene, setting if setting is not None else "default")
     a = specimen(scene) if assembly is None else assembly
     ld = loading(scene, setting)

@@ -1,9 +1,10 @@
 """Batched β × D maps of the Brazilian test (Chapter III), as one xarray Dataset.
 
 A map is a set of members (β, D, seed). Members of one diameter form a size bucket: their
-disks (one packing per seed, :func:`jaxdem.labtests.brazilian.cached_disk`) are padded to the
-bucket's largest particle and bond counts (:func:`jaxdem.labtests.brazilian.pad`) and run as batched
-``vmap`` calls (:func:`jaxdem.engine.loop.run_batch`): members differing in β, seed, packing and bond
+disks (one packing per seed, :func:`jaxdem.specimens.disks.cached_disk`) are padded to the
+bucket's largest particle and bond counts (:func:`jaxdem.specimens.disks.pad`) and run as batched
+``vmap`` calls (:func:`jaxdem.labtests.runner.run_tests`): members differing in β, seed,
+packing and bond
 strengths share one compiled program, and finished members are dropped from the batch as it
 halves. Buckets, not one padded batch for all sizes: a 40 mm disk padded to a 280 mm one
 would cost 50× its own work.
@@ -30,8 +31,7 @@ import numpy as np
 from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
-from jaxdem.engine import loop as _loop  # TEMP
-union_spec = getattr(_loop, "union_spec", None) or _loop._union_spec  # TEMP
+from jaxdem.engine.loop import union_spec
 from jaxdem.labtests.brazilian import Brazilian, default_loading
 from jaxdem.labtests.runner import build_stage, run_tests
 from jaxdem.labtests.setup import Setup
@@ -123,16 +123,15 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         setups = [Setup(padded[m.seed][0], beta=m.beta, seed=m.seed, loading=loading, dt=dt,
                         softening=soft, ghosts=padded[m.seed][1],
                         padded_bonds=padded[m.seed][2]) for m in group]
-        for lo in range(0, len(group), batch_size):
-            chunk = group[lo: lo + batch_size]
-            runs = run_tests(test, setups[lo: lo + batch_size], progress=progress,
-                             devices=devices, neighbors=spec)
-            for m, ds in zip(chunk, runs, strict=True):
-                ds.attrs.update(batch_size=len(chunk), padded_particles=n_pad,
-                                padded_bonds=m_max)
-                out[m] = ds
-                if on_done is not None:
-                    on_done(m, ds)
+
+        def done(k: int, ds, group=group, n_pad=n_pad, m_max=m_max) -> None:
+            ds.attrs.update(padded_particles=n_pad, padded_bonds=m_max)
+            out[group[k]] = ds
+            if on_done is not None:
+                on_done(group[k], ds)
+
+        run_tests(test, setups, progress=progress, devices=devices, neighbors=spec,
+                  batch_size=batch_size, on_done=done)
     return [out[m] for m in members]
 
 
@@ -179,7 +178,7 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
     found there are not run again. ``batch_size`` members per batched call (default
     :func:`default_batch_size`). In this process each batch is sharded over ``devices``
     local devices (default: all of them; on a CPU as many as ``jax_num_cpu_devices``).
-    ``packing`` how missing disks are made (:func:`jaxdem.labtests.brazilian.disk_specimen`).
+    ``packing`` how missing disks are made (:func:`jaxdem.specimens.disks.disk_specimen`).
     """
     import jax
 

@@ -148,7 +148,7 @@ def test_frictionless_walls_let_the_disk_spin_and_lose_its_load():
 
 
 def test_packed_disk_is_bonded_round_and_reproducible():
-    from jaxdem.labtests.brazilian import disk_geometry, disk_specimen
+    from jaxdem.specimens.disks import disk_geometry, disk_specimen
 
     a = disk_specimen(D40, packing="pack", seed=3)
     b = disk_specimen(D40, packing="pack", seed=3)
@@ -166,7 +166,7 @@ def test_packed_disk_is_bonded_round_and_reproducible():
 def _rim_roughness(a) -> float:
     """Mean depth [m] of the rim below the disk's circle: along 360 rays from the centre,
     how far inside the circle the outermost particle surface on the ray lies."""
-    from jaxdem.labtests.brazilian import disk_geometry
+    from jaxdem.specimens.disks import disk_geometry
 
     g = disk_geometry(a)
     d = a.position[:, :2] - g.centre[:2]
@@ -183,7 +183,7 @@ def _rim_roughness(a) -> float:
 def test_round_packing_has_a_smooth_rim():
     """'round' packs inside the rim: its edge lies closer to the circle than a carved disk's,
     with the same bonding rules, the same porosity range and about as many particles."""
-    from jaxdem.labtests.brazilian import disk_specimen
+    from jaxdem.specimens.disks import disk_specimen
     from jaxdem.specimens.genesis import pack_box
 
     carved = disk_specimen(D40, packing="pack", seed=3)
@@ -206,11 +206,14 @@ jax.config.update("jax_num_cpu_devices", 2)
 jax.config.update("jax_enable_x64", True)
 import numpy as np
 from jaxdem.specimens.assembly import load
-from jaxdem.labtests.brazilian import build, default_loading
+from jaxdem.labtests import Brazilian, Setup
+from jaxdem.labtests.brazilian import default_loading
+from jaxdem.labtests.runner import stage_scene
 from jaxdem.engine.loop import run_batch
 a = load({path!r})
 L = default_loading()
-scs = [build(a, b, seed=s, loading=L, dt=8e-8)[0] for s, b in ((0, 0.1), (1, 0.1))]
+scs = [stage_scene(Brazilian(), Setup(a, beta=b, seed=s, loading=L, dt=8e-8))[0]
+       for s, b in ((0, 0.1), (1, 0.1))]
 out = []
 for devices in (1, 2):
     res = run_batch(scs, 600, chunk_records=3, compact=False, devices=devices)
@@ -245,7 +248,10 @@ def test_padded_batch_matches_single_runs():
     import jax.numpy as jnp
 
     from jaxdem.engine.loop import run, run_batch
-    from jaxdem.labtests.brazilian import build, default_loading, pad
+    from jaxdem.labtests import Brazilian, Setup
+    from jaxdem.labtests.brazilian import default_loading
+    from jaxdem.labtests.runner import stage_scene
+    from jaxdem.specimens.disks import pad
 
     disks = [_disk(0), _disk(1)]
     assert disks[0].n_particles != disks[1].n_particles
@@ -255,10 +261,11 @@ def test_padded_batch_matches_single_runs():
     dt = 8e-8
     singles, padded = [], []
     for s, a in enumerate(disks):
-        singles.append(build(a, 0.1, seed=s, loading=loading, dt=dt)[0])
+        singles.append(stage_scene(Brazilian(), Setup(a, beta=0.1, seed=s, loading=loading,
+                                                      dt=dt))[0])
         p, ghosts, extra = pad(a, n, m)
-        padded.append(build(p, 0.1, seed=s, loading=loading, dt=dt, ghosts=ghosts,
-                            padded_bonds=extra)[0])
+        padded.append(stage_scene(Brazilian(), Setup(p, beta=0.1, seed=s, loading=loading, dt=dt,
+                                                     ghosts=ghosts, padded_bonds=extra))[0])
     batch = run_batch(padded, 300, chunk_records=3, compact=False)
     for sc, res in zip(singles, batch, strict=True):
         one = run(sc, 300, chunk_records=3)
@@ -273,7 +280,7 @@ def test_padded_batch_matches_single_runs():
 
 
 def _small_loading():
-    from jaxdem.labtests.uniaxial import Loading
+    from jaxdem.labtests.loading import Loading
 
     return Loading(velocity=0.1, ramp_steps=500, max_steps=3000, record_every=100)
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from jaxdem.engine.scene import contact_pairs
-from jaxdem.labtests.uniaxial import Loading, beta_sweep, specimen_geometry, uniaxial
+from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.uniaxial import specimen_geometry, uniaxial
 from jaxdem.physics.materials import Material
 from jaxdem.specimens.assembly import (
     Assembly,
@@ -21,6 +22,7 @@ from jaxdem.specimens.assembly import (
 )
 from jaxdem.specimens.genesis import make_assembly
 from jaxdem.specimens.shipped import shipped_dir
+from jaxdem.studies.beta_sweep import beta_sweep
 
 DATA = shipped_dir()
 SMALL_2D = DATA / "rect2d_25x50mm_seed0.nc"
@@ -194,7 +196,7 @@ def test_bad_input_is_refused_before_compute():
 def test_failure_envelope_and_hoek_brown_fit():
     """Section 2.3.3 on the small specimen: confinement raises σ_1 in compression and lowers
     the tensile strength under lateral compression; the Hoek–Brown fit passes through them."""
-    from jaxdem.labtests.uniaxial import failure_envelope
+    from jaxdem.studies.envelope import failure_envelope
 
     a = load(SMALL_2D)
     summary, runs = failure_envelope(a, beta=math.inf, compression_confining=(0.0, 5e6),

@@ -164,7 +164,7 @@ def test_density_scale_and_rebuild_test_in_the_scene():
     """Two bonded disks: density scaling multiplies the critical (and default) step, the
     rebuild test reaches the neighbor spec and moves the rebuild threshold."""
     from jaxdem.engine.scene import build_scene
-    from jaxdem.labtests.uniaxial import Loading
+    from jaxdem.labtests.loading import Loading
     from jaxdem.physics import neighbors as nbl
     from jaxdem.physics.particles import make_particles
 

@@ -1,4 +1,5 @@
-"""Merging maps run separately (jaxdem.studies.maps.merge_maps, ``jaxdem merge``), on the shipped map
+"""Merging maps run separately (jaxdem.studies.maps.merge_maps, ``jaxdem merge``), on the
+shipped map
 ``results/brazilian_map_small.nc`` (β = 0.015, 0.1, ∞; D = 40, 80 mm; seed 0): no compute."""
 
 
