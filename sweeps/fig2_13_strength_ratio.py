@@ -2,7 +2,8 @@
 
     .venv/bin/python sweeps/fig2_13_strength_ratio.py [--seeds N] [--out FILE.nc]
 
-Reads the shipped specimen ``data/specimens/rect2d_60x120mm_seed0.nc`` and writes the summary dataset
+Reads the shipped specimen ``data/specimens/rect2d_60x120mm_seed0.nc`` and writes the summary
+dataset
 (peak stresses, E, ν and the strength ratio over mode × β × seed) and a figure next to it.
 """
 
@@ -27,10 +28,10 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from jaxdem.labtests.uniaxial import beta_sweep
-    from jaxdem.plots.figures import save_figure
     from jaxdem.common.netcdf import write_netcdf
+    from jaxdem.plots.figures import save_figure
     from jaxdem.specimens.assembly import load
+    from jaxdem.studies.beta_sweep import beta_sweep
 
     a = load(ROOT / "data" / "rect2d_60x120mm_seed0.nc")
     summary, _ = beta_sweep(a, BETAS, seeds=list(range(args.seeds)), progress=True)

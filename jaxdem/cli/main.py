@@ -219,8 +219,8 @@ def _brazilian_loading(args: argparse.Namespace):
 def cmd_brazilian(args: argparse.Namespace) -> int:
     """One Brazilian test: a disk of --diameter-mm between two flat walls."""
     from jaxdem.labtests.brazilian import brazilian
-    from jaxdem.specimens.disks import cached_disk
     from jaxdem.specimens.assembly import load
+    from jaxdem.specimens.disks import cached_disk
 
     loading = _brazilian_loading(args)
     a = load(args.assembly) if args.assembly else cached_disk(
