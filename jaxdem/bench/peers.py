@@ -14,11 +14,9 @@ How JCFpm maps onto jaxdem's parallel bond and point contact (per pair, radii R_
   pair ``contact_share`` × (k_n, k_s). They act in parallel, while JCFpm's bond replaces the
   contact as long as it lives, so no split reproduces JCFpm both before and after a bond
   breaks: the shares sum to 1 (a bonded pair in compression has JCFpm's k_n), and the bond's
-  0.8 was calibrated on the quick cylinder against YADE (E50 −5 %, peak stress −2 %, strain
-  at the peak +0.5 %; 0.7 gave −7 %, +5 %, +6 %; 0.5 −15 %, +21 %, +38 %). 1.0/0.0, the
-  exact intact pair, leaves a broken pair with no contact at all: its spheres interpenetrate
-  after the peak and the run stops; 1.0/1.0 doubles the compressive stiffness (E50 1.6 ×
-  YADE's).
+  0.8 (contact 0.2) was calibrated on the quick cylinder against YADE's E50, peak stress and
+  strain at the peak; 1.0/0.0, the exact intact pair, is not taken because it leaves a
+  broken pair with no contact at all (docs/design_notes.md).
   A free contact has 0.5 (K_i + K_j) with K_i = E R_i (jaxdem stores per-particle contact
   stiffnesses and means them): k_n exactly for equal radii, at most 14 % above it over the
   radii of the packing.
@@ -38,9 +36,9 @@ How JCFpm maps onto jaxdem's parallel bond and point contact (per pair, radii R_
   stops it.
 * time step: ``dt_rule='own'`` (default) 0.8 × jaxdem's critical estimate of these springs
   (PFC's min √(m/Σk)); ``'peer'`` YADE's time step, 0.8 × its estimate √2 · min √(m/K_axis),
-  about 1.7 × larger here and below √2 × jaxdem's estimate, the bound jaxdem's
-  ``critical_time_step`` docstring gives as guaranteed stable (it bypasses the refusal of a
-  ``dt`` above jaxdem's estimate in ``build_scene``).
+  larger than jaxdem's (docs/design_notes.md) and accepted up to √2 × jaxdem's estimate, the
+  bound jaxdem's ``critical_time_step`` docstring gives as guaranteed stable (it bypasses the
+  refusal of a ``dt`` above jaxdem's estimate in ``build_scene``).
 """
 
 from __future__ import annotations
@@ -87,8 +85,8 @@ class UcsSpec:
     bounding box. ``pack_stress_tol``: the packing's relative stress tolerance (absolute:
     that × SIG0), which the script means to set (its ``relStressTol=1e-3, absStressTol=1e-3 *
     SIG0`` sit inside a comment, so PeriTriaxController keeps its default 3e-5, 0.03 Pa of the
-    1 kPa goal: the pack then runs far beyond the unbalanced force 0.15 it waits for, 479,491
-    iterations for the quick cylinder's 1,348 spheres); None runs the script as it is.
+    1 kPa goal, and the pack runs far longer than it needs: docs/design_notes.md); None runs
+    the script as it is.
     """
 
     radius_cyl: float = 19e-3

@@ -84,7 +84,7 @@ def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = 
     * ``uniaxial2d``: unconfined compression of the shipped 60 × 120 mm specimen (genesis of
       Section 2.3, 1,149 disks);
     * ``brazilian2d-D280``: the 280 mm Brazilian disk (packed, 10,133 disks), made and cached
-      in ``$JAXDEM_DISKS`` on first use (about a minute);
+      in ``$JAXDEM_DISKS`` on first use;
     * ``cylinder3d``: unconfined compression of the shipped 40 × 80 mm cylinder (6,546
       spheres).
 
@@ -222,12 +222,9 @@ def machine() -> str:
 
 
 def pin_to_cores(n: int = 1) -> None:
-    """Confine this process (and the XLA thread pool it starts) to ``n`` cores.
-
-    Measured here: with both of this machine's 2 cores XLA:CPU splits every small fusion across
-    two threads and a step of the 2D block is slower than on one core, so one XLA process per
-    core is the faster layout (sweeps shard over one device per core).
-    """
+    """Confine this process (and the XLA thread pool it starts) to ``n`` cores: one XLA
+    process per core is the faster layout on a CPU, so sweeps shard over one device per core
+    (docs/design_notes.md)."""
     cores = sorted(os.sched_getaffinity(0))
     os.sched_setaffinity(0, set(cores[:max(1, n)]))
 
@@ -322,8 +319,8 @@ def _timed_rows(name: str, make, quick: bool, post_peak=None) -> list[dict]:
 def throughput(quick: bool) -> list[dict]:
     """§1: each scene intact, float64 and float32, β = 0.1 (softening compiled); past the
     peak: the uniaxial scene as its own test leaves it at 70 % of the peak, the two large
-    scenes with half their bonds broken at random (running them past the peak would take
-    most of an hour here)."""
+    scenes with half their bonds broken at random (running them past the peak takes too long
+    for a benchmark: docs/design_notes.md)."""
     out = []
     for scene in ("uniaxial2d", "brazilian2d-D280", "cylinder3d"):
         post = (lambda dt: uniaxial_post_peak(0.1, dt)) if scene == "uniaxial2d" else None

@@ -1,9 +1,10 @@
 """The Brazilian test of the thesis' Chapter III (MODEL.md §14.5).
 
 A disk of diameter D (2D: unit thickness; 3D: a slice of thickness t between frictionless
-front and back walls, plane strain as Section 3.4) is compressed along y by two frictionless
-flat walls whose velocities are ramped to ±V/2. Read-outs: the wall load P (mean of the two
-walls), the walls' approach, N_d and N_b over ``record``; the nominal strength Eq. 13,
+front and back walls, plane strain as Section 3.4) is compressed along y by two flat walls
+whose velocities are ramped to ±V/2 (friction 0.5 by default, not MODEL.md A16's
+frictionless walls: :func:`default_loading` says why). Read-outs: the wall load P (mean of
+the two walls), the walls' approach, N_d and N_b over ``record``; the nominal strength Eq. 13,
 σ_BTS = 2P/(πDt); the crack-initiation stress (:func:`jaxdem.analysis.mechanisms.crack_initiation`)
 and the failure scenario (:func:`jaxdem.analysis.mechanisms.classify_scenario`).
 """
@@ -33,17 +34,19 @@ RECORDS = ("step", "wall_load", "wall_position", "bond_counts", "kinetic_energy"
 
 def default_loading():
     """The thesis' Brazilian loading (MODEL.md §14.5): each wall at V/2 = 0.025 m/s (V = 0.05
-    m/s), ramped over 2,000 steps, after the disk is seated at 0.02 MPa (see :func:`build`);
-    the test stops when the load has fallen to 70 % of its peak.
+    m/s), ramped over 2,000 steps, after the disk is seated at 0.02 MPa (see
+    :meth:`Brazilian.stage`); the test stops when the load has fallen to 70 % of its peak.
 
     The loading walls have the particles' friction, μ_w = 0.5 (Table 2.1's μ; the thesis does
-    not state the platens' friction, and MODEL.md A16 recommends frictionless walls). Where we
-    depart from A16, and why: between frictionless walls nothing holds a disk's rotation,
-    and a disk touching each wall at one rim particle off the axis is in unstable
-    equilibrium. Measured on the 40 mm disk (171 particles, β = ∞): its spin grew about 3×
-    every 2,000 steps, to 72 rad/s, and the load fell from 3.5 MPa to 0.1 MPa with no bond
-    broken, then rose again. With friction the contacts hold the rotation: the contact
-    points cannot slip. ``Loading(wall_friction=0)`` restores frictionless walls."""
+    not state the platens' friction), departing from MODEL.md A16's frictionless walls
+    because between frictionless walls nothing holds a disk's rotation: a disk touching each
+    wall at one rim particle off the axis is in unstable equilibrium and spins, losing its
+    load with no bond broken, whereas frictional contact points cannot slip
+    (docs/design_notes.md). ``Loading(wall_friction=0)`` restores frictionless walls.
+
+    Returns:
+        The :class:`~jaxdem.labtests.loading.Loading`.
+    """
     return Loading(velocity=0.025, ramp_steps=2000, stop_fraction=0.7, max_steps=1_000_000,
                    seating_stress=0.02e6, confine_steps=200_000, wall_friction=0.5)
 

@@ -44,29 +44,40 @@ RECORDS = ("step", "wall_load", "wall_position", "probe_disp", "probe_force", "b
 
 
 def check_precision(mode: str, dtype) -> None:
-    """Refuse float32 where the time–error front measured it above 2 %: direct tension, whose
-    UTS float32 read 1.1–2.0 % high against float64 whenever the loading was slow enough to be
-    converged (1.13 % at the reference, 2.00 % at :func:`default_loading`'s setting);
-    compression (E, UCS) and the Brazilian BTS stayed within 0.4 %."""
+    """Refuse float32 for direct tension: the time–error front of issue 5 found its UTS up to
+    2 % off float64 at converged loading rates, where compression (E, UCS) and the Brazilian
+    BTS stay well within that (docs/design_notes.md).
+
+    Args:
+        mode: 'compression' or 'tension'.
+        dtype: the floating-point type of the run.
+
+    Raises:
+        ValueError: float32 in tension.
+    """
     if mode == "tension" and jnp.dtype(dtype) == jnp.float32:
         raise ValueError("dtype: float32 is refused for tension tests (UTS 1.1-2.0 % off "
                          "float64 at converged loading rates); use float64")
 
 
 def default_loading(mode: str = "compression") -> Loading:
-    """The default loading of the uniaxial tests, picked from the time–error front of issue 5
-    (:mod:`jaxdem.studies.accuracy`, ``results/time_error_front.json``; errors against a converged
-    reference: float64, safety 0.2, platens at 1/4 speed, 32,000-step ramp):
+    """The default loading of the uniaxial tests (MODEL.md §14.2, §14.3).
 
-    * compression: platens at 0.05 m/s, density scaling × 2 — E 0.41 %, UCS 0.66 % off the
-      reference in 8,700 steps to the stop, where the former default (no scaling) took
-      16,100 (0.39 %, 0.02 %);
-    * tension: grips at 0.0125 m/s, time-step safety 1.0, density scaling × 2 — UTS 0.33 %
-      off in 5,000 steps; at 0.05 m/s the UTS read 11.5 % high (it rises with the loading
-      rate), and only a quarter of that speed brought it under 2 %.
+    * compression: platens at 0.05 m/s (MODEL.md A18), density scaling × 2;
+    * tension: grips at 0.0125 m/s, time-step safety 1.0, density scaling × 2.
 
-    Both measured on the 25 × 50 mm specimen at β = 0.1; faster settings under 2 % exist for
-    compression (density × 8: E 1.58 %) but leave no margin for larger specimens."""
+    Both picked from the time–error front of issue 5 (:mod:`jaxdem.studies.accuracy`,
+    ``results/time_error_front.json``): errors under 2 % against a converged reference, with
+    a margin for larger specimens. Tension departs from A18's 0.05 m/s, because the UTS rises
+    with the loading rate and only a quarter of that speed brought it under 2 %, and from
+    §14.1's time-step factor 0.8, which the slower grips did not need (docs/design_notes.md).
+
+    Args:
+        mode: 'compression' or 'tension'.
+
+    Returns:
+        The :class:`~jaxdem.labtests.loading.Loading`.
+    """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     if mode == "compression":

@@ -63,16 +63,22 @@ class Assembly:
 
 def porosity(a: Assembly, margin: float | None = None, region: str = "box") -> float:
     """Porosity of the assembly's interior: 1 − (volume of the particles whose centres lie in
-    the region) / (the region's volume). The default margin, two mean diameters, keeps the
-    wall-side layers out of the measure.
+    the region) / (the region's volume).
 
-    ``region`` 'box': the bounding box shrunk by ``margin`` on every side. 'disk' (a disk or
-    a 3D slice, axis z): the square inscribed in the disk, shrunk by ``margin``, over the
-    slice's whole thickness in 3D (a 10 mm slice is only a few particles thick); the
-    bounding box of a disk takes in the empty corners outside its rim (a round 280 mm disk
-    read 0.33 in its box, 0.18 in the square). Centres are counted, so a region edge that
-    cuts a lattice's rows moves the figure by about a particle diameter over the region's
-    side (tests: within 0.01 of the closed form for 400 particles across).
+    Args:
+        a: the assembly.
+        margin: [m] kept out of the region on every side (default two mean diameters: the
+            wall-side layers stay out of the measure).
+        region: 'box', the bounding box shrunk by ``margin``; 'disk' (a disk or a 3D slice,
+            axis z), the square inscribed in the disk shrunk by ``margin``, over the slice's
+            whole thickness in 3D (a 10 mm slice is only a few particles thick). The square,
+            because the bounding box of a disk takes in the empty corners outside its rim
+            (docs/design_notes.md).
+
+    Returns:
+        The porosity [-] (3D: volumes; 2D: areas). Centres are counted, so a region edge that
+        cuts a lattice's rows moves the figure by about a particle diameter over the region's
+        side.
     """
     lo, hi = a.bounds()
     m = 4.0 * float(a.radius.mean()) if margin is None else margin

@@ -22,28 +22,37 @@ PACKINGS = ("genesis", "pack", "round")
 def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float = 0.01,
                   rmin: float = 0.8e-3, rmax: float = 1.66e-3, packing: str = "genesis",
                   **genesis) -> Assembly:
-    """A bonded disk of ``diameter`` [m] (3D: of ``thickness`` [m] along z) with the thesis'
-    particles (radii ``rmin``–``rmax``) by default.
+    """A bonded Brazilian disk of diameter D (3D: a slice of thickness t along z), Chapter III
+    (MODEL.md §14.1, §14.5).
 
-    ``packing`` 'pack' carves the disk from a dense random packing of a square
-    (:func:`jaxdem.specimens.genesis.pack_box`, geometric overlap relaxation, porosity 0.18 in
-    2D) and
-    bonds every contact, dropping particles with fewer than two bonds until none is left: a
-    280 mm disk in 52 s here (10,246 disks), where the genesis below ran at about 70
-    steps/s, some two hours for the rounds it needs. A carved rim is as rough as a particle:
-    a flat wall then loads one or two rim particles, and in a 280 mm disk (seed 1, β = 0.1)
-    these lost their bonds at 3.5 MPa and rolled out between wall and disk, spinning at
-    about 1,000 rad/s, and the load fell away with 13 bonds broken. 'round' makes the same
-    packing inside the disk's circular rim (``pack_box(container='disk')``), as fast, with a
-    rim as smooth as the genesis' (mean depth below the circle 0.45–0.65 mm for a 40 mm disk,
-    against 1.65–2.1 mm carved and 0.54 mm from the genesis). 'genesis' (default) is PFC's
-    procedure:
+    ``packing`` 'genesis' (default) is PFC's procedure
+    (:func:`jaxdem.specimens.genesis.make_assembly`): in 2D the genesis runs inside a circular
+    wall (``container='disk'``), so the rim is smooth (a disk carved from a box has a rim as
+    rough as a particle, and rocks on flat walls); in 3D the disk is carved from a genesis box
+    of side D + 8 r_max and thickness t, because inside a cylindrical wall the genesis did not
+    reach the isotropic stress (docs/design_notes.md). 'pack' carves the disk from a dense
+    random packing of a square (:func:`jaxdem.specimens.genesis.pack_box`, geometric overlap
+    relaxation, porosity 0.18 in 2D), bonds every contact and drops particles with fewer than
+    two bonds until none is left: far faster than the genesis, but its rim is as rough as a
+    particle, and a flat wall then loads one or two rim particles, which can lose their bonds
+    and roll out between wall and disk (docs/design_notes.md). 'round' makes the same packing
+    inside the disk's circular rim (``pack_box(container='disk')``), as fast, with a rim as
+    smooth as the genesis'.
 
-    2D: the genesis runs inside a circular wall (:func:`jaxdem.specimens.genesis.make_assembly` with
-    ``container='disk'``), so the rim is smooth (a disk carved from a box has a rim as rough
-    as a particle, and rocks on flat walls). 3D: inside a cylindrical wall the genesis did
-    not reach the isotropic stress (the thin slice's stress swung between 0 and 10 kPa over
-    12 rounds), so the disk is carved from a genesis box of side D + 8 r_max and thickness t.
+    Args:
+        diameter: D [m], from 8 r_max to 10 m.
+        dim: 2 or 3.
+        seed: the packing seed.
+        thickness: t [m] of the 3D slice, from 4 r_max to D (2D: 1 m).
+        rmin, rmax: the radius range [m] (default the thesis' 0.8–1.66 mm, MODEL.md §14.1).
+        packing: 'genesis', 'pack' or 'round'.
+        **genesis: further keywords of :func:`jaxdem.specimens.genesis.make_assembly`
+            (defaults: 2D ``round_steps`` :func:`disk_round_steps`; 3D ``tolerance`` 0.2,
+            ``kinetic_ratio`` inf, ``round_steps`` 2000).
+
+    Returns:
+        The disk :class:`~jaxdem.specimens.assembly.Assembly`; ``info`` holds ``diameter_m``,
+        ``thickness_m`` and the porosity of the square inscribed in the disk.
     """
     check_range("diameter [m]", diameter, 8.0 * rmax, 10.0, low_open=True)
     if dim not in (2, 3):
@@ -102,11 +111,10 @@ def _packed_disk(diameter: float, dim: int, seed: int, thickness: float, rmin: f
 
 
 def disk_round_steps(diameter: float) -> int:
-    """Steps of each equilibrium round of a 2D disk's genesis: 125 per mm of diameter, at
-    least 3,000 and at most 20,000. A round must outlast the disk's settling, which grows
-    with its size; measured: with 3,000-step rounds an 80 mm disk ended its 40 rounds at
-    0.077 MPa of the 0.5 MPa isotropic stress (porosity 0.34, 157 floaters removed), and
-    with 10,000 it reached 0.51 MPa in 33 rounds (porosity 0.25, 37 floaters)."""
+    """Steps of each equilibrium round of a 2D disk's genesis: 125 per mm of ``diameter`` [m],
+    at least 3,000 and at most 20,000. A round must outlast the disk's settling, which grows
+    with its size: with 3,000-step rounds an 80 mm disk stayed far below the isotropic stress
+    (docs/design_notes.md)."""
     return int(min(20_000, max(3_000, 125 * diameter * 1e3)))
 
 

@@ -208,28 +208,53 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
                   floaters: str = "remove", max_expansions: int = 3,
                   kinetic_ratio: float | None = None, material=None, progress: bool = False,
                   container: str = "box"):
-    """A bonded assembly in the box [0, size] made the PFC way (see the module docstring);
-    ``container='disk'`` makes it inside a circular wall of diameter size[0] inscribed in
-    the box (3D: a cylinder along z between the box's z faces), as PFC makes Brazilian disks:
-    the particles pack against the wall, so the disk's rim is smooth (a disk carved from a
-    box has a rim as rough as a particle, and rocks on flat walls).
+    """A bonded assembly in the box [0, size] made the PFC way (module docstring; MODEL.md
+    §14.1, A15).
 
-    ``porosity`` of the expansion stage (default 0.16 in 2D, 0.37 in 3D: just denser than
-    the packings jam at, so that the isotropic stress is approached from above);
-    ``isotropic_stress`` [Pa] the stress installed on the fixed, frictionless box walls
-    (MODEL.md: about 1 % of the expected UCS). The packing is cycled ``round_steps`` at a
-    time; after each round the mean wall stress is compared with the target and all radii are
-    scaled by a common factor, found by bracketing the target (the stress is about linear in
-    the factor once the packing carries load), until it is within
-    ``tolerance`` of the target with the kinetic energy below ``kinetic_ratio`` (default
-    ``tolerance``) × the strain energy (or ``max_rounds`` rounds). Floaters (default
-    ``'remove'``) are removed; ``floaters='expand'`` instead grows each floater (fewer than
-    d + 1 contacts) until it touches d + 1 neighbours and cycles again (PFC's floater
-    elimination, up to ``max_expansions`` times; denser, but on a 60 × 120 mm box it did not
-    reach equilibrium within 40 rounds) and removes what floats after that. Bonds join every
-    pair whose gap is at most ``bond_tolerance`` × mean radius. Deterministic for a given ``seed``.
-    Returns an :class:`~jaxdem.specimens.assembly.Assembly` whose ``info`` records the procedure and
-    what it measured (porosity, coordination, steps, floaters removed).
+    The packing is cycled ``round_steps`` at a time; after each round the mean wall stress is
+    compared with the target and all radii are scaled by a common factor, found by bracketing
+    the target (the stress is about linear in the factor once the packing carries load),
+    until it is within ``tolerance`` of the target with the kinetic energy below
+    ``kinetic_ratio`` × the strain energy (or ``max_rounds`` rounds). Floaters (fewer than
+    d + 1 contacts, walls included) are then removed and bonds installed. Deterministic for a
+    given ``seed``. Floaters are removed by default, not grown as PFC's floater elimination
+    grows them, because the growth did not bring a large box to equilibrium within
+    ``max_rounds`` (docs/design_notes.md).
+
+    Args:
+        size: the box [m], 2 or 3 components; with ``container='disk'`` size[0] = size[1] is
+            the disk's diameter.
+        rmin, rmax: the radius range [m] (uniform in radius).
+        porosity: porosity of the expansion stage (default 0.16 in 2D, 0.37 in 3D: just
+            denser than the packings jam at, so that the isotropic stress is approached from
+            above).
+        isotropic_stress: the stress [Pa] installed on the fixed, frictionless walls (MODEL.md
+            §14.1: about 1 % of the expected UCS).
+        seed: the packing seed.
+        density: particle density [kg/m³].
+        bond_tolerance: bonds join every pair whose gap is at most this × the mean radius
+            (MODEL.md §4).
+        round_steps: steps of one equilibrium round.
+        max_rounds: the most rounds.
+        tolerance: relative tolerance on the isotropic stress.
+        floaters: 'remove' (default) removes the floaters; 'expand' instead grows each
+            floater until it touches d + 1 neighbours and cycles again (PFC's floater
+            elimination, up to ``max_expansions`` times), then removes what floats after that.
+        max_expansions: the most floater expansions.
+        kinetic_ratio: equilibrium needs the kinetic energy below this × the strain energy
+            (default ``tolerance``).
+        material: the :class:`~jaxdem.physics.materials.Material` of the contacts (default
+            ``Material()``; friction 0 and ``density`` are imposed).
+        progress: print each round's stress.
+        container: 'box' (walls on the faces of [0, size]) or 'disk': a circular wall of
+            diameter size[0] inscribed in the box (3D: a cylinder along z between the box's z
+            faces), as PFC makes Brazilian disks: the particles pack against the wall, so the
+            disk's rim is smooth (a disk carved from a box has a rim as rough as a particle,
+            and rocks on flat walls).
+
+    Returns:
+        An :class:`~jaxdem.specimens.assembly.Assembly` whose ``info`` records the procedure
+        and what it measured (porosity, coordination, steps, floaters removed).
     """
     import dataclasses as dc
     import functools

@@ -159,9 +159,8 @@ def _shares(todo: list[Member], batch_size: int) -> list[list[Member]]:
 def default_batch_size() -> int:
     """Members per batched call: on a CPU one per local device (1 unless the process was
     started with ``jax_num_cpu_devices`` > 1; then the batch is sharded over them, one
-    member per core: a batch on one core buys no throughput, three 80 mm members batched
-    stepped in 0.96–1.22× the time of the three in series); 64 on an accelerator. One
-    compilation serves a bucket's members either way."""
+    member per core, because a batch on one core buys no throughput: docs/design_notes.md);
+    64 on an accelerator. One compilation serves a bucket's members either way."""
     import jax
 
     return jax.local_device_count() if jax.default_backend() == "cpu" else 64
