@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from jaxdem.analysis.elastic import fit_hoek_brown, hb_strength_ratio, mohr_coulomb_equivalent
+from jaxdem.analysis.hoek_brown import fit_hoek_brown, hb_strength_ratio, mohr_coulomb_equivalent
 from jaxdem.common.provenance import provenance
 from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.uniaxial import uniaxial

@@ -13,7 +13,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
-from jaxdem import analysis, plots  # noqa: E402
+from jaxdem.analysis import elastic, hoek_brown  # noqa: E402
+from jaxdem.plots import figures as plots  # noqa: E402
 
 E, NU, PEAK = 50e9, 0.25, 100e6  # [Pa], [-], [Pa]
 
@@ -50,46 +51,46 @@ def synthetic_curve(nu_sign: float = 1.0):
 
 def test_peak_index_and_value():
     ea, lat, sig, i_pk = synthetic_curve()
-    i, v = analysis.peak(sig)
+    i, v = elastic.peak(sig)
     assert i == i_pk
     assert v == sig[i_pk] and v == pytest.approx(PEAK, rel=1e-12)
-    assert analysis.peak(np.array([1.0, 3.0, 3.0, 2.0])) == (1, 3.0)
+    assert elastic.peak(np.array([1.0, 3.0, 3.0, 2.0])) == (1, 3.0)
 
 
 def test_elastic_constants_compression():
     ea, lat, sig, i_pk = synthetic_curve()
-    r = analysis.elastic_constants(ea, lat, sig)
+    r = elastic.elastic_constants(ea, lat, sig)
     assert r["young_modulus"] == pytest.approx(E, rel=1e-2)
     assert r["poisson_ratio"] == pytest.approx(NU, rel=1e-2)
     assert r["peak_index"] == i_pk and r["peak_stress"] == sig[i_pk]
     assert r["strain_at_peak"] == ea[i_pk]
     assert "10-50 %" in r["method"]
     # the window matters: including the seating (lo = 0) or the hardening (hi = 0.9) biases E
-    assert analysis.elastic_constants(ea, lat, sig, lo=0.0)["young_modulus"] < 0.97 * E
-    assert analysis.elastic_constants(ea, lat, sig, hi=0.9)["young_modulus"] < 0.97 * E
+    assert elastic.elastic_constants(ea, lat, sig, lo=0.0)["young_modulus"] < 0.97 * E
+    assert elastic.elastic_constants(ea, lat, sig, hi=0.9)["young_modulus"] < 0.97 * E
 
 
 def test_elastic_constants_tension_sign():
     ea, lat, sig, _ = synthetic_curve(nu_sign=-1.0)
-    r = analysis.elastic_constants(ea, lat, sig, mode="tension")
+    r = elastic.elastic_constants(ea, lat, sig, mode="tension")
     assert r["poisson_ratio"] == pytest.approx(NU, rel=1e-2)
     assert r["young_modulus"] == pytest.approx(E, rel=1e-2)
-    wrong = analysis.elastic_constants(ea, lat, sig, mode="compression")
+    wrong = elastic.elastic_constants(ea, lat, sig, mode="compression")
     assert wrong["poisson_ratio"] == pytest.approx(-NU, rel=1e-2)
 
 
 def test_elastic_constants_errors():
     ea, lat, sig, _ = synthetic_curve()
     with pytest.raises(ValueError, match="lengths differ"):
-        analysis.elastic_constants(ea[:-1], lat, sig)
+        elastic.elastic_constants(ea[:-1], lat, sig)
     for lo, hi in [(-0.1, 0.5), (0.5, 0.5), (0.6, 0.4), (0.1, 1.2)]:
         with pytest.raises(ValueError, match="lo, hi"):
-            analysis.elastic_constants(ea, lat, sig, lo=lo, hi=hi)
+            elastic.elastic_constants(ea, lat, sig, lo=lo, hi=hi)
     with pytest.raises(ValueError, match="mode"):
-        analysis.elastic_constants(ea, lat, sig, mode="shear")
+        elastic.elastic_constants(ea, lat, sig, mode="shear")
     coarse = np.array([0.0, 1.0, 2.0, 3.0, 2.0]) * 1e-3
     with pytest.raises(ValueError, match="need at least 3"):
-        analysis.elastic_constants(coarse, 0.25 * coarse, E * coarse)
+        elastic.elastic_constants(coarse, 0.25 * coarse, E * coarse)
 
 
 SC, M, S = 93.5e6, 12.0, 1.0  # [Pa], [-], [-]
@@ -97,22 +98,22 @@ SIGMA3 = np.linspace(-5e6, 60e6, 14)  # [Pa]; σt(SC, M, S) ≈ 7.7 MPa > 5 MPa
 
 
 def test_hoek_brown_eq12_and_cutoff():
-    s1 = analysis.hoek_brown(SIGMA3, SC, M, S)
+    s1 = hoek_brown.hoek_brown(SIGMA3, SC, M, S)
     np.testing.assert_allclose(s1, SIGMA3 + SC * np.sqrt(M * SIGMA3 / SC + S), rtol=1e-14)
-    assert analysis.hoek_brown(0.0, SC, M, S) == pytest.approx(SC * np.sqrt(S))
-    st = analysis.hb_tensile_strength(SC, M, S)
-    assert analysis.hoek_brown(-st, SC, M, S) == pytest.approx(0.0, abs=1e-6 * SC)  # UTS
+    assert hoek_brown.hoek_brown(0.0, SC, M, S) == pytest.approx(SC * np.sqrt(S))
+    st = hoek_brown.hb_tensile_strength(SC, M, S)
+    assert hoek_brown.hoek_brown(-st, SC, M, S) == pytest.approx(0.0, abs=1e-6 * SC)  # UTS
     s3_min = -S * SC / M  # bracket = 0: the equal-biaxial tension point σ1 = σ3
-    assert analysis.hoek_brown(s3_min, SC, M, S) == pytest.approx(s3_min)
-    assert np.isnan(analysis.hoek_brown(1.001 * s3_min, SC, M, S))
+    assert hoek_brown.hoek_brown(s3_min, SC, M, S) == pytest.approx(s3_min)
+    assert np.isnan(hoek_brown.hoek_brown(1.001 * s3_min, SC, M, S))
 
 
 def test_fit_hoek_brown_exact_data():
-    s1 = analysis.hoek_brown(SIGMA3, SC, M, S)
-    r = analysis.fit_hoek_brown(SIGMA3, s1, sigma_c=SC)  # Table 2.4 style
+    s1 = hoek_brown.hoek_brown(SIGMA3, SC, M, S)
+    r = hoek_brown.fit_hoek_brown(SIGMA3, s1, sigma_c=SC)  # Table 2.4 style
     assert r["m"] == pytest.approx(M, rel=1e-2) and r["s"] == pytest.approx(S, rel=1e-2)
     assert r["sigma_c"] == SC and r["rms"] < 1e-3 * SC
-    r = analysis.fit_hoek_brown(SIGMA3, s1, s=1.0)  # Tables 2.8/2.10 style
+    r = hoek_brown.fit_hoek_brown(SIGMA3, s1, s=1.0)  # Tables 2.8/2.10 style
     assert r["m"] == pytest.approx(M, rel=1e-2)
     assert r["sigma_c"] == pytest.approx(SC, rel=1e-2) and r["s"] == 1.0
 
@@ -121,11 +122,11 @@ def test_fit_hoek_brown_noisy_matches_scipy():
     """Noisy points: the linearised initial guess is not the σ1 least-squares optimum, so the
     optax iterations must move to it (reference: scipy least_squares on the same residual)."""
     rng = np.random.default_rng(3)
-    s1 = analysis.hoek_brown(SIGMA3, SC, M, S) + rng.normal(0.0, 3e6, SIGMA3.size)
-    r = analysis.fit_hoek_brown(SIGMA3, s1, s=1.0)
+    s1 = hoek_brown.hoek_brown(SIGMA3, SC, M, S) + rng.normal(0.0, 3e6, SIGMA3.size)
+    r = hoek_brown.fit_hoek_brown(SIGMA3, s1, s=1.0)
 
     def res(p):
-        return analysis.hoek_brown(SIGMA3, p[1] * 1e6, p[0], 1.0) / 1e6 - s1 / 1e6
+        return hoek_brown.hoek_brown(SIGMA3, p[1] * 1e6, p[0], 1.0) / 1e6 - s1 / 1e6
 
     ref = least_squares(res, x0=[M, SC / 1e6]).x
     assert r["m"] == pytest.approx(ref[0], rel=2e-3)
@@ -137,9 +138,9 @@ def test_fit_hoek_brown_noisy_matches_scipy():
 
 def test_fit_hoek_brown_errors():
     with pytest.raises(ValueError, match="need at least 3"):
-        analysis.fit_hoek_brown(SIGMA3[:2], SIGMA3[:2] + SC, s=1.0)
+        hoek_brown.fit_hoek_brown(SIGMA3[:2], SIGMA3[:2] + SC, s=1.0)
     with pytest.raises(ValueError, match="lengths differ"):
-        analysis.fit_hoek_brown(SIGMA3, SIGMA3[:-1], s=1.0)
+        hoek_brown.fit_hoek_brown(SIGMA3, SIGMA3[:-1], s=1.0)
 
 
 # ch2_table_2_8_ldb_hoek_brown (seed_reference.yaml): (m, σc [Pa], σt [Pa], σc/σt, φ [deg]),
@@ -151,23 +152,23 @@ TABLE_2_8 = {"2D": (24.25, 229.28e6, 9.44e6, 24.29, 51.41, 60e6),
 @pytest.mark.parametrize("case", sorted(TABLE_2_8))
 def test_hb_tensile_strength_and_ratio_table_2_8(case):
     m, sc, st, ratio, _, _ = TABLE_2_8[case]
-    assert analysis.hb_tensile_strength(sc, m, 1.0) == pytest.approx(st, abs=0.006e6)
-    assert analysis.hb_strength_ratio(m, 1.0) == pytest.approx(ratio, abs=0.006)
+    assert hoek_brown.hb_tensile_strength(sc, m, 1.0) == pytest.approx(st, abs=0.006e6)
+    assert hoek_brown.hb_strength_ratio(m, 1.0) == pytest.approx(ratio, abs=0.006)
 
 
 def test_hb_tensile_strength_closed_form():
-    st = analysis.hb_tensile_strength(SC, M, 0.8)
+    st = hoek_brown.hb_tensile_strength(SC, M, 0.8)
     assert st == pytest.approx(SC * (np.sqrt(M**2 + 3.2) - M) / 2)
-    assert analysis.hoek_brown(0.0, SC, M, 0.8) > 0  # σ3 = 0 inside the envelope
+    assert hoek_brown.hoek_brown(0.0, SC, M, 0.8) > 0  # σ3 = 0 inside the envelope
     # σ1 = 0 at σ3 = −σt (Eq. 12), and σc/σt from the ratio helper
     assert -st + SC * np.sqrt(-M * st / SC + 0.8) == pytest.approx(0.0, abs=1e-6 * SC)
-    assert analysis.hb_strength_ratio(M, 0.8) == pytest.approx(SC / st, rel=1e-12)
+    assert hoek_brown.hb_strength_ratio(M, 0.8) == pytest.approx(SC / st, rel=1e-12)
 
 
 @pytest.mark.parametrize("case", sorted(TABLE_2_8))
 def test_mohr_coulomb_equivalent_table_2_8(case):
     m, sc, _, _, phi, s3max = TABLE_2_8[case]
-    r = analysis.mohr_coulomb_equivalent(sc, m, 1.0, s3max)
+    r = hoek_brown.mohr_coulomb_equivalent(sc, m, 1.0, s3max)
     assert r["friction_angle_deg"] == pytest.approx(phi, abs=0.05)
 
 
@@ -175,7 +176,7 @@ def test_mohr_coulomb_cohesion_rock_mass_strength():
     """Hoek et al. (2002): with σ3max = σc/4 the MC uniaxial strength 2c cosφ/(1 − sinφ)
     equals σc[m + 4s − a(m − 8s)](m/4 + s)^(a−1) / [2(1+a)(2+a)]."""
     a = 0.5
-    r = analysis.mohr_coulomb_equivalent(SC, M, 0.8, SC / 4, a=a)
+    r = hoek_brown.mohr_coulomb_equivalent(SC, M, 0.8, SC / 4, a=a)
     phi = np.radians(r["friction_angle_deg"])
     ucs_mc = 2 * r["cohesion"] * np.cos(phi) / (1 - np.sin(phi))
     ref = SC * (M + 4 * 0.8 - a * (M - 8 * 0.8)) * (M / 4 + 0.8) ** (a - 1) / (
