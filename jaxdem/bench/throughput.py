@@ -22,8 +22,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxdem.engine.chunks import compiled_chunk
-from jaxdem.engine.loop import stack_members
+from jaxdem.engine.loop import run, stack_members
 from jaxdem.engine.scene import Scene, build_scene
+from jaxdem.engine.step import make_step
 from jaxdem.labtests.brazilian import Brazilian
 from jaxdem.labtests.brazilian import default_loading as brazilian_loading
 from jaxdem.labtests.loading import Loading
@@ -116,8 +117,6 @@ def uniaxial_post_peak(beta: float, dtype, fraction: float = 0.7):
     """The ``uniaxial2d`` scene run (untimed) past its peak until the load has fallen to
     ``fraction`` of it: returns (scene, state, steps run) to time the cracked specimen as a
     real test leaves it (broken bonds, free contacts, neighbor rebuilds)."""
-    from jaxdem.engine.loop import run
-
     test = Uniaxial("compression")
     setup = Setup(_specimen("rect2d_60x120mm_seed0"), beta=beta,
                   loading=Loading(stop_fraction=fraction), dtype=str(jnp.dtype(dtype)))
@@ -154,8 +153,6 @@ def _analysis(fn) -> dict:
 def step_cost(sc: Scene) -> dict:
     """XLA's cost model of one step of ``sc`` (jitted alone; the chunk's loops hide their
     bodies from the cost model): floating-point operations and bytes accessed per step."""
-    from jaxdem.engine.step import make_step
-
     step = make_step(sc.config, rebuild=False) if sc.config.neighbors is not None else \
         make_step(sc.config)
     try:
@@ -415,6 +412,7 @@ def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = Fa
             if json_path:  # after every part, so that a later failure keeps these figures
                 write_json(out, json_path)
     if peer:
+        # lazy: the YADE peer run is optional and shells out to another program
         from jaxdem.bench.peers import PeerUnavailable, run_peer_comparison
 
         # the full cylinder's packing, run as the peer script has it, can take hours: stop

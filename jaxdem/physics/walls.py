@@ -20,6 +20,7 @@ import numpy as np
 from jax import Array
 
 from jaxdem.common.struct import pytree
+from jaxdem.common.validation import check_range
 from jaxdem.physics.contacts import flag_deep, point_contact, slip_loss
 from jaxdem.physics.geometry import (
     Vec,
@@ -156,8 +157,6 @@ class Wall:
 def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
                 ) -> tuple[tuple[WallSpec, ...], WallParams, WallState]:
     """Arrays of a wall list; checks geometry before any compute."""
-    from jaxdem.common.validation import check_range
-
     w = len(walls)
     normal = np.zeros((w, dim))
     tang = np.zeros((w, dim - 1, dim))

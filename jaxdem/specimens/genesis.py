@@ -24,7 +24,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from jaxdem.common.validation import check_range
-from jaxdem.engine.scene import contact_pairs
+from jaxdem.engine.loop import run
+from jaxdem.engine.scene import build_scene, contact_pairs
+from jaxdem.physics.integrator import critical_time_step
+from jaxdem.physics.materials import Material, contact_stiffness
+from jaxdem.physics.particles import disk_mass, make_particles
+from jaxdem.physics.walls import Wall
+from jaxdem.specimens.assembly import Assembly
+from jaxdem.specimens.assembly import porosity as measured_porosity
 
 
 def particle_count(size: tuple[float, ...], rmin: float, rmax: float, porosity: float) -> int:
@@ -261,14 +268,6 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
 
     import jax.numpy as jnp
 
-    from jaxdem.engine.loop import run
-    from jaxdem.engine.scene import build_scene
-    from jaxdem.physics.integrator import critical_time_step
-    from jaxdem.physics.materials import Material, contact_stiffness
-    from jaxdem.physics.particles import disk_mass, make_particles
-    from jaxdem.physics.walls import Wall
-    from jaxdem.specimens.assembly import Assembly
-    from jaxdem.specimens.assembly import porosity as measured_porosity
 
     dim = len(size)
     if porosity is None:
