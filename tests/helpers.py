@@ -7,6 +7,7 @@ R = 1.23 mm, λ̄ = 1, Ē_c = E_c = 50 GPa, ρ = 2630 kg/m³.
 from __future__ import annotations
 
 import functools
+import os
 import pathlib
 
 import jax
@@ -18,6 +19,8 @@ from jaxdem.engine.scene import Scene, build_scene
 from jaxdem.engine.step import make_step
 from jaxdem.physics.materials import Strength
 from jaxdem.physics.particles import make_particles, prescribe
+from jaxdem.specimens.assembly import load
+from jaxdem.specimens.shipped import shipped_dir, shipped_path
 
 REPO = pathlib.Path(__file__).resolve().parents[1]  # the checkout the tests run in
 R = 1.23e-3  # [m] MODEL.md §13
@@ -112,3 +115,14 @@ def scan(scene: Scene, n_steps: int, state=None, spin=None):
     fn = _scan_fn(scene.config, int(n_steps))
     st, traj = fn(scene.params, st, w, jnp.asarray(spin is not None))
     return st, {k: np.asarray(v) for k, v in traj.items()}
+
+
+# the shipped specimens the lab-test tests use
+DISKS = str(shipped_dir() / "disks")  # 2D 40 mm (seeds 0, 1), 80 mm (seed 0); a 3D slice
+D40 = 0.04  # [m] diameter of the shipped 40 mm disks
+SMALL_2D = shipped_path("rect2d_25x50mm_seed0.nc")  # 198 disks, 349 bonds
+
+
+def shipped_disk(seed: int):
+    """The shipped 2D 40 mm disk of ``seed``."""
+    return load(os.path.join(DISKS, f"disk2d_D40mm_seed{seed}.nc"))

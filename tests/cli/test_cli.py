@@ -25,6 +25,13 @@ def test_uniaxial_writes_a_result_file_and_plot_draws_it(tmp_path):
             assert key in ds.attrs
         assert ds.attrs["n_particles"] == 198 and ds.attrs["steps"] == 4000
         assert ds.attrs["mode"] == "tension" and ds.axial_stress.min() < 0  # tension < 0
+        # the file says how to make it again: the command line, conventions, commit
+        assert ds.attrs["history"].endswith("jaxdem uniaxial --assembly "
+                                            f"{DATA / 'rect2d_25x50mm_seed0.nc'} --mode tension "
+                                            f"--beta inf --max-steps 4000 --out {out}")
+        assert ds.attrs["Conventions"].startswith("CF-") and ds.attrs["jaxdem_commit"]
+        assert list(ds.step.dims) == ["record"] and "step" in ds.coords
+        assert int(ds.step[-1]) == 4000
     fig = tmp_path / "uts.png"
     assert main(["plot", str(out), "--out", str(fig)]) == 0
     assert fig.stat().st_size > 10_000

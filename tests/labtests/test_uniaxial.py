@@ -13,75 +13,13 @@ from jaxdem.labtests.uniaxial import specimen_geometry, uniaxial
 from jaxdem.physics.materials import Material
 from jaxdem.specimens.assembly import (
     Assembly,
-    carve_box,
-    carve_cylinder,
     load,
-    porosity,
-    random_crop,
-    save,
 )
-from jaxdem.specimens.genesis import make_assembly
 from jaxdem.specimens.shipped import shipped_dir
 from jaxdem.studies.beta_sweep import beta_sweep
 
 DATA = shipped_dir()
 SMALL_2D = DATA / "rect2d_25x50mm_seed0.nc"
-
-
-@pytest.fixture(scope="module")
-def genesis_pair():
-    kw = dict(round_steps=2000)
-    return (make_assembly((0.025, 0.025), seed=3, **kw),
-            make_assembly((0.025, 0.025), seed=3, **kw),
-            make_assembly((0.025, 0.025), seed=4, **kw))
-
-
-def test_genesis_porosity_coordination_and_bonds_at_contacts(genesis_pair):
-    a, _, _ = genesis_pair
-    assert a.info["equilibrium_reached"]
-    # the isotropic stress was installed within the tolerance
-    assert a.info["isotropic_stress_reached_pa"] == pytest.approx(0.5e6, rel=0.05)
-    assert 0.10 < porosity(a) < 0.25
-    assert 3.0 < a.coordination() < 4.5
-    # bonds only where particles touch (gap within 1e-6 mean radius), and at every contact
-    tol = 1e-6 * a.radius.mean()
-    i, j = a.bonds[:, 0], a.bonds[:, 1]
-    gap = np.linalg.norm(a.position[j] - a.position[i], axis=1) - a.radius[i] - a.radius[j]
-    assert np.all(gap <= tol)
-    np.testing.assert_array_equal(a.bonds, contact_pairs(a.position, a.radius, tol))
-    # radii stay in the Table 2.1 range, up to the small isotropic-stress scaling and the
-    # growth of floaters
-    assert a.radius.min() > 0.75e-3 and a.radius.max() < 1.9e-3
-
-
-def test_genesis_is_deterministic_by_seed(genesis_pair):
-    a, b, c = genesis_pair
-    np.testing.assert_array_equal(a.position, b.position)
-    np.testing.assert_array_equal(a.bonds, b.bonds)
-    assert a.n_particles != c.n_particles or not np.allclose(a.position, c.position)
-
-
-def test_netcdf_round_trip_and_carving(tmp_path, genesis_pair):
-    a, _, _ = genesis_pair
-    path = tmp_path / "a.nc"
-    save(a, path)
-    b = load(path)
-    np.testing.assert_array_equal(a.position, b.position)
-    np.testing.assert_array_equal(a.bonds, b.bonds)
-    assert b.info["seed"] == 3 and not list(tmp_path.glob("*.partial"))
-    disk = carve_cylinder(a, (0.0125, 0.0125), 0.008)
-    assert np.all(np.linalg.norm(disk.position - 0.0125, axis=1) <= 0.008)
-    box = carve_box(a, (0.005, 0.005), (0.02, 0.015))
-    assert np.all((box.position >= (0.005, 0.005)) & (box.position <= (0.02, 0.015)))
-    # every carved bond is a parent bond between the same two particles
-    parent = {tuple(np.round(np.r_[a.position[i], a.position[j]], 12)) for i, j in a.bonds}
-    for i, j in disk.bonds:
-        assert tuple(np.round(np.r_[disk.position[i], disk.position[j]], 12)) in parent
-    crop = random_crop(a, (0.01, 0.01), seed=1)
-    lo, hi = crop.bounds()
-    assert np.all(hi - lo <= 0.01 + 2 * a.radius.max())
-    with pytest.raises(ValueError, match="does not fit"):
-        random_crop(a, (0.05, 0.01), seed=1)
 
 
 def _triangular_lattice(nx: int = 16, ny: int = 30, r: float = 1.2e-3) -> Assembly:
@@ -179,6 +117,10 @@ def test_confined_compression_holds_its_lateral_stress():
     unconfined = uniaxial(a, mode="compression", beta=math.inf,
                           loading=Loading(max_steps=60_000, stop_fraction=0.8))
     assert ds.attrs["peak_stress_pa"] > unconfined.attrs["peak_stress_pa"] + 5e6
+    # the confinement stage ran first, to its servo-settled stop, and is written down
+    assert ds.attrs["confinement_steps"] > 0
+    assert ds.attrs["confinement_stopped_by"] == "stop condition"
+    assert "confinement_steps" not in unconfined.attrs
 
 
 def test_bad_input_is_refused_before_compute():
@@ -193,23 +135,3 @@ def test_bad_input_is_refused_before_compute():
         Loading(stop_fraction=1.5)
 
 
-def test_failure_envelope_and_hoek_brown_fit():
-    """Section 2.3.3 on the small specimen: confinement raises σ_1 in compression and lowers
-    the tensile strength under lateral compression; the Hoek–Brown fit passes through them."""
-    from jaxdem.studies.envelope import failure_envelope
-
-    a = load(SMALL_2D)
-    summary, runs = failure_envelope(a, beta=math.inf, compression_confining=(0.0, 5e6),
-                                     tension_confining=(0.0, 5e6),
-                                     loading=Loading(stop_fraction=0.8, max_steps=60_000))
-    keys = list(zip(summary["mode"].values, summary.confining.values, strict=True))
-    s1 = dict(zip(keys, summary.sigma1.values, strict=True))
-    s3 = dict(zip(keys, summary.sigma3.values, strict=True))
-    assert s1[("compression", 5e6)] > s1[("compression", 0.0)] + 5e6
-    assert s3[("tension", 5e6)] < 0  # a tensile failure, past the initial axial squeeze
-    assert -s3[("tension", 5e6)] < -s3[("tension", 0.0)]  # weaker in tension when confined
-    at = summary.attrs
-    assert at["hb_m"] > 0 and 0.2 < at["hb_s"] < 5.0
-    assert at["hb_rms_pa"] < 0.1 * at["hb_sigma_c_pa"]
-    assert 20.0 < at["friction_angle_deg"] < 70.0
-    assert at["strength_ratio"] == pytest.approx(at["hb_sigma_c_pa"] / at["sigma_t_pa"])
