@@ -1,13 +1,11 @@
 """The Hoek–Brown envelope (Eq. 12), its fit to confined test results and the equivalent
 Mohr–Coulomb parameters (MODEL.md §14.4).
 
-Plain numpy, SI units (Pa), compression positive. Only :func:`fit_hoek_brown` uses JAX (optax
-Adam), imported lazily on first call.
+Plain numpy, SI units (Pa), compression positive; :func:`fit_hoek_brown` uses
+``scipy.optimize.least_squares``.
 """
 
 from __future__ import annotations
-
-import functools
 
 import numpy as np
 
@@ -43,42 +41,27 @@ def hb_strength_ratio(m: float, s: float = 1.0) -> float:
     return float((np.sqrt(m * m + 4.0 * s) + m) / (2.0 * s))
 
 
-def _smooth_bracket(b):
-    """Smooth clip max(b, 0): ½(b + √(b² + δ²)), δ = 1e-3 (equals b to ~δ²/4b for b ≫ δ)."""
-    import jax.numpy as jnp
+def _smooth_bracket(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Smooth clip max(b, 0): ½(b + √(b² + δ²)), δ = 1e-3 (equals b to ~δ²/4b for b ≫ δ),
+    and its derivative ½(1 + b/√(b² + δ²))."""
+    root = np.sqrt(b * b + _BRACKET_SMOOTH**2)
+    return 0.5 * (b + root), 0.5 * (1.0 + b / root)
 
-    return 0.5 * (b + jnp.sqrt(b * b + _BRACKET_SMOOTH**2))
+
+def _hb_residuals(p: np.ndarray, s3: np.ndarray, s1: np.ndarray) -> np.ndarray:
+    """σ1 residuals [MPa] of Eq. 12 with the smoothly clipped bracket, p = (m, s, σc/MPa)."""
+    m, s, sc = p
+    bb, _ = _smooth_bracket(m * s3 / sc + s)
+    return s3 + sc * np.sqrt(bb) - s1
 
 
-@functools.cache
-def _hb_adam(steps: int):
-    """Jitted Adam loop (optax) on log(m, s, σc/MPa); ``free`` masks the fitted parameters."""
-    import jax
-    import jax.numpy as jnp
-    import optax
-
-    schedule = optax.cosine_decay_schedule(2e-2, steps, alpha=1e-3)
-    opt = optax.adam(schedule)
-
-    def loss(theta, s3, s1):
-        m, s, sc = jnp.exp(theta)
-        pred = s3 + sc * jnp.sqrt(_smooth_bracket(m * s3 / sc + s))
-        return jnp.mean((pred - s1) ** 2)
-
-    grad = jax.grad(loss)
-
-    @jax.jit
-    def run(theta0, s3, s1, free):
-        def body(carry, _):
-            theta, state = carry
-            g = grad(theta, s3, s1) * free
-            upd, state = opt.update(g, state, theta)
-            return (optax.apply_updates(theta, upd), state), None
-
-        (theta, _), _ = jax.lax.scan(body, (theta0, opt.init(theta0)), None, length=steps)
-        return theta
-
-    return run
+def _hb_jacobian(p: np.ndarray, s3: np.ndarray) -> np.ndarray:
+    """d(residual)/d(m, s, σc/MPa) [n, 3] of :func:`_hb_residuals`."""
+    m, s, sc = p
+    bb, db = _smooth_bracket(m * s3 / sc + s)
+    root = np.sqrt(bb)
+    half = sc * db / (2.0 * root)  # d(σc √B)/db
+    return np.stack([half * s3 / sc, half, root - half * m * s3 / sc**2], axis=1)
 
 
 def fit_hoek_brown(
@@ -86,7 +69,7 @@ def fit_hoek_brown(
     sigma1: np.ndarray,
     sigma_c: float | None = None,
     s: float | None = None,
-    steps: int = 3000,
+    max_nfev: int | None = None,
 ) -> dict[str, float]:
     """Least-squares fit of Eq. 12 to failure points (σ3, σ1) [Pa], on σ1 (MODEL.md §14.4).
 
@@ -96,13 +79,24 @@ def fit_hoek_brown(
     only through m·σc and s·σc².
 
     Initial guess from the linearised form (σ1 − σ3)² = m σc σ3 + s σc² (a polyfit in σ3),
-    then ``steps`` optax Adam iterations (cosine-decayed learning rate) on log-parameters
-    (positivity) in MPa units. Points below the tensile cut-off (negative bracket) enter with a
-    smoothly clipped bracket (prediction → σ3) instead of NaN. Returns ``m``, ``s``,
-    ``sigma_c`` [Pa] and ``rms`` [Pa], the root-mean-square σ1 residual of the fitted Eq. 12
-    (bracket clipped at 0).
+    then ``scipy.optimize.least_squares`` (trust-region reflective, analytic Jacobian) on the
+    log of the free parameters (positivity: m, s, σc > 0, no upper bound) in MPa units, at
+    most ``max_nfev`` residual evaluations (scipy's default when None). Points below the
+    tensile cut-off (negative bracket) enter with a smoothly clipped bracket (prediction → σ3)
+    instead of NaN.
+
+    Returns:
+        ``m``, ``s``, ``sigma_c`` [Pa]; ``rms`` [Pa], the root-mean-square σ1 residual of the
+        fitted Eq. 12 (bracket clipped at 0); the standard errors ``m_se``, ``s_se`` [-] and
+        ``sigma_c_se`` [Pa] from the Jacobian at the solution, cov = (JᵀJ)⁻¹ Σr²/(n − p)
+        over the p free parameters (0 for a fixed parameter, NaN where JᵀJ is singular);
+        ``nfev``, the residual evaluations made.
+
+    Raises:
+        ValueError: lengths differ, non-finite values, too few points for the free
+            parameters, or a non-positive ``sigma_c``, ``s`` or ``max_nfev``.
     """
-    import jax.numpy as jnp
+    from scipy.optimize import least_squares
 
     s3 = np.asarray(sigma3, dtype=float).ravel() / _MPA
     s1 = np.asarray(sigma1, dtype=float).ravel() / _MPA
@@ -114,8 +108,8 @@ def fit_hoek_brown(
         raise ValueError(f"sigma_c: must be positive, got {sigma_c}")
     if s is not None and not s > 0.0:
         raise ValueError(f"s: must be positive, got {s}")
-    if steps < 1:
-        raise ValueError(f"steps: must be >= 1, got {steps}")
+    if max_nfev is not None and not max_nfev >= 1:
+        raise ValueError(f"max_nfev: must be >= 1, got {max_nfev}")
     n_free = 1 + (sigma_c is None) + (s is None)
     if s3.size < n_free + 1:
         raise ValueError(f"sigma3, sigma1: {s3.size} point(s) for {n_free} free parameter(s); "
@@ -132,19 +126,39 @@ def fit_hoek_brown(
         s0 = s
         sc0 = np.sqrt(b_lin / s0) if b_lin > 0.0 else float(np.max(s1 - s3))
     m0 = a_lin / sc0
-    theta0 = np.log(np.maximum([m0, s0, sc0], [1e-3, 1e-6, 1e-6]))
-    free = np.array([1.0, float(s is None), float(sigma_c is None)])
+    p0 = np.maximum([m0, s0, sc0], [1e-3, 1e-6, 1e-6])
+    free = np.array([True, s is None, sigma_c is None])
 
-    theta = _hb_adam(int(steps))(jnp.asarray(theta0), jnp.asarray(s3), jnp.asarray(s1),
-                                 jnp.asarray(free))
-    m_f, s_f, sc_f = np.exp(np.asarray(theta, dtype=float))
-    if s is not None:
-        s_f = float(s)
-    if sigma_c is not None:
-        sc_f = sigma_c / _MPA
+    def params(theta: np.ndarray) -> np.ndarray:
+        p = p0.copy()
+        p[free] = np.exp(theta)
+        return p
+
+    def res(theta: np.ndarray) -> np.ndarray:
+        return _hb_residuals(params(theta), s3, s1)
+
+    def jac(theta: np.ndarray) -> np.ndarray:
+        p = params(theta)
+        return _hb_jacobian(p, s3)[:, free] * p[free]  # chain rule: dp/dθ = p
+
+    sol = least_squares(res, np.log(p0[free]), jac=jac, method="trf", ftol=1e-12, xtol=1e-12,
+                        gtol=1e-12, max_nfev=max_nfev)
+    p = params(sol.x)
+    m_f, s_f, sc_f = p
+    r = _hb_residuals(p, s3, s1)
+    j = _hb_jacobian(p, s3)[:, free]
+    se = np.zeros(3)
+    dof = s3.size - int(free.sum())
+    try:
+        cov = np.linalg.inv(j.T @ j) * float(r @ r) / dof
+        se[free] = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    except np.linalg.LinAlgError:
+        se[free] = np.nan
     pred = s3 + sc_f * np.sqrt(np.maximum(m_f * s3 / sc_f + s_f, 0.0))
     rms = float(np.sqrt(np.mean((pred - s1) ** 2))) * _MPA
-    return dict(m=float(m_f), s=float(s_f), sigma_c=float(sc_f) * _MPA, rms=rms)
+    return dict(m=float(m_f), s=float(s_f), sigma_c=float(sc_f) * _MPA, rms=rms,
+                m_se=float(se[0]), s_se=float(se[1]), sigma_c_se=float(se[2]) * _MPA,
+                nfev=int(sol.nfev))
 
 
 def mohr_coulomb_equivalent(sigma_c: float, m: float, s: float, sigma3_max: float,

@@ -1,6 +1,6 @@
 """Post-processing: elastic constants, Hoek–Brown fit (Eq. 12), Mohr–Coulomb equivalent
-(MODEL.md §14.2–14.4) and the crack-map / stress–strain figures. numpy only, except the one
-optax fit (jitted once per shape)."""
+(MODEL.md §14.2–14.4) and the crack-map / stress–strain figures. numpy only (the fit through
+scipy least_squares)."""
 
 from __future__ import annotations
 
@@ -120,7 +120,7 @@ def test_fit_hoek_brown_exact_data():
 
 def test_fit_hoek_brown_noisy_matches_scipy():
     """Noisy points: the linearised initial guess is not the σ1 least-squares optimum, so the
-    optax iterations must move to it (reference: scipy least_squares on the same residual)."""
+    iterations must move to it (reference: scipy least_squares on the same residual)."""
     rng = np.random.default_rng(3)
     s1 = hoek_brown.hoek_brown(SIGMA3, SC, M, S) + rng.normal(0.0, 3e6, SIGMA3.size)
     r = hoek_brown.fit_hoek_brown(SIGMA3, s1, s=1.0)
@@ -134,6 +134,32 @@ def test_fit_hoek_brown_noisy_matches_scipy():
     assert r["rms"] == pytest.approx(np.sqrt(np.mean(res(ref) ** 2)) * 1e6, rel=1e-3)
     a, b = np.polyfit(SIGMA3 / 1e6, (s1 / 1e6 - SIGMA3 / 1e6) ** 2, 1)
     assert abs(a / np.sqrt(b) / ref[0] - 1) > 0.02  # the guess alone would fail the m check
+
+
+def test_fit_hoek_brown_standard_errors_and_evaluations():
+    """m_se, s_se: ~0 on exact data, growing with the noise, equal to (JᵀJ)⁻¹ Σr²/(n − p) of
+    scipy's own finite-difference fit on (m, s); a few residual evaluations (no 3,000-step
+    loop)."""
+    s1 = hoek_brown.hoek_brown(SIGMA3, SC, M, S)
+    z = np.random.default_rng(5).normal(0.0, 1.0, SIGMA3.size)
+    fits = [hoek_brown.fit_hoek_brown(SIGMA3, s1 + k * z, sigma_c=SC) for k in (0, 1e6, 3e6)]
+    exact, low, high = fits
+    assert exact["m_se"] < 1e-4 and exact["s_se"] < 1e-5 and exact["sigma_c_se"] == 0.0
+    assert 0.01 < low["m_se"] < high["m_se"] < 1.0 and 1e-3 < low["s_se"] < high["s_se"] < 0.2
+    assert all(f["nfev"] < 1000 for f in fits)
+    y = (s1 + 3e6 * z) / 1e6
+
+    def res(p):
+        return hoek_brown.hoek_brown(SIGMA3, SC, p[0], p[1]) / 1e6 - y
+
+    ref = least_squares(res, x0=[M, S])
+    cov = np.linalg.inv(ref.jac.T @ ref.jac) * np.sum(ref.fun**2) / (SIGMA3.size - 2)
+    assert high["m"] == pytest.approx(ref.x[0], rel=1e-4)
+    assert high["s"] == pytest.approx(ref.x[1], rel=1e-4)
+    assert high["m_se"] == pytest.approx(np.sqrt(cov[0, 0]), rel=1e-3)
+    assert high["s_se"] == pytest.approx(np.sqrt(cov[1, 1]), rel=1e-3)
+    r = hoek_brown.fit_hoek_brown(SIGMA3, s1 + 3e6 * z, s=1.0)  # σc free: its error, s fixed
+    assert r["s_se"] == 0.0 and 0.0 < r["sigma_c_se"] < 0.05 * SC and r["nfev"] < 1000
 
 
 def test_fit_hoek_brown_errors():
