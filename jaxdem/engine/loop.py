@@ -26,7 +26,7 @@ from jaxdem.engine.chunks import (
     exact_batched_chunk_fn,
 )
 from jaxdem.engine.scene import Scene
-from jaxdem.engine.state import CAUSES, State
+from jaxdem.engine.state import CAUSES, Config, State
 from jaxdem.physics import neighbors as nbl
 
 # The chunk builders live in jaxdem.engine.chunks and are re-exported here.
@@ -78,6 +78,82 @@ class RunResult:
 MAX_REGROW = 12
 
 
+class _Keeper:
+    """The bookkeeping of one member of a run: the records kept so far, chunk by chunk."""
+
+    def __init__(self) -> None:
+        self._chunks: dict[str, list[np.ndarray]] = {}
+
+    def add(self, rec: dict[str, np.ndarray]) -> None:
+        """Keep a chunk's records."""
+        for key, v in rec.items():
+            self._chunks.setdefault(key, []).append(v)
+
+    def records(self) -> dict[str, np.ndarray]:
+        """All records kept, each with a leading record axis."""
+        return {key: np.concatenate(v) for key, v in self._chunks.items()}
+
+    def n_records(self) -> int:
+        """How many records are kept (0 before the first)."""
+        return sum(len(v) for v in next(iter(self._chunks.values()), []))
+
+    def check_stop(self, stop: Callable[[dict[str, np.ndarray]], bool] | None) -> bool:
+        """Whether ``stop`` (None: never) ends the run on the records kept so far."""
+        return stop is not None and bool(stop(self.records()))
+
+    def raise_unstable(self, rec: dict[str, np.ndarray], bad_step: int, start_step: int,
+                       every: int, cause: str) -> None:
+        """Keep the records of the chunk ``rec`` (started at ``start_step``, a record every
+        ``every`` steps) from before ``bad_step`` and raise :class:`SimulationUnstable`."""
+        keep = max(0, (bad_step - start_step) // every)
+        self.add({key: v[:keep] for key, v in rec.items()})
+        raise SimulationUnstable(bad_step, self.records(), cause)
+
+
+class _Progress:
+    """A progress bar over ``total`` steps (tqdm), or nothing when ``on`` is False."""
+
+    def __init__(self, on: bool, total: int) -> None:
+        self._bar = None
+        if on:
+            from tqdm import tqdm
+            self._bar = tqdm(total=total, unit="step", leave=False)
+
+    def update(self, steps: int) -> None:
+        if self._bar is not None:
+            self._bar.update(steps)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+class _Regrowth:
+    """The free-contact enlargements in a row: at most :data:`MAX_REGROW` before giving up."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def grow(self, detail: str = "") -> None:
+        """One more enlargement; RuntimeError (``detail`` appended) past the limit."""
+        self.count += 1
+        if self.count > MAX_REGROW:
+            raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
+                               f"enlargements{detail}")
+
+    def reset(self) -> None:
+        """A chunk went through: the count starts again."""
+        self.count = 0
+
+
+def _timed(fn, params, st) -> tuple[State, dict, float]:
+    """One compiled chunk run to completion: ``(state, records, seconds)``."""
+    t0 = time.perf_counter()
+    new, rec = fn(params, st)
+    jax.block_until_ready(new)
+    return new, rec, time.perf_counter() - t0
+
+
 def _grown_spec(spec: nbl.NeighborSpec, overflowed: nbl.FreeContacts) -> nbl.NeighborSpec:
     """The neighbor spec with whichever buffer overflowed enlarged (jax-md's candidates, or
     the filtered free list)."""
@@ -107,60 +183,41 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     ``stop(records)`` is called on the host after every chunk with all records so far and ends
     the run when it returns True.
     """
-    cfg = scene.config
-    every = cfg.record_every
+    every = scene.config.record_every
     n_records_total = max(1, n_steps // every)
     st = scene.state if state is None else state
     start_step = int(st.step)
-    kept: dict[str, list[np.ndarray]] = {}
+    keeper = _Keeper()
     done = 0
     compile_s = 0.0
     t_run = 0.0
     stopped = "steps"
-    regrow = 0
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=n_records_total * every, unit="step", leave=False)
+    regrowth = _Regrowth()
+    bar = _Progress(progress, n_records_total * every)
     while done < n_records_total:
         k = min(chunk_records, n_records_total - done)
         fn, c_s = compiled_chunk(scene.config, k, scene.params, st)
         compile_s += c_s
-        t0 = time.perf_counter()
-        new, rec = fn(scene.params, st)
-        jax.block_until_ready(new)
-        dt = time.perf_counter() - t0
+        new, rec, dt = _timed(fn, scene.params, st)
         if new.free is not None and bool(new.free.overflow):
-            regrow += 1
-            if regrow > MAX_REGROW:
-                raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
-                                   f"enlargements (capacity {scene.config.neighbors.capacity})")
+            regrowth.grow(f" (capacity {scene.config.neighbors.capacity})")
             scene, st = _reallocate(scene, st, _grown_spec(scene.config.neighbors, new.free))
             continue
-        regrow = 0
+        regrowth.reset()
         t_run += dt
         rec = {key: np.asarray(v) for key, v in rec.items()}
         bad = int(new.bad_step)
         if bad >= 0:
-            start = int(st.step)
-            keep = max(0, (bad - start) // every)
-            for key, v in rec.items():
-                kept.setdefault(key, []).append(v[:keep])
-            raise SimulationUnstable(bad, {key: np.concatenate(v) for key, v in kept.items()},
-                                     _cause(new.bad_cause))
-        for key, v in rec.items():
-            kept.setdefault(key, []).append(v)
+            keeper.raise_unstable(rec, bad, int(st.step), every, _cause(new.bad_cause))
+        keeper.add(rec)
         st = new
         done += k
-        if bar is not None:
-            bar.update(k * every)
-        if stop is not None and stop({key: np.concatenate(v) for key, v in kept.items()}):
+        bar.update(k * every)
+        if keeper.check_stop(stop):
             stopped = "stop condition"
             break
-    if bar is not None:
-        bar.close()
-    records = {key: np.concatenate(v) for key, v in kept.items()}
-    return RunResult(state=st, records=records, steps=int(st.step) - start_step,
+    bar.close()
+    return RunResult(state=st, records=keeper.records(), steps=int(st.step) - start_step,
                      wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped, scene=scene)
 
 
@@ -267,6 +324,46 @@ def _layout(tree) -> tuple:
             tuple(np.shape(x) for x in jax.tree_util.tree_leaves(tree)))
 
 
+def _batch_members(scenes: list[Scene], states: list[State] | None
+                   ) -> tuple[list[Scene], list[State], Config]:
+    """The members of a batch checked for one configuration and one set of array shapes,
+    given free-contact lists of one shape where their neighbor settings or layouts differ
+    (:func:`share_neighbors`): ``(scenes, states, config)``."""
+    cfg = scenes[0].config
+    for b, sc in enumerate(scenes):
+        if dataclasses.replace(sc.config, neighbors=cfg.neighbors) != cfg:
+            raise ValueError(f"scene {b} has another configuration than scene 0; a batch "
+                             "shares one (same walls, records, softening branch)")
+    sts = [sc.state for sc in scenes] if states is None else list(states)
+    if cfg.neighbors is not None and (
+            any(sc.config.neighbors != cfg.neighbors for sc in scenes)
+            or any(_layout(st) != _layout(sts[0]) for st in sts)):
+        scenes, sts = share_neighbors(scenes, sts,
+                                      union_spec([sc.config.neighbors for sc in scenes]))
+        cfg = scenes[0].config
+    for b, (sc, st_b) in enumerate(zip(scenes, sts, strict=True)):
+        if _layout((sc.params, st_b)) != _layout((scenes[0].params, sts[0])):
+            raise ValueError(f"scene {b} has other array shapes than scene 0 (particle or "
+                             "bond counts differ): pad the members to one size")
+    return scenes, sts, cfg
+
+
+def _regrown(scenes: list[Scene], live: list[int], cfg: Config, st: State, overflowed,
+             devices: int) -> tuple[Config, State]:
+    """Every stacked member's free-contact list enlarged after an overflow (in any member) at
+    the chunk's start ``st``; ``scenes`` updated in place: ``(config, stacked state)``."""
+    grown = [_grown_spec(cfg.neighbors, _member(overflowed, i)) for i in range(len(live))]
+    spec = dataclasses.replace(cfg.neighbors,
+                               capacity=max(g.capacity for g in grown),
+                               extra=max(g.extra for g in grown))
+    members, states_b = share_neighbors([scenes[b] for b in live],
+                                        [_member(st, i) for i in range(len(live))],
+                                        spec)
+    for b, sc in zip(live, members, strict=True):
+        scenes[b] = sc
+    return members[0].config, _place(stack_members(states_b), devices)
+
+
 def run_batch(scenes: list[Scene], n_steps: int,
               stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
               chunk_records: int = 50, states: list[State] | None = None,
@@ -291,37 +388,20 @@ def run_batch(scenes: list[Scene], n_steps: int,
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
                     chunk_records=chunk_records, state=None if states is None else states[0],
                     progress=progress)]
-    cfg = scenes[0].config
-    for b, sc in enumerate(scenes):
-        if dataclasses.replace(sc.config, neighbors=cfg.neighbors) != cfg:
-            raise ValueError(f"scene {b} has another configuration than scene 0; a batch "
-                             "shares one (same walls, records, softening branch)")
+    scenes, sts, cfg = _batch_members(scenes, states)
     stops = stops or [None] * len(scenes)
-    sts = [sc.state for sc in scenes] if states is None else list(states)
-    if cfg.neighbors is not None and (
-            any(sc.config.neighbors != cfg.neighbors for sc in scenes)
-            or any(_layout(st) != _layout(sts[0]) for st in sts)):
-        scenes, sts = share_neighbors(scenes, sts,
-                                      union_spec([sc.config.neighbors for sc in scenes]))
-        cfg = scenes[0].config
-    for b, (sc, st_b) in enumerate(zip(scenes, sts, strict=True)):
-        if _layout((sc.params, st_b)) != _layout((scenes[0].params, sts[0])):
-            raise ValueError(f"scene {b} has other array shapes than scene 0 (particle or "
-                             "bond counts differ): pad the members to one size")
     every = cfg.record_every
     n_records_total = max(1, n_steps // every)
     final: list[State | None] = [None] * len(scenes)
-    kept: list[dict[str, list[np.ndarray]]] = [{} for _ in scenes]
+    keepers = [_Keeper() for _ in scenes]
     active = np.ones(len(scenes), bool)
     stopped_by = ["steps"] * len(scenes)
     live = list(range(len(scenes)))  # the members stacked in the batch now
     params = _place(stack_members([sc.params for sc in scenes]), devices)
     st = _place(stack_members(sts), devices)
-    done, compile_s, t_run, regrow, exact_chunks = 0, 0.0, 0.0, 0, 0
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=n_records_total * every, unit="step", leave=False)
+    done, compile_s, t_run, exact_chunks = 0, 0.0, 0.0, 0
+    regrowth = _Regrowth()
+    bar = _Progress(progress, n_records_total * every)
     while done < n_records_total and active.any():
         running = [b for b in live if active[b]]
         if compact and len(running) <= len(live) // 2:
@@ -333,10 +413,9 @@ def run_batch(scenes: list[Scene], n_steps: int,
             b = live[0]
             scenes[b] = dataclasses.replace(scenes[b], config=cfg)
             res = run(scenes[b], (n_records_total - done) * every,
-                      stop=_continued(stops[b], kept[b]), chunk_records=chunk_records,
+                      stop=_continued(stops[b], keepers[b]), chunk_records=chunk_records,
                       state=_member(st, 0))
-            for key, v in res.records.items():
-                kept[b].setdefault(key, []).append(v)
+            keepers[b].add(res.records)
             compile_s += res.compile_s
             t_run += res.wall_time_s
             stopped_by[b] = res.stopped_by
@@ -347,81 +426,56 @@ def run_batch(scenes: list[Scene], n_steps: int,
         k = min(chunk_records, n_records_total - done)
         fn, c_s = compiled_chunk(cfg, k, params, st, batched=True)
         compile_s += c_s
-        t0 = time.perf_counter()
-        new, rec = fn(params, st)
-        jax.block_until_ready(new)
+        new, rec, dt = _timed(fn, params, st)
         if new.free is not None and bool(np.any(np.asarray(new.free.stale))):
             # a member outran its list within a block: redo the chunk exactly
             fn, c_s = compiled_chunk(cfg, k, params, st, batched=True, exact=True)
             compile_s += c_s
-            t0 = time.perf_counter()
-            new, rec = fn(params, st)
-            jax.block_until_ready(new)
+            new, rec, dt = _timed(fn, params, st)
             exact_chunks += 1
-        dt = time.perf_counter() - t0
         if new.free is not None and bool(np.any(np.asarray(new.free.overflow))):
-            regrow += 1
-            if regrow > MAX_REGROW:
-                raise RuntimeError(f"free-contact list still overflows after {MAX_REGROW} "
-                                   "enlargements")
-            grown = [_grown_spec(cfg.neighbors, _member(new.free, i)) for i in range(len(live))]
-            spec = dataclasses.replace(cfg.neighbors,
-                                       capacity=max(g.capacity for g in grown),
-                                       extra=max(g.extra for g in grown))
-            members, states_b = share_neighbors([scenes[b] for b in live],
-                                                [_member(st, i) for i in range(len(live))],
-                                                spec)
-            for b, sc in zip(live, members, strict=True):
-                scenes[b] = sc
-            cfg = members[0].config
-            st = _place(stack_members(states_b), devices)
+            regrowth.grow()
+            cfg, st = _regrown(scenes, live, cfg, st, new.free, devices)
             continue
-        regrow = 0
+        regrowth.reset()
         t_run += dt
         rec = {key: np.asarray(v) for key, v in rec.items()}
         bad = np.asarray(new.bad_step)
         for i, b in enumerate(live):
             if active[b] and bad[i] >= 0:
-                keep = max(0, (int(bad[i]) - int(np.asarray(st.step)[i])) // every)
-                for key, v in rec.items():
-                    kept[b].setdefault(key, []).append(v[i, :keep])
-                raise SimulationUnstable(int(bad[i]), {key: np.concatenate(v)
-                                                       for key, v in kept[b].items()},
-                                         f"{_cause(np.asarray(new.bad_cause)[i])} in batch "
-                                         f"member {b}")
+                keepers[b].raise_unstable(
+                    {key: v[i] for key, v in rec.items()}, int(bad[i]),
+                    int(np.asarray(st.step)[i]), every,
+                    f"{_cause(np.asarray(new.bad_cause)[i])} in batch member {b}")
         for i, b in enumerate(live):
             if not active[b]:
                 continue
-            for key, v in rec.items():
-                kept[b].setdefault(key, []).append(v[i])
-            if stops[b] is not None and stops[b]({key: np.concatenate(v)
-                                                  for key, v in kept[b].items()}):
+            keepers[b].add({key: v[i] for key, v in rec.items()})
+            if keepers[b].check_stop(stops[b]):
                 active[b] = False
                 stopped_by[b] = "stop condition"
                 final[b] = _member(new, i)
         st = new
         done += k
-        if bar is not None:
-            bar.update(k * every)
-    if bar is not None:
-        bar.close()
+        bar.update(k * every)
+    bar.close()
     out = []
     for b, sc in enumerate(scenes):
-        records = {key: np.concatenate(v) for key, v in kept[b].items()}
-        n_rec = len(next(iter(records.values()))) if records else 0
         if final[b] is None:
             final[b] = _member(st, live.index(b))
-        out.append(RunResult(state=final[b], records=records, steps=n_rec * every,
-                             wall_time_s=t_run, compile_s=compile_s, stopped_by=stopped_by[b],
-                             scene=sc, exact_chunks=exact_chunks))
+        out.append(RunResult(state=final[b], records=keepers[b].records(),
+                             steps=keepers[b].n_records() * every, wall_time_s=t_run,
+                             compile_s=compile_s, stopped_by=stopped_by[b], scene=sc,
+                             exact_chunks=exact_chunks))
     return out
 
 
-def _continued(stop, kept: dict[str, list[np.ndarray]]):
-    """A stop condition that sees the records kept before as well as the new ones."""
+def _continued(stop, keeper: _Keeper):
+    """A stop condition that sees the records kept before (by ``keeper``) as well as the new
+    ones."""
     if stop is None:
         return None
-    before = {key: np.concatenate(v) for key, v in kept.items()}
+    before = keeper.records()
 
     def cond(rec: dict[str, np.ndarray]) -> bool:
         return stop({key: np.concatenate([before[key], v]) if key in before else v

@@ -108,7 +108,93 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     follow it. A run in which such an overlap develops stops with
     :class:`jaxdem.engine.loop.SimulationUnstable`.
     """
-    p = particles
+    inp = _checked_inputs(particles, bond_pairs, beta, damping, safety, record_every,
+                          ramp_steps, density_scale, rebuild_at, mass_scaling, records, probes)
+    spr = _bond_springs(inp, material, normal_strength, shear_strength, seed, padded_bonds,
+                        stiffness_factor)
+    wall_list = list(walls)
+    kt, kr = _node_springs(inp, spr, wall_list)
+    mass, inertia, dt, dt_crit = _time_step(particles, kt, kr, dt, safety, mass_scaling,
+                                            density_scale)
+    wall_specs, wall_params, wall_state = _checked_walls(inp, wall_list, dt)
+    softening = _softening(softening, beta)
+    neighbor_spec, free, fns, keys = _free_contacts(inp, free_contacts, skin, free_capacity,
+                                                    rebuild_at)
+    config = Config(dim=inp.dim, softening=softening, neighbors=neighbor_spec,
+                    walls=wall_specs, records=tuple(records), record_every=int(record_every))
+    params, state = _assembled(inp, spr, config, material, beta, dt, damping, ramp_steps, keys,
+                               wall_params if wall_list else None,
+                               wall_state if wall_list else None, particles, mass, inertia,
+                               free)
+    info = dict(dataclasses.asdict(material), beta=beta, seed=seed, dt=dt, dt_crit=dt_crit,
+                damping=damping, normal_strength=dataclasses.asdict(normal_strength),
+                shear_strength=dataclasses.asdict(shear_strength), mass_scaling=mass_scaling,
+                density_scale=density_scale)
+    return Scene(config=config, params=params, state=state, dt_crit=dt_crit,
+                 neighbor_fns=fns, info=info)
+
+
+# ---------------------------------------------------------------------------------------
+# the steps of build_scene, in order
+
+
+@dataclasses.dataclass(frozen=True)
+class _Inputs:
+    """The checked inputs of a scene: positions ``pos`` and radii ``rad`` (float64), the
+    particles' ``dtype``, the sorted bond ``pairs`` [m, 2] with their ends ``i``, ``j``, and
+    the ``probes`` (float64, or None)."""
+
+    pos: np.ndarray
+    rad: np.ndarray
+    dtype: object
+    pairs: np.ndarray
+    probes: np.ndarray | None
+
+    @property
+    def n(self) -> int:
+        return self.pos.shape[0]
+
+    @property
+    def dim(self) -> int:
+        return self.pos.shape[1]
+
+    @property
+    def i(self) -> np.ndarray:
+        return self.pairs[:, 0]
+
+    @property
+    def j(self) -> np.ndarray:
+        return self.pairs[:, 1]
+
+    def f(self, a) -> jnp.ndarray:
+        """``a`` as a jax array of the particles' dtype."""
+        return jnp.asarray(a, self.dtype)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Springs:
+    """Per bond: the drawn strengths ``sigma_c``, ``tau_c`` [Pa], the point-contact
+    stiffnesses ``kn_c``, ``ks_c``, the bond geometry ``geo`` and the bond stiffnesses
+    ``kn_bar``, ``ks_bar``; per particle: the point contact with its twin ``kself_n``,
+    ``kself_s`` (stiffness factors applied)."""
+
+    sigma_c: np.ndarray
+    tau_c: np.ndarray
+    kn_c: np.ndarray
+    ks_c: np.ndarray
+    geo: object
+    kn_bar: np.ndarray
+    ks_bar: np.ndarray
+    kself_n: np.ndarray
+    kself_s: np.ndarray
+
+
+def _checked_inputs(p: Particles, bond_pairs: np.ndarray, beta: float, damping: float,
+                    safety: float, record_every: int, ramp_steps: int, density_scale: float,
+                    rebuild_at: float, mass_scaling: bool, records: tuple[str, ...],
+                    probes: np.ndarray | None) -> _Inputs:
+    """Positions and radii, the knobs in their ranges, the probes and the bond pairs
+    checked; the pairs sorted (i < j)."""
     dtype = p.ref.dtype
     pos = np.asarray(p.ref, np.float64) + np.asarray(p.disp, np.float64)
     rad = np.asarray(p.radius, np.float64)
@@ -137,10 +223,17 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     if pairs.size and (pairs.min() < 0 or pairs.max() >= n or np.any(pairs[:, 0] == pairs[:, 1])):
         raise ValueError("bond_pairs must index distinct particles in [0, n)")
     pairs = np.sort(pairs, axis=1)
-    i, j = pairs[:, 0], pairs[:, 1]
-    ri, rj = rad[i], rad[j]
-    m = len(pairs)
+    return _Inputs(pos=pos, rad=rad, dtype=dtype, pairs=pairs, probes=probes)
 
+
+def _bond_springs(inp: _Inputs, material: Material, normal_strength: Strength,
+                  shear_strength: Strength, seed: int, padded_bonds: int,
+                  stiffness_factor: np.ndarray | None) -> _Springs:
+    """The bond strengths drawn (for the bonds that are not padding), the bond and contact
+    stiffnesses, scaled by ``stiffness_factor``."""
+    n, dim, rad, i, j = inp.n, inp.dim, inp.rad, inp.i, inp.j
+    ri, rj = rad[i], rad[j]
+    m = len(inp.pairs)
     check_range("padded_bonds", padded_bonds, 0, m)
     rng = np.random.default_rng(seed)
     real = m - padded_bonds
@@ -161,8 +254,19 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         kn_c, ks_c = 0.5 * (kself_n[i] + kself_n[j]), 0.5 * (kself_s[i] + kself_s[j])
         kn_bar = kn_bar * 0.5 * (fac[i] + fac[j])
         ks_bar = kn_bar / material.bond_stiffness_ratio
+    return _Springs(sigma_c=sigma_c, tau_c=tau_c, kn_c=kn_c, ks_c=ks_c, geo=geo,
+                    kn_bar=kn_bar, ks_bar=ks_bar, kself_n=kself_n, kself_s=kself_s)
 
-    # critical time step from every spring acting now (bonds, touching pairs, walls)
+
+def _node_springs(inp: _Inputs, spr: _Springs, wall_list: list[Wall]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Per particle the translational and rotational spring sums (kt, kr) of every spring
+    acting now, for the critical time step: bonds, touching free pairs (refused when they
+    overlap by more than ``MAX_OVERLAP``) and the stiffest wall."""
+    n, pos, rad, pairs, i, j = inp.n, inp.pos, inp.rad, inp.pairs, inp.i, inp.j
+    ri, rj = rad[i], rad[j]
+    kn_c, ks_c, geo, kn_bar, ks_bar = spr.kn_c, spr.ks_c, spr.geo, spr.kn_bar, spr.ks_bar
+    kself_n, kself_s = spr.kself_n, spr.kself_s
     kt_b = np.maximum(kn_c + kn_bar * geo.area, ks_c + ks_bar * geo.area)
     # rotational: bending/twist springs plus the shear springs acting at lever arm R
     kr_bi = kn_bar * geo.inertia + ks_bar * geo.polar + (ks_c + ks_bar * geo.area) * ri**2
@@ -187,10 +291,17 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         a, b = node_stiffness(n, fi, fj, np.maximum(kf, kfs), kfs * rad[fi] ** 2,
                               kfs * rad[fj] ** 2)
         kt, kr = kt + a, kr + b
-    wall_list = list(walls)
     if wall_list:
         kmax = max(w.kn_factor for w in wall_list)
         kt = kt + kmax * kself_n
+    return kt, kr
+
+
+def _time_step(p: Particles, kt: np.ndarray, kr: np.ndarray, dt: float | None, safety: float,
+               mass_scaling: bool, density_scale: float
+               ) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """The inertial masses (mass or density scaled), the time step ``dt`` (default ``safety``
+    × critical; refused above it) and the critical step: ``(mass, inertia, dt, dt_crit)``."""
     mass = np.asarray(p.mass, np.float64)
     inertia = np.asarray(p.inertia, np.float64)
     if mass_scaling:
@@ -214,8 +325,15 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                          "(PFC's estimate min √(m/Σk), integrator.critical_time_step); "
                          f"allowed (0, {dt_crit!r}]")
     check_range("dt", dt, 0.0, dt_crit, low_open=True)
+    return mass, inertia, dt, dt_crit
 
-    wall_specs, wall_params, wall_state = build_walls(wall_list, n, dim, dtype)
+
+def _checked_walls(inp: _Inputs, wall_list: list[Wall], dt: float) -> tuple:
+    """The walls built (:func:`jaxdem.physics.walls.build_walls`: specs, params, state),
+    refusing one that moves more than ``MAX_OVERLAP`` of the smallest radius a step or that
+    a particle overlaps by more than that of its radius."""
+    n, dim, pos, rad = inp.n, inp.dim, inp.pos, inp.rad
+    wall_specs, wall_params, wall_state = build_walls(wall_list, n, dim, inp.dtype)
     xc = tuple(jnp.asarray(pos[:, c]) for c in range(dim))
     for k, w in enumerate(wall_list):
         speed = float(w.vmax) if w.servo else float(np.linalg.norm(w.velocity or 0.0))
@@ -230,22 +348,28 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         if g[q] < -MAX_OVERLAP * rad[q]:
             raise ValueError(f"particle {q} overlaps wall {k} by {-g[q]!r} m, more than "
                              f"{MAX_OVERLAP} of its radius {rad[q]!r} m")
+    return wall_specs, wall_params, wall_state
+
+
+def _softening(softening: bool | None, beta: float) -> bool:
+    """Whether the softening branch is compiled (default: when β is finite)."""
     if softening is None:
         softening = not math.isinf(beta)
     if not softening and not math.isinf(beta):
         raise ValueError("softening=False is only allowed with beta = inf")
+    return bool(softening)
 
-    f = lambda a: jnp.asarray(a, dtype)  # noqa: E731
-    bp = bondlaw.BondParams(
-        i=jnp.asarray(i, jnp.int32), j=jnp.asarray(j, jnp.int32), kn_c=f(kn_c), ks_c=f(ks_c),
-        kn_a=f(kn_bar * geo.area), ks_a=f(ks_bar * geo.area), kn_i=f(kn_bar * geo.inertia),
-        ks_j=f(ks_bar * geo.polar), area=f(geo.area), rbar=f(geo.rbar), d1=f(sigma_c / kn_bar),
-        tau_c=f(tau_c),
-    )
+
+def _free_contacts(inp: _Inputs, free_contacts: bool, skin: float | None,
+                   free_capacity: int | None, rebuild_at: float) -> tuple:
+    """The bond keys and, with ``free_contacts``, the neighbor spec, the jax-md neighbor
+    functions and the free-contact list allocated (enlarged once when the default capacity
+    is short): ``(spec, free, fns, keys)``, None for the first three without."""
+    n, pos, rad, f = inp.n, inp.pos, inp.rad, inp.f
     neighbor_spec = None
     free = None
     fns = None
-    keys = nbl.bond_keys(i, j, n)
+    keys = nbl.bond_keys(inp.i, inp.j, n)
     if free_contacts:
         skin = 0.1 * float(rad.mean()) if skin is None else skin
         check_range("skin", skin, 0.0, math.inf, low_open=True)
@@ -262,24 +386,31 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
         if need > cap and free_capacity is None:
             neighbor_spec = dataclasses.replace(neighbor_spec, capacity=int(need * 2) + 16)
             free = nbl.allocate(neighbor_spec, fns, f(pos), f(rad), jnp.asarray(keys))
+    return neighbor_spec, free, fns, keys
 
-    config = Config(dim=dim, softening=bool(softening), neighbors=neighbor_spec,
-                    walls=wall_specs, records=tuple(records), record_every=int(record_every))
+
+def _assembled(inp: _Inputs, spr: _Springs, config: Config, material: Material, beta: float,
+               dt: float, damping: float, ramp_steps: int, keys: np.ndarray, wall_params,
+               wall_state, particles: Particles, mass: np.ndarray, inertia: np.ndarray, free
+               ) -> tuple[Params, State]:
+    """The traced parameters and the initial state, in the particles' dtype."""
+    f, pos, i, j, geo = inp.f, inp.pos, inp.i, inp.j, spr.geo
+    kn_bar, ks_bar = spr.kn_bar, spr.ks_bar
+    bp = bondlaw.BondParams(
+        i=jnp.asarray(i, jnp.int32), j=jnp.asarray(j, jnp.int32), kn_c=f(spr.kn_c),
+        ks_c=f(spr.ks_c), kn_a=f(kn_bar * geo.area), ks_a=f(ks_bar * geo.area),
+        kn_i=f(kn_bar * geo.inertia), ks_j=f(ks_bar * geo.polar), area=f(geo.area),
+        rbar=f(geo.rbar), d1=f(spr.sigma_c / kn_bar), tau_c=f(spr.tau_c),
+    )
     inv_beta = 0.0 if math.isinf(beta) else 1.0 / beta
     params = Params(
         dt=f(dt), damping=f(damping), inv_beta=f(inv_beta), unload_alpha=f(material.unload_alpha),
         friction=f(material.friction), moment_factor=f(material.moment_factor),
-        ramp_steps=f(ramp_steps), bonds=bp, kn_self=f(kself_n), ks_self=f(kself_s),
-        bond_ref=f((pos[j] - pos[i]).T), bond_keys=jnp.asarray(keys),
-        walls=wall_params if wall_list else None,
-        probes=None if probes is None else f(probes),
+        ramp_steps=f(ramp_steps), bonds=bp, kn_self=f(spr.kself_n), ks_self=f(spr.kself_s),
+        bond_ref=f((pos[j] - pos[i]).T), bond_keys=jnp.asarray(keys), walls=wall_params,
+        probes=None if inp.probes is None else f(inp.probes),
     )
-    p = p.set(mass=f(mass), inertia=f(inertia))
-    state = init_state(p, bondlaw.init_bond_state(m, dim, dtype), free,
-                       wall_state if wall_list else None, ledger=config.ledger)
-    info = dict(dataclasses.asdict(material), beta=beta, seed=seed, dt=dt, dt_crit=dt_crit,
-                damping=damping, normal_strength=dataclasses.asdict(normal_strength),
-                shear_strength=dataclasses.asdict(shear_strength), mass_scaling=mass_scaling,
-                density_scale=density_scale)
-    return Scene(config=config, params=params, state=state, dt_crit=dt_crit,
-                 neighbor_fns=fns, info=info)
+    p = particles.set(mass=f(mass), inertia=f(inertia))
+    state = init_state(p, bondlaw.init_bond_state(len(inp.pairs), config.dim, inp.dtype), free,
+                       wall_state, ledger=config.ledger)
+    return params, state
