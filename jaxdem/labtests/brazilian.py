@@ -61,6 +61,34 @@ def seating_load(g: DiskGeometry, stress: float) -> float:
     return 0.5 * stress * math.pi * g.diameter * g.thickness
 
 
+RIM_SECTOR_ARC = 4.0  # [largest radii] arc length of a sector of the rim check (two diameters)
+RIM_TOLERANCE = 3.0  # [largest radii] how far a sector's outermost particle may fall inside
+
+
+def rim_gap(a: Assembly) -> tuple[float, float]:
+    """How far the rim of a disk specimen falls inside its circle.
+
+    Args:
+        a: the specimen (2D disk or 3D slice along z).
+
+    Returns:
+        (gap [m], angle [deg]): the largest distance, over sectors around the centre of
+        :data:`RIM_SECTOR_ARC` largest radii of arc each, between the circle through the
+        outermost particle and the outermost particle surface of a sector, and the
+        sector's mid angle.
+    """
+    g = disk_geometry(a)
+    sectors = max(12, int(math.pi * g.diameter / (RIM_SECTOR_ARC * float(a.radius.max()))))
+    x = a.position[:, :2] - g.centre[:2]
+    rho = np.linalg.norm(x, axis=1) + a.radius
+    sector = ((np.arctan2(x[:, 1], x[:, 0]) + np.pi) / (2 * np.pi) * sectors).astype(int)
+    sector %= sectors
+    outer = np.zeros(sectors)
+    np.maximum.at(outer, sector, rho)
+    k = int(np.argmin(outer))
+    return 0.5 * g.diameter - float(outer[k]), (k + 0.5) * 360.0 / sectors - 180.0
+
+
 def _seat_gain(sc: Scene) -> Scene:
     """The seating servos' gain: half of what one particle contact absorbs per step (the
     scene's largest contact stiffness and its time step)."""
@@ -82,7 +110,22 @@ class Brazilian:
         return default_loading()
 
     def check(self, setup: Setup) -> None:
-        return None
+        """Refuse a specimen that is not a disk: a failed genesis (``equilibrium_reached``
+        0), or a rim that falls short of the circle through its outermost particle by more
+        than :data:`RIM_TOLERANCE` largest radii in any sector of the rim two particle
+        diameters long (a rectangle, an ellipse, a notched disk)."""
+        a = setup.specimen
+        if a.info.get("equilibrium_reached", 1) in (0, False):
+            raise ValueError("specimen: its genesis did not reach equilibrium "
+                             "(equilibrium_reached = 0); make the disk again")
+        if setup.ghosts:
+            a = a.subset(np.arange(a.n_particles) < a.n_particles - setup.ghosts)
+        gap, angle = rim_gap(a)
+        rmax = float(a.radius.max())
+        if gap > RIM_TOLERANCE * rmax:
+            raise ValueError(f"specimen: not a disk (its rim falls {gap * 1e3:.3g} mm inside "
+                             f"the circle at {angle:.0f} deg; at most {RIM_TOLERANCE:g} largest "
+                             f"radii = {RIM_TOLERANCE * rmax * 1e3:.3g} mm is allowed)")
 
     def geometry(self, setup: Setup) -> DiskGeometry:
         a = setup.specimen

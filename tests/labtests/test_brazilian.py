@@ -112,3 +112,34 @@ def test_cli_brazilian_writes_the_attributes_users_read(tmp_path):
         main(["sweep", "brazilian", "--beta", "0.1,x", "--out", str(tmp_path / "m.nc")])
 
 
+
+
+def test_a_specimen_that_is_not_a_disk_is_refused():
+    """A rectangle, an ellipse, a notched disk (12 mm wide, 10 mm deep) and a failed genesis
+    are refused before any compute (a rectangle was read as a disk of its diagonal); the
+    shipped disks pass. Notches narrower than about three particle diameters pass the rim
+    check (its sectors are two diameters long)."""
+    from jaxdem.labtests import Brazilian, Setup, brazilian
+    from jaxdem.specimens.assembly import Assembly
+    from jaxdem.specimens.shipped import shipped_path
+
+    test = Brazilian()
+    disk = load(shipped_path("disks/disk2d_D80mm_seed0.nc"))
+    for name in ("disks/disk2d_D40mm_seed0.nc", "disks/disk2d_D80mm_seed0.nc",
+                 "disks/disk3d_D24mm_t10mm_seed0.nc"):
+        test.check(Setup(load(shipped_path(name))))
+    rect = load(shipped_path("rect2d_25x50mm_seed0.nc"))
+    with pytest.raises(ValueError, match="not a disk"):
+        brazilian(rect)
+    centre = disk.position.mean(0)
+    squeezed = centre + (disk.position - centre) * np.array([1.0, 0.8])
+    with pytest.raises(ValueError, match="not a disk"):
+        test.check(Setup(Assembly(squeezed, disk.radius, disk.bonds)))
+    notch = ~((np.abs(disk.position[:, 0] - centre[0]) < 6e-3)
+              & (disk.position[:, 1] > centre[1] + 0.03))
+    with pytest.raises(ValueError, match="not a disk"):
+        test.check(Setup(disk.subset(notch)))
+    failed = Assembly(disk.position, disk.radius, disk.bonds,
+                      info={**disk.info, "equilibrium_reached": 0})
+    with pytest.raises(ValueError, match="equilibrium"):
+        brazilian(failed)
