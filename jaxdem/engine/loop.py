@@ -40,14 +40,22 @@ __all__ = [
 class SimulationUnstable(RuntimeError):
     """Raised when a run goes numerically unstable; ``step`` is the first bad step, ``cause``
     what went wrong there (a sentence of :data:`jaxdem.engine.state.CAUSES`) and ``records`` what
-    was recorded before it."""
+    was recorded before it; ``state`` the last good state kept (the start of the chunk in
+    which the run went bad), ``scene`` its scene, ``member`` the batch member (None: a single
+    run) and ``result`` a result Dataset of the records kept, when a laboratory test made one
+    (:func:`jaxdem.labtests.runner.run_test`)."""
 
-    def __init__(self, step: int, records: dict[str, np.ndarray], cause: str):
+    def __init__(self, step: int, records: dict[str, np.ndarray], cause: str, state=None,
+                 scene=None, member: int | None = None):
         super().__init__(f"simulation became unstable at step {step}: {cause}; "
                          f"{len(next(iter(records.values()), []))} records kept")
         self.step = step
         self.cause = cause
         self.records = records
+        self.state = state
+        self.scene = scene
+        self.member = member
+        self.result = None
 
 
 def _cause(code: int) -> str:
@@ -102,12 +110,15 @@ class _Keeper:
         return stop is not None and bool(stop(self.records()))
 
     def raise_unstable(self, rec: dict[str, np.ndarray], bad_step: int, start_step: int,
-                       every: int, cause: str) -> None:
+                       every: int, cause: str, state=None, scene=None,
+                       member: int | None = None) -> None:
         """Keep the records of the chunk ``rec`` (started at ``start_step``, a record every
-        ``every`` steps) from before ``bad_step`` and raise :class:`SimulationUnstable`."""
+        ``every`` steps) from before ``bad_step`` and raise :class:`SimulationUnstable` with
+        the chunk's start ``state`` and ``scene``."""
         keep = max(0, (bad_step - start_step) // every)
         self.add({key: v[:keep] for key, v in rec.items()})
-        raise SimulationUnstable(bad_step, self.records(), cause)
+        raise SimulationUnstable(bad_step, self.records(), cause, state=state, scene=scene,
+                                 member=member)
 
 
 class _Progress:
@@ -208,7 +219,8 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
         rec = {key: np.asarray(v) for key, v in rec.items()}
         bad = int(new.bad_step)
         if bad >= 0:
-            keeper.raise_unstable(rec, bad, int(st.step), every, _cause(new.bad_cause))
+            keeper.raise_unstable(rec, bad, int(st.step), every, _cause(new.bad_cause),
+                                  state=st, scene=scene)
         keeper.add(rec)
         st = new
         done += k
@@ -412,9 +424,16 @@ def run_batch(scenes: list[Scene], n_steps: int,
         if compact and len(live) == 1:  # the last member: the plain path is faster
             b = live[0]
             scenes[b] = dataclasses.replace(scenes[b], config=cfg)
-            res = run(scenes[b], (n_records_total - done) * every,
-                      stop=_continued(stops[b], keepers[b]), chunk_records=chunk_records,
-                      state=_member(st, 0))
+            try:
+                res = run(scenes[b], (n_records_total - done) * every,
+                          stop=_continued(stops[b], keepers[b]), chunk_records=chunk_records,
+                          state=_member(st, 0))
+            except SimulationUnstable as e:  # the records kept before this path, then its
+                e.records = {key: np.concatenate([keepers[b].records()[key], v])
+                             for key, v in e.records.items()} if keepers[b].n_records() \
+                    else e.records
+                e.member = b
+                raise
             keepers[b].add(res.records)
             compile_s += res.compile_s
             t_run += res.wall_time_s
@@ -446,7 +465,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
                 keepers[b].raise_unstable(
                     {key: v[i] for key, v in rec.items()}, int(bad[i]),
                     int(np.asarray(st.step)[i]), every,
-                    f"{_cause(np.asarray(new.bad_cause)[i])} in batch member {b}")
+                    f"{_cause(np.asarray(new.bad_cause)[i])} in batch member {b}",
+                    state=_member(st, i), scene=scenes[b], member=b)
         for i, b in enumerate(live):
             if not active[b]:
                 continue

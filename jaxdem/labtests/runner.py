@@ -12,7 +12,13 @@ import time
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.engine.loop import RunResult, restarted, run_batch, share_neighbors
+from jaxdem.engine.loop import (
+    RunResult,
+    SimulationUnstable,
+    restarted,
+    run_batch,
+    share_neighbors,
+)
 from jaxdem.engine.scene import Scene, build_scene
 from jaxdem.labtests.protocol import LabTest, Stage, loading_of
 from jaxdem.labtests.result import result_dataset
@@ -182,9 +188,20 @@ def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: li
             scenes = firsts if k == 0 else [build_stage(test, s, g, name, s.dt)[0]
                                             for s, g in zip(setups, geos, strict=True)]
             stops = [servo_settled(sc.params.walls, *stage.settle) for sc in scenes]
-        results = run_batch(scenes, loading.max_steps if last else loading.confine_steps,
-                            stops=stops, chunk_records=stage.chunk_records, states=states,
-                            progress=progress, devices=devices)
+        try:
+            results = run_batch(scenes, loading.max_steps if last else loading.confine_steps,
+                                stops=stops, chunk_records=stage.chunk_records, states=states,
+                                progress=progress, devices=devices)
+        except SimulationUnstable as e:
+            b = 0 if e.member is None else e.member
+            n = len(next(iter(e.records.values()), []))
+            if last and e.state is not None and n:
+                # what the loading stage recorded before it went bad, for the result file
+                e.partial = (setups[b], RunResult(
+                    state=e.state, records=e.records, steps=n * loads[b].config.record_every,
+                    wall_time_s=0.0, compile_s=0.0, scene=e.scene,
+                    stopped_by=f"unstable at step {e.step}: {e.cause}"), geos[b], stage_runs[b])
+            raise
         if last:
             return list(zip(results, geos, stage_runs, strict=True))
         for b, r in enumerate(results):
@@ -219,9 +236,22 @@ def run_test(test: LabTest, setup: Setup, progress: bool = False):
         The result Dataset (:func:`jaxdem.labtests.result.result_dataset`).
     """
     t0 = time.perf_counter()
-    ((res, geo, steps),) = run_staged(test, [setup], progress=progress)
+    try:
+        ((res, geo, steps),) = run_staged(test, [setup], progress=progress)
+    except SimulationUnstable as e:
+        _attach_partial(test, e, time.perf_counter() - t0)
+        raise
     return result_dataset(test, setup, res, geo, steps, time.perf_counter() - t0,
                           call=_call(test, setup))
+
+
+def _attach_partial(test: LabTest, e: SimulationUnstable, wall_time: float) -> None:
+    """``e.result``: the result Dataset of what an unstable loading stage recorded, its
+    ``stopped_by`` naming the step and the cause (None when nothing was recorded)."""
+    partial = getattr(e, "partial", None)
+    if partial is not None:
+        s, res, geo, stages = partial
+        e.result = result_dataset(test, s, res, geo, stages, wall_time, call=_call(test, s))
 
 
 def run_tests(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
@@ -254,6 +284,10 @@ def run_tests(test: LabTest, setups: list[Setup], progress: bool = False, device
                 on_done(lo + k, out[lo + k])
         t0[0] = time.perf_counter()
 
-    run_staged(test, setups, progress=progress, devices=devices, neighbors=neighbors,
-               batch_size=batch_size, on_batch=finish)
+    try:
+        run_staged(test, setups, progress=progress, devices=devices, neighbors=neighbors,
+                   batch_size=batch_size, on_batch=finish)
+    except SimulationUnstable as e:
+        _attach_partial(test, e, time.perf_counter() - t0[0])
+        raise
     return out

@@ -86,7 +86,8 @@ class SidePull:
     def readouts(self, c: dict, rec: dict, catalog: dict, geo, setup: Setup) -> dict:
         k = int(np.argmax(c["stress"]))
         half = slice(len(c["strain"]) // 4, len(c["strain"]) // 2)
-        young = float(np.polyfit(c["strain"][half], c["stress"][half], 1)[0])
+        young = (float(np.polyfit(c["strain"][half], c["stress"][half], 1)[0])
+                 if len(c["strain"][half]) >= 3 else math.nan)
         return {"peak_index": k, "peak_stress_pa": float(c["stress"][k]),
                 "young_modulus_pa": young}
 
@@ -166,3 +167,32 @@ def test_shipped_specimens_are_found_by_name(tmp_path):
         shipped_path("no_such_specimen.nc")
     disk = cached_disk(tmp_path, 2, 0.08, 0)
     assert disk.n_particles == 787 and not list(tmp_path.iterdir())
+
+
+@dataclasses.dataclass(frozen=True)
+class OverSteppedPull(SidePull):
+    """The side pull with its time step raised to 3 × the stable one after the build (as a
+    user's hand-edited scene would be): it must go unstable."""
+
+    def stage(self, setup: Setup, geo: SideGeometry, name: str, dt) -> Stage:
+        def over(sc):
+            return dataclasses.replace(sc, params=sc.params.set(dt=3.0 * sc.params.dt))
+
+        return dataclasses.replace(super().stage(setup, geo, name, dt), tune=over)
+
+
+def test_an_unstable_run_keeps_what_it_recorded_in_a_result_marked_unstable():
+    from jaxdem.engine.loop import SimulationUnstable
+
+    mat = Material(contact_modulus=1e3, friction=0.0, bond_stiffness_ratio=1.0)
+    setup = Setup(_lattice(), beta=math.inf, material=mat,
+                  loading=Loading(max_steps=6000, record_every=10))
+    with pytest.raises(SimulationUnstable) as info:
+        run_test(OverSteppedPull(), setup)
+    e = info.value
+    ds = e.result
+    assert ds is not None and ds.attrs["unstable"] == 1
+    assert ds.attrs["stopped_by"].startswith(f"unstable at step {e.step}")
+    assert 0 < ds.sizes["record"] <= e.step // 10
+    assert int(ds.step[-1]) < e.step and np.all(np.isfinite(ds.stress.values))
+    assert ds.attrs["Conventions"].startswith("CF-")
