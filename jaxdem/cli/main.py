@@ -1,511 +1,76 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
-``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem brazilian``,
-``jaxdem sweep brazilian`` (a β × D map), ``jaxdem plot`` and ``jaxdem bench``.
+``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem envelope``,
+``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem merge``,
+``jaxdem plot`` and ``jaxdem bench``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the
-library inside is SI.
+library inside is SI. Every input is checked before any compute: a refused one is reported
+as one line on stderr naming the flag, its allowed range in the flag's unit and the value
+given, with exit status 2.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
 import os
 import sys
-import time
+
+from jaxdem.cli.checks import check
+from jaxdem.cli.commands import (
+    _cache,
+    cmd_bench,
+    cmd_beta_sweep,
+    cmd_brazilian,
+    cmd_demo,
+    cmd_envelope,
+    cmd_genesis,
+    cmd_merge,
+    cmd_plot,
+    cmd_sweep,
+    cmd_uniaxial,
+)
+from jaxdem.cli.options import Parser, Refused, build_parser, fill_defaults, refuse
+from jaxdem.common.refusal import Refusal
+
+COMMANDS = {"demo": cmd_demo, "uniaxial": cmd_uniaxial, "triaxial": cmd_uniaxial,
+            "genesis": cmd_genesis, "beta-sweep": cmd_beta_sweep, "envelope": cmd_envelope,
+            "brazilian": cmd_brazilian, "sweep": cmd_sweep, "merge": cmd_merge,
+            "plot": cmd_plot, "bench": cmd_bench}
+
+__all__ = ["COMMANDS", "Refused", "main", "parser"]
 
 
-def _cache() -> None:
-    import jax
-
-    path = os.environ.get("JAXDEM_CACHE", os.path.join(os.path.expanduser("~"), ".cache",
-                                                       "jaxdem-xla"))
-    jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-
-
-def _beta(text: str) -> float:
-    b = float(text)
-    if not b > 0:
-        raise argparse.ArgumentTypeError(f"--beta must be > 0 (or 'inf'), got {text}")
-    return b
-
-
-def cmd_demo(args: argparse.Namespace) -> int:
-    """Unconfined compression of a small bonded 2D block between two platens."""
-    import numpy as np
-
-    from jaxdem.engine.loop import load_below, run
-    from jaxdem.engine.scene import build_scene
-    from jaxdem.physics.materials import Strength, scaled_strength
-    from jaxdem.physics.particles import make_particles
-    from jaxdem.physics.walls import Wall
-    from jaxdem.specimens.genesis import install_bonds, pack_box
-
-    w, h = args.width_mm * 1e-3, args.height_mm * 1e-3
-    x, r = pack_box((w, h), seed=args.seed)
-    pairs = install_bonds(x, r)
-    v = args.platen_speed_m_per_s
-    walls = [Wall.plane((0.0, 0.0), (0.0, 1.0), velocity=(0.0, v)),
-             Wall.plane((0.0, h), (0.0, -1.0), velocity=(0.0, -v))]
-    sigma = scaled_strength(50e6, args.beta)
-    sc = build_scene(make_particles(x, r), pairs, beta=args.beta,
-                     normal_strength=Strength.gaussian(sigma, 0.1 * sigma), seed=args.seed,
-                     walls=walls, ramp_steps=2000, record_every=200,
-                     records=("step", "wall_load", "wall_position", "bond_counts"))
-    print(f"{sc.n_particles} disks, {sc.n_bonds} bonds, dt = {float(sc.params.dt):.3e} s "
-          f"(critical {sc.dt_crit:.3e} s), beta = {args.beta}")
-    t0 = time.perf_counter()
-    res = run(sc, args.max_steps, stop=load_below(0.7, min_peak=1.0), progress=True)
-    load = 0.5 * (res.records["wall_load"][:, 0] + res.records["wall_load"][:, 1])
-    gap = res.records["wall_position"][:, 1, 1] - res.records["wall_position"][:, 0, 1]
-    strain = (h - gap) / h
-    stress = load / w  # 2D, unit thickness
-    k = int(np.argmax(stress))
-    counts = res.records["bond_counts"]
-    summary = dict(n_particles=sc.n_particles, n_bonds=sc.n_bonds, steps=res.steps,
-                   peak_stress_mpa=float(stress[k] / 1e6), strain_at_peak=float(strain[k]),
-                   broken_at_end=int(counts[-1, 2]), ever_softened_at_end=int(counts[-1, 1]),
-                   stopped_by=res.stopped_by, compile_s=res.compile_s,
-                   wall_time_s=time.perf_counter() - t0)
-    print(json.dumps(summary, indent=1))
-    return 0
-
-
-def _assembly(args: argparse.Namespace):
-    """The specimen: read from ``--assembly`` or made by the genesis (and saved with
-    ``--save-assembly``): a W × H rectangle (2D) or a D × H cylinder carved from a prism (3D)."""
-    from jaxdem.specimens.assembly import carve_cylinder, load, save, translate_to_origin
-    from jaxdem.specimens.genesis import make_assembly
-
-    if args.assembly:
-        return load(args.assembly)
-    h = args.height_mm * 1e-3
-    if args.dim == 2:
-        a = make_assembly((args.width_mm * 1e-3, h), seed=args.seed, progress=True)
-    else:
-        d = args.diameter_mm * 1e-3
-        margin = 5e-3
-        parent = make_assembly((d + margin, d + margin, h), seed=args.seed, progress=True)
-        c = 0.5 * (d + margin)
-        a = translate_to_origin(carve_cylinder(parent, (c, c, 0.5 * h), 0.5 * d, h))
-    if args.save_assembly:
-        save(a, args.save_assembly)
-    return a
-
-
-def _loading(args: argparse.Namespace, mode: str | None = None):
-    """The loading of a uniaxial test: :func:`jaxdem.labtests.uniaxial.default_loading` of ``mode``
-    with the flags given; ``mode`` None (a β sweep of both modes) gives None (each mode's
-    default) unless --platen-speed-m-per-s is given."""
-    import dataclasses
-
-    from jaxdem.labtests.loading import Loading
-    from jaxdem.labtests.uniaxial import default_loading
-
-    speed = args.platen_speed_m_per_s
-    if mode is None and speed is None:
-        base = None
-    else:
-        base = default_loading(mode) if mode is not None else Loading()
-        base = dataclasses.replace(base, velocity=base.velocity if speed is None else speed)
-    kw = dict(ramp_steps=args.ramp_steps, stop_fraction=args.stop_fraction,
-              max_steps=args.max_steps, record_every=args.record_every)
-    if base is None:
-        return None if all(getattr(Loading(), k) == v for k, v in kw.items()) else \
-            dataclasses.replace(Loading(), **kw)
-    return dataclasses.replace(base, **kw)
-
-
-def _write(ds, path: str | None) -> None:
-    """Write a result (atomically) when a path was given, and say so."""
-    from jaxdem.common.netcdf import write_netcdf
-
-    if path:
-        write_netcdf(ds, path)
-        print(f"wrote {path}")
-
-
-def _report(ds, path: str | None) -> None:
-    a = ds.attrs
-    print(f"{a['test']} beta={a['beta']} seed={a['seed']}: peak {a['peak_stress_pa'] / 1e6:.2f} "
-          f"MPa, E {a['young_modulus_pa'] / 1e9:.2f} GPa, nu {a['poisson_ratio']:.3f}, "
-          f"{a['n_particles']} particles, {a['n_bonds']} bonds, {a['steps']} steps, "
-          f"{a['n_broken_at_peak']} broken at peak, {a['wall_time_s']:.1f} s")
-    _write(ds, path)
-
-
-def cmd_uniaxial(args: argparse.Namespace) -> int:
-    """Unconfined compression or direct tension (``--confining-mpa`` > 0: confined)."""
-    from jaxdem.labtests.uniaxial import uniaxial
-
-    ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
-                  loading=_loading(args, args.mode), confining=args.confining_mpa * 1e6,
-                  progress=True)
-    _report(ds, args.out)
-    return 0
-
-
-def cmd_genesis(args: argparse.Namespace) -> int:
-    """Make a bonded specimen and save it."""
-    args.save_assembly = args.out
-    args.assembly = None
-    a = _assembly(args)
-    print(f"{a.n_particles} particles, {a.n_bonds} bonds, coordination {a.coordination():.2f}, "
-          f"porosity {a.info.get('porosity', float('nan')):.3f}; wrote {args.out}")
-    return 0
-
-
-def cmd_beta_sweep(args: argparse.Namespace) -> int:
-    """UCS and UTS for every beta x seed, one batched call per mode."""
-    from jaxdem.studies.beta_sweep import beta_sweep
-
-    betas = [_beta(b) for b in args.beta.split(",")]
-    summary, _ = beta_sweep(_assembly(args), betas, seeds=list(range(args.seeds)),
-                            loading=_loading(args), progress=True)
-    for b in betas:
-        ucs = summary.peak_stress.sel(mode="compression", beta=b).mean().item() / 1e6
-        uts = summary.peak_stress.sel(mode="tension", beta=b).mean().item() / 1e6
-        print(f"beta={b:<8} UCS {ucs:8.2f} MPa  UTS {uts:7.2f} MPa  ratio {ucs / uts:6.2f}")
-    _write(summary, args.out)
-    return 0
-
-
-def cmd_envelope(args: argparse.Namespace) -> int:
-    """Confined compression and tension at several confinements; Hoek-Brown fit (Table 2.4)."""
-    from jaxdem.studies.envelope import failure_envelope
-
-    comp = tuple(float(c) * 1e6 for c in args.compression_confining_mpa.split(","))
-    tens = tuple(float(c) * 1e6 for c in args.tension_confining_mpa.split(","))
-    loading = _loading(args)  # None: failure_envelope's own default
-    summary, _ = failure_envelope(_assembly(args), beta=args.beta, compression_confining=comp,
-                                  tension_confining=tens, seed=args.seed, progress=True,
-                                  **({} if loading is None else {"loading": loading}))
-    for k in range(summary.sizes["test"]):
-        c = summary.confining.values[k] / 1e6
-        s3 = summary.sigma3.values[k] / 1e6
-        s1 = summary.sigma1.values[k] / 1e6
-        print(f"{summary['mode'].values[k]!s:12s} confining {c:6.1f} MPa: sigma3 {s3:8.2f} MPa,"
-              f" sigma1 {s1:8.2f} MPa")
-    at = summary.attrs
-    print(f"Hoek-Brown: m {at['hb_m']:.2f}, s {at['hb_s']:.3f}, "
-          f"sigma_c {at['hb_sigma_c_pa'] / 1e6:.2f} MPa; phi {at['friction_angle_deg']:.2f} deg;"
-          f" sigma_t {at['sigma_t_pa'] / 1e6:.2f} MPa; ratio {at['strength_ratio']:.2f}")
-    _write(summary, args.out)
-    return 0
-
-
-def _floats(text: str, name: str, scale: float = 1.0) -> list[float]:
-    try:
-        return [float(v) * scale for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise SystemExit(f"{name} must be a comma-separated list of numbers, "
-                         f"got {text!r}") from None
-
-
-def _brazilian_loading(args: argparse.Namespace):
-    import dataclasses
-
-    from jaxdem.labtests.brazilian import default_loading
-
-    return dataclasses.replace(
-        default_loading(), velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
-        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
-        record_every=args.record_every, seating_stress=args.seating_stress_mpa * 1e6,
-        confine_steps=args.seating_max_steps, wall_friction=args.wall_friction)
-
-
-def cmd_brazilian(args: argparse.Namespace) -> int:
-    """One Brazilian test: a disk of --diameter-mm between two flat walls."""
-    from jaxdem.labtests.brazilian import brazilian
-    from jaxdem.specimens.assembly import load
-    from jaxdem.specimens.disks import cached_disk
-
-    loading = _brazilian_loading(args)
-    a = load(args.assembly) if args.assembly else cached_disk(
-        args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed, args.packing,
-        thickness=args.thickness_mm * 1e-3)
-    ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True)
-    at = ds.attrs
-    print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "
-          f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "
-          f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, "
-          f"{at['n_particles']} particles, {at['steps']} steps, {at['wall_time_s']:.1f} s")
-    _write(ds, args.out)
-    return 0
-
-
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
-    Dask workers with --workers/--scheduler)."""
-    if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
-        import jax
-
-        # one XLA CPU device per core, before JAX starts: the batch is sharded over them
-        try:
-            jax.config.update("jax_num_cpu_devices", args.cpu_devices)
-        except RuntimeError:  # JAX already started in this process (called from Python)
-            print(f"jaxdem: JAX is already running; the batch is sharded over its "
-                  f"{jax.local_device_count()} device(s), not {args.cpu_devices}",
-                  file=sys.stderr)
-    from jaxdem.studies.maps import plan, sweep
-
-    betas = _floats(args.beta, "--beta")
-    diameters = _floats(args.diameter_mm, "--diameter-mm", 1e-3)
-    if args.seeds < 1:
-        raise SystemExit(f"--seeds must be >= 1, got {args.seeds}")
-    members = plan(args.dim, betas, diameters, range(args.seeds))
-    ds = sweep(members, args.out, args.assembly_dir, workers=args.workers,
-               scheduler=args.scheduler, loading=_brazilian_loading(args),
-               batch_size=args.batch_size, progress=args.workers == 0, packing=args.packing)
-    for b in ds.beta.values:
-        for d in ds.diameter.values:
-            sel = ds.sel(beta=b, diameter=d)
-            print(f"beta={b:g} D={d * 1e3:.0f} mm: BTS peak "
-                  f"{float(sel.bts_peak.mean()) / 1e6:.2f} MPa (mean of {ds.sizes['seed']}), "
-                  f"initiation {float(sel.bts_initiation.mean()) / 1e6:.2f} MPa, scenarios "
-                  f"{' '.join(str(v) for v in sel.scenario.values)}")
-    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
-          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
-    return 0
-
-
-def cmd_merge(args: argparse.Namespace) -> int:
-    """Merge maps run separately (other diameters, β or seeds of one test) into one file."""
-    import xarray as xr
-
-    from jaxdem.common.netcdf import write_netcdf
-    from jaxdem.studies.maps import merge_maps
-
-    maps = []
-    for path in args.maps:
-        if not os.path.exists(path):
-            raise SystemExit(f"merge: no such map file: {path}")
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            maps.append(ds.load())
-    try:
-        ds = merge_maps(maps)
-    except ValueError as e:
-        raise SystemExit(f"merge: {e}") from None
-    write_netcdf(ds, args.out)
-    print(f"{ds.attrs['n_members']} members (beta {', '.join(f'{b:g}' for b in ds.beta.values)}"
-          f"; D {', '.join(f'{d * 1e3:g}' for d in ds.diameter.values)} mm; "
-          f"{ds.sizes['seed']} seeds) from {len(maps)} maps; wrote {args.out}")
-    return 0
-
-
-def cmd_plot(args: argparse.Namespace) -> int:
-    """Stress-strain curve and micro-crack map of a test result file; for a map file
-    (``jaxdem sweep``) BTS against D, normalised and in MPa, and the failure-mechanism map."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import xarray as xr
-
-    from jaxdem.plots.figures import (
-        bts_size_effect,
-        crack_map,
-        failure_map,
-        save_figure,
-        stress_strain,
-    )
-
-    with xr.open_dataset(args.file, engine="netcdf4") as ds:
-        ds = ds.load()
-    out = args.out or args.file.rsplit(".", 1)[0] + ".png"
-    if "beta" in ds.dims and "diameter" in ds.dims:  # a map (jaxdem sweep)
-        fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
-        bts_size_effect(ds, ax=ax[0], normalise=False)
-        ax[0].set_title("peak BTS (seed mean and range)")
-        bts_size_effect(ds, ax=ax[1])
-        ax[1].set_title("size effect (Figures 3.14-3.17)")
-        failure_map(ds, ax=ax[2])
-        ax[2].set_title("failure mechanisms (Figure 3.3)")
-        fig.tight_layout()
-    else:
-        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
-        if ds.attrs.get("test") == "brazilian":
-            ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
-                     label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
-            ax1.set_xlabel("wall approach [mm]")
-            ax1.set_ylabel("2P/(pi D t) [MPa]")
-        else:
-            stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
-        ax1.legend()
-        if ds.sizes.get("crack", 0):
-            crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
-                      ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
-        ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
-    save_figure(fig, out)
-    print(f"wrote {out}")
-    return 0
-
-
-def cmd_bench(args: argparse.Namespace) -> int:
-    from jaxdem.bench.throughput import pin_to_cores, run_bench
-
-    if not args.all_cores:
-        pin_to_cores(1)
-    parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
-    records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts,
-                        peer_quick=False if args.peer_full else None)
-    if args.markdown:
-        from jaxdem.bench.throughput import machine, markdown_table
-
-        text = f"Machine: {machine()}\n\n" + markdown_table(records)
-        tmp = args.markdown + ".tmp"
-        with open(tmp, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, args.markdown)
-    return 0
+def parser() -> Parser:
+    """The ``jaxdem`` argument parser (every command, flag, range and default)."""
+    return build_parser(COMMANDS, description=__doc__)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="jaxdem", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    d = sub.add_parser("demo", help="small 2D bonded compression test (the default job)")
-    d.add_argument("--width-mm", type=float, default=30.0)
-    d.add_argument("--height-mm", type=float, default=60.0)
-    d.add_argument("--beta", type=_beta, default=math.inf)
-    d.add_argument("--seed", type=int, default=0)
-    d.add_argument("--platen-speed-m-per-s", type=float, default=0.05)
-    d.add_argument("--max-steps", type=int, default=200_000)
-    d.set_defaults(func=cmd_demo)
-    def specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False) -> None:
-        q.add_argument("--dim", type=int, choices=(2, 3), default=2)
-        q.add_argument("--width-mm", type=float, default=60.0, help="2D rectangle width")
-        q.add_argument("--height-mm", type=float, default=None,
-                       help="specimen height (default 120 mm in 2D, 80 mm in 3D)")
-        q.add_argument("--diameter-mm", type=float, default=40.0, help="3D cylinder diameter")
-        q.add_argument("--seed", type=int, default=0, help="assembly and bond-strength seed")
-        if genesis_only:
-            return
-        q.add_argument("--assembly", default=None, help="read the specimen from this file")
-        q.add_argument("--save-assembly", default=None, help="save the generated specimen")
-        q.add_argument("--platen-speed-m-per-s", type=float, default=None,
-                       help="platen/grip speed (default: labtests.default_loading, 0.05 m/s "
-                            "in compression, 0.0125 m/s in tension)")
-        q.add_argument("--ramp-steps", type=int, default=2000)
-        q.add_argument("--stop-fraction", type=float, default=0.7,
-                       help="stop once the stress has fallen below this fraction of its peak")
-        q.add_argument("--max-steps", type=int, default=400_000)
-        q.add_argument("--record-every", type=int, default=100)
-
-    for name, helptext, fn in (("uniaxial", "unconfined compression or direct tension",
-                                cmd_uniaxial),
-                               ("triaxial", "confined compression or tension (servo lateral "
-                                "stress)", cmd_uniaxial)):
-        u = sub.add_parser(name, help=helptext)
-        specimen_flags(u)
-        u.add_argument("--mode", choices=("compression", "tension"), default="compression")
-        u.add_argument("--beta", type=_beta, default=math.inf)
-        u.add_argument("--confining-mpa", type=float, default=0.0 if name == "uniaxial"
-                       else 10.0, help="lateral stress held by servo walls")
-        u.add_argument("--out", default=None, help="netCDF result file")
-        u.set_defaults(func=fn)
-    g = sub.add_parser("genesis", help="make a bonded specimen (netCDF)")
-    specimen_flags(g, genesis_only=True)
-    g.add_argument("--out", required=True)
-    g.set_defaults(func=cmd_genesis)
-    s_ = sub.add_parser("beta-sweep", help="UCS/UTS against beta as batched calls")
-    specimen_flags(s_)
-    s_.add_argument("--beta", default="0.015,0.1,1,inf", help="comma-separated list")
-    s_.add_argument("--seeds", type=int, default=1, help="bond-strength seeds per beta")
-    s_.add_argument("--out", default=None)
-    s_.set_defaults(func=cmd_beta_sweep)
-    en = sub.add_parser("envelope", help="failure envelope and Hoek-Brown fit (Table 2.4)")
-    specimen_flags(en)
-    en.set_defaults(stop_fraction=0.85, max_steps=200_000)
-    en.add_argument("--beta", type=_beta, default=0.1)
-    en.add_argument("--compression-confining-mpa", default="0,10,20,40,60")
-    en.add_argument("--tension-confining-mpa", default="0,10,30,60")
-    en.add_argument("--out", default=None)
-    en.set_defaults(func=cmd_envelope)
-    def brazilian_flags(q: argparse.ArgumentParser) -> None:
-        q.add_argument("--dim", type=int, choices=(2, 3), default=2)
-        q.add_argument("--thickness-mm", type=float, default=10.0, help="3D disk thickness")
-        q.add_argument("--assembly-dir", default="specimens",
-                       help="where made disks are kept (default ./specimens); a disk found "
-                            "neither there nor among the shipped ones is made and saved there")
-        q.add_argument("--wall-speed-m-per-s", type=float, default=0.025,
-                       help="terminal speed of each wall (the thesis' V/2)")
-        q.add_argument("--ramp-steps", type=int, default=2000)
-        q.add_argument("--stop-fraction", type=float, default=0.7)
-        q.add_argument("--max-steps", type=int, default=1_000_000)
-        q.add_argument("--record-every", type=int, default=100)
-        q.add_argument("--packing", choices=("genesis", "pack", "round"), default="genesis",
-                       help="how a missing disk is made: PFC's genesis; carved from a "
-                            "dense random packing (pack); or a dense random packing made "
-                            "inside the disk's rim (round: smooth rim, fast for large disks)")
-        q.add_argument("--seating-stress-mpa", type=float, default=0.02,
-                       help="nominal stress the disk is first seated at (0: no seating)")
-        q.add_argument("--seating-max-steps", type=int, default=200_000)
-        q.add_argument("--wall-friction", type=float, default=0.5,
-                       help="friction of the loading walls (0: frictionless, MODEL.md A16)")
-
-    bz = sub.add_parser("brazilian", help="Brazilian test of a disk (Chapter III)")
-    brazilian_flags(bz)
-    bz.add_argument("--diameter-mm", type=float, default=80.0)
-    bz.add_argument("--beta", type=_beta, default=0.1)
-    bz.add_argument("--seed", type=int, default=0, help="packing and bond-strength seed")
-    bz.add_argument("--assembly", default=None, help="read the disk from this file")
-    bz.add_argument("--out", default=None, help="netCDF result file")
-    bz.set_defaults(func=cmd_brazilian)
-    sw = sub.add_parser("sweep", help="batched maps: 'sweep brazilian' runs beta x D")
-    sw.add_argument("test", choices=("brazilian",))
-    brazilian_flags(sw)
-    sw.add_argument("--beta", default="0.015,0.1,inf", help="comma-separated list")
-    sw.add_argument("--diameter-mm", default="40,80", help="comma-separated list")
-    sw.add_argument("--seeds", type=int, default=1, help="packings (seeds 0 … N-1) per cell")
-    sw.add_argument("--workers", type=int, default=0,
-                    help="Dask LocalCluster worker processes (0: run in this process)")
-    sw.add_argument("--cpu-devices", type=int, default=len(os.sched_getaffinity(0)),
-                    help="in this process on a CPU: XLA CPU devices the batch is sharded "
-                         "over (default: one per usable core)")
-    sw.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
-    sw.add_argument("--batch-size", type=int, default=None,
-                    help="members per batched call (default one per CPU device, 64 on a "
-                         "GPU)")
-    sw.add_argument("--out", required=True, help="netCDF map file")
-    sw.set_defaults(func=cmd_sweep)
-    mg = sub.add_parser("merge", help="merge maps run separately into one map file")
-    mg.add_argument("maps", nargs="+", help="map files written by 'jaxdem sweep'")
-    mg.add_argument("--out", required=True, help="netCDF map file")
-    mg.set_defaults(func=cmd_merge)
-    pl = sub.add_parser("plot", help="stress-strain curve and crack map of a result file; "
-                                     "size effect and failure map of a map file")
-    pl.add_argument("file")
-    pl.add_argument("--out", default=None, help="figure file (default FILE.png)")
-    pl.set_defaults(func=cmd_plot)
-    b = sub.add_parser("bench", help="engine throughput benchmark")
-    b.add_argument("--quick", action="store_true", help="a few-minute subset")
-    b.add_argument("--json", default=None, help="write the figures to this JSON file")
-    b.add_argument("--markdown", default=None, help="write the table as markdown to this file")
-    b.add_argument("--parts", default="throughput,blocks,batch,specialisations",
-                   help="comma-separated parts: throughput, blocks, batch, specialisations")
-    b.add_argument("--peer", action="store_true",
-                   help="also run the YADE peer side by side (scripts/install_yade.sh "
-                        "installs it)")
-    b.add_argument("--peer-full", action="store_true",
-                   help="with --quick, still run the peer on its full 38 x 76 mm cylinder")
-    b.add_argument("--all-cores", action="store_true",
-                   help="let XLA use every core (default: one core, measured faster here)")
-    b.set_defaults(func=cmd_bench)
-    args = parser.parse_args(argv)
+    """Run ``jaxdem`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status, or
+    raises ``SystemExit`` (status 2, one line on stderr) for a refused command line."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser().parse_args(argv)
+    prog = args.jx_prog
+    fill_defaults(args)
+    try:
+        check(args)
+    except Refusal as e:
+        refuse(prog, str(e))
     from jaxdem.common.provenance import set_command
 
-    set_command(sys.argv[1:] if argv is None else list(argv))
-    if getattr(args, "height_mm", 0) is None:
-        args.height_mm = 120.0 if args.dim == 2 else 80.0
-    if getattr(args, "confining_mpa", 0.0) < 0:
-        parser.error(f"--confining-mpa must be >= 0 MPa, got {args.confining_mpa}")
-    if args.command == "triaxial" and args.confining_mpa <= 0:
-        parser.error("triaxial needs --confining-mpa > 0")
+    set_command(argv)
     if args.command != "bench":  # the benchmark measures real compile times
         _cache()
-    return args.func(args)
+    try:
+        return args.func(args)
+    except Refusal as e:  # a check only the command could make (merge: maps that differ)
+        refuse(prog, str(e))
+    except KeyboardInterrupt as e:  # Ctrl-C; a sweep's SweepInterrupted says how to resume
+        refuse(prog, str(e) or "interrupted", status=int(getattr(e, "exit_status", 130)))
+    except (ValueError, OSError) as e:  # a library error during the run: one line, not a dump
+        if os.environ.get("JAXDEM_TRACEBACK"):
+            raise
+        refuse(prog, f"error: {type(e).__name__}: {e} (JAXDEM_TRACEBACK=1 shows the "
+                     f"traceback)", status=1)
 
 
 if __name__ == "__main__":

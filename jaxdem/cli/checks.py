@@ -1,0 +1,321 @@
+"""The checks of each command, run after parsing and before any compute: flags that do not
+apply (refused when given, not ignored), flags that depend on each other, the files to read
+(read here, their errors translated) and the files to write. Each raises
+:class:`jaxdem.common.refusal.Refusal`, which the command line prints as one line.
+
+The order: the numbers' ranges (argparse, :mod:`jaxdem.cli.options`), then the flags against
+each other, then the files read, then the files written; all before any compute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from jaxdem.cli.options import THICKNESS
+from jaxdem.common.refusal import Refusal, check_input, check_output, number_text, open_netcdf
+
+ASSEMBLY_VARIABLES = ("position", "radius", "bonds")
+
+
+def given(args: argparse.Namespace, dest: str) -> bool:
+    """Whether the user gave the flag stored in ``dest``."""
+    return dest in getattr(args, "given", set())
+
+
+def _flag(dest: str) -> str:
+    return "--" + dest.replace("_", "-")
+
+
+def _kind(ds) -> str:
+    """What a netCDF file that is not an assembly looks like it is."""
+    if "beta" in ds.dims and "diameter" in ds.dims:
+        return "a map file (jaxdem sweep)"
+    if ds.attrs.get("test"):
+        return f"a result file of a {ds.attrs['test']} test"
+    if "hb_m" in ds.attrs:
+        return "an envelope file (jaxdem envelope)"
+    if "mode" in ds.dims and "beta" in ds.dims:
+        return "a beta-sweep file (jaxdem beta-sweep)"
+    if all(v in ds.variables for v in ASSEMBLY_VARIABLES):
+        return "an assembly (jaxdem genesis)"
+    return "variables: " + (", ".join(sorted(map(str, ds.data_vars))) or "none")
+
+
+def read_assembly(path: str, name: str = "--assembly"):
+    """The assembly in ``path``, or :class:`Refusal` for a missing, unreadable or truncated
+    file, a file that is not an assembly (a result or map file) and a failed genesis."""
+    from jaxdem.specimens.assembly import load
+
+    ds = open_netcdf(path, name, "assembly")
+    missing = [v for v in ASSEMBLY_VARIABLES if v not in ds.variables]
+    if missing or "density_kg_m3" not in ds.attrs:
+        what = ", ".join(missing) if missing else "density_kg_m3 attribute"
+        raise Refusal(f"{name} {path} is not an assembly: it has no {what} ({_kind(ds)}); "
+                      f"give a file written by jaxdem genesis", name)
+    pos, rad, bonds = (ds[v] for v in ASSEMBLY_VARIABLES)
+    if pos.ndim != 2 or pos.shape[1] not in (2, 3) or rad.shape != pos.shape[:1] \
+            or bonds.ndim != 2 or bonds.shape[1] != 2:
+        raise Refusal(f"{name} {path} is not an assembly: position {pos.shape}, radius "
+                      f"{rad.shape}, bonds {bonds.shape} (expected [n, 2 or 3], [n], [m, 2])",
+                      name)
+    if bonds.shape[0] == 0:
+        raise Refusal(f"{name} {path} has no bonds: a bonded test needs a bonded specimen",
+                      name)
+    if int(ds.attrs.get("equilibrium_reached", 1)) == 0:
+        raise Refusal(f"{name} {path} records equilibrium_reached = 0: its genesis did not "
+                      f"reach the isotropic stress; make the specimen again (jaxdem genesis)",
+                      name)
+    try:
+        return load(path)
+    except (OSError, KeyError, ValueError) as e:
+        raise Refusal(f"{name} {path} cannot be read as an assembly ({e})", name) from None
+
+
+def _dim_of_assembly(args: argparse.Namespace, a) -> None:
+    """``--dim`` beside ``--assembly`` is accepted only when it says the file's dimension."""
+    if given(args, "dim") and args.dim != a.dim:
+        raise Refusal(f"--dim {args.dim} does not apply beside --assembly {args.assembly}, "
+                      f"a {a.dim}D specimen; drop --dim", "--dim")
+    args.dim = a.dim
+
+
+def _not_beside_assembly(args: argparse.Namespace, dests: tuple[str, ...],
+                         what: str = "specimen") -> None:
+    for dest in dests:
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply beside --assembly (the {what} is "
+                          f"read from {args.assembly}); give one or the other", _flag(dest))
+
+
+def _multiple(args: argparse.Namespace, dest: str, every: int, every_flag: str) -> None:
+    """A run stops only at a record (jaxdem.engine.loop.run): a step count given that is not a
+    multiple of the record interval would run another number of steps than asked."""
+    n = getattr(args, dest)
+    if given(args, dest) and n % every:
+        lo = max(every, n - n % every)
+        raise Refusal(f"{_flag(dest)} {n} is not a multiple of {every_flag} ({every} steps): "
+                      f"a run stops only at a record; give {lo} or {lo + every} steps",
+                      _flag(dest))
+
+
+def _outputs(args: argparse.Namespace, outs: list[tuple[str, str | None]],
+             inputs: tuple[str, ...] = ()) -> None:
+    """Every file to write: writable, not an existing file without --force, none the same
+    as another or as a file read."""
+    seen: dict[str, str] = {}
+    for path in inputs:
+        seen.setdefault(os.path.realpath(path), "input")
+    for name, path in outs:
+        if path is None:
+            continue
+        check_output(path, name, force=getattr(args, "force", False))
+        real = os.path.realpath(path)
+        if real in seen:
+            other = seen[real]
+            raise Refusal(f"{name} {path} is also " + ("a file read by this command"
+                          if other == "input" else f"given as {other}") +
+                          "; give another file", name)
+        seen[real] = name
+
+
+def _specimen(args: argparse.Namespace, genesis: bool = False) -> None:
+    """The specimen flags of uniaxial, triaxial, beta-sweep, envelope and genesis."""
+    args.specimen = None
+    if not genesis and args.assembly is not None:
+        _not_beside_assembly(args, ("width_mm", "height_mm", "diameter_mm", "save_assembly"))
+        args.specimen = read_assembly(args.assembly)
+        _dim_of_assembly(args, args.specimen)
+        return
+    if args.dim == 2 and given(args, "diameter_mm"):
+        raise Refusal("--diameter-mm applies only to a 3D cylinder (--dim 3); a 2D specimen "
+                      "is --width-mm x --height-mm", "--diameter-mm")
+    if args.dim == 3 and given(args, "width_mm"):
+        raise Refusal("--width-mm applies only to a 2D rectangle (--dim 2); a 3D cylinder is "
+                      "--diameter-mm x --height-mm", "--width-mm")
+    if args.height_mm is None:
+        args.height_mm = 120.0 if args.dim == 2 else 80.0
+
+
+def _loading_steps(args: argparse.Namespace) -> None:
+    _multiple(args, "max_steps", args.record_every, "--record-every")
+
+
+def check_demo(args: argparse.Namespace) -> None:
+    _multiple(args, "max_steps", 200, "the demo's record interval")
+
+
+def check_uniaxial(args: argparse.Namespace) -> None:
+    _specimen(args)
+    _loading_steps(args)
+    _outputs(args, [("--out", args.out), ("--save-assembly", args.save_assembly)],
+             inputs=(args.assembly,) if args.assembly else ())
+
+
+check_triaxial = check_uniaxial
+
+
+def check_genesis(args: argparse.Namespace) -> None:
+    _specimen(args, genesis=True)
+    _outputs(args, [("--out", args.out)])
+
+
+def check_beta_sweep(args: argparse.Namespace) -> None:
+    check_uniaxial(args)
+
+
+def check_envelope(args: argparse.Namespace) -> None:
+    for dest, what in (("compression_confining_mpa", "the UCS fixes sigma_c"),
+                       ("tension_confining_mpa", "the UTS is sigma_t")):
+        levels = getattr(args, dest)
+        if 0.0 not in levels:
+            raise Refusal(f"{_flag(dest)} must include 0 ({what}), got "
+                          f"{','.join(number_text(v) for v in levels)} MPa", _flag(dest))
+    check_uniaxial(args)
+
+
+def _assembly_dir(args: argparse.Namespace) -> None:
+    d = args.assembly_dir
+    if not str(d).strip():
+        raise Refusal("--assembly-dir must name a directory, got an empty string",
+                      "--assembly-dir")
+    if os.path.exists(d) and not os.path.isdir(d):
+        raise Refusal(f"--assembly-dir {d} is a file, not a directory", "--assembly-dir")
+
+
+def _thickness(args: argparse.Namespace, diameters: list[float]) -> None:
+    if args.dim == 2 and given(args, "thickness_mm"):
+        raise Refusal("--thickness-mm applies only to a 3D disk (--dim 3); a 2D disk has unit "
+                      "thickness", "--thickness-mm")
+    if args.dim == 3:
+        d = min(diameters)
+        if args.thickness_mm > d:
+            raise Refusal(f"--thickness-mm must be in [{number_text(THICKNESS.lo)}, "
+                          f"{number_text(d)}] mm (at most the diameter, "
+                          f"--diameter-mm {number_text(d)}), got "
+                          f"{number_text(args.thickness_mm)}", "--thickness-mm")
+
+
+def _seating(args: argparse.Namespace) -> None:
+    if args.seating_stress_mpa == 0 and given(args, "seating_max_steps"):
+        raise Refusal("--seating-max-steps does not apply with --seating-stress-mpa 0 (no "
+                      "seating stage)", "--seating-max-steps")
+    _loading_steps(args)
+    _multiple(args, "seating_max_steps", args.record_every, "--record-every")
+
+
+def _is_disk(args: argparse.Namespace, a) -> None:
+    """A Brazilian test loads a disk: the library's own criterion
+    (:meth:`jaxdem.labtests.brazilian.Brazilian.check`), checked here so that the refusal names
+    the flag and comes before the run (a rectangle is not read as a disk of its diagonal)."""
+    from jaxdem.labtests.brazilian import RIM_TOLERANCE, rim_gap
+
+    gap, angle = rim_gap(a)
+    limit = RIM_TOLERANCE * float(a.radius.max())
+    if gap > limit:
+        raise Refusal(f"--assembly {args.assembly} is not a disk: its rim falls "
+                      f"{gap * 1e3:.3g} mm inside its circle at {angle:.0f} deg (at most "
+                      f"{RIM_TOLERANCE:g} largest radii = {limit * 1e3:.3g} mm); give a disk "
+                      f"(jaxdem brazilian --diameter-mm makes one)", "--assembly")
+
+
+def check_brazilian(args: argparse.Namespace) -> None:
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("diameter_mm", "thickness_mm", "packing", "assembly_dir"),
+                             what="disk")
+    else:
+        _thickness(args, [args.diameter_mm])
+        _assembly_dir(args)
+    _seating(args)
+    if args.assembly is not None:
+        args.specimen = read_assembly(args.assembly)
+        _dim_of_assembly(args, args.specimen)
+        _is_disk(args, args.specimen)
+    _outputs(args, [("--out", args.out)], inputs=(args.assembly,) if args.assembly else ())
+
+
+def check_sweep(args: argparse.Namespace) -> None:
+    if given(args, "thickness_mm"):
+        raise Refusal("--thickness-mm does not apply to a sweep: its 3D disks are made 10 mm "
+                      "thick (jaxdem.studies.maps); run jaxdem brazilian for another "
+                      "thickness", "--thickness-mm")
+    if args.dim == 3:
+        _thickness(args, args.diameter_mm)
+    if args.scheduler is not None:
+        if not args.scheduler.strip():
+            raise Refusal("--scheduler must be an address (e.g. tcp://host:8786), got an "
+                          "empty string", "--scheduler")
+        if given(args, "workers"):
+            raise Refusal("--workers does not apply beside --scheduler (the scheduler's "
+                          "cluster runs the members); give one or the other", "--workers")
+    if given(args, "cpu_devices") and (args.workers > 0 or args.scheduler is not None):
+        raise Refusal("--cpu-devices applies only to a sweep run in this process (--workers 0,"
+                      " no --scheduler)", "--cpu-devices")
+    _assembly_dir(args)
+    _seating(args)
+    _outputs(args, [("--out", args.out)])
+
+
+def check_merge(args: argparse.Namespace) -> None:
+    seen = set()
+    args.map_datasets = []
+    for path in args.maps:
+        check_input(path, "MAP", "map file")
+        real = os.path.realpath(path)
+        if real in seen:
+            raise Refusal(f"MAP {path} is given twice; give each map once", "MAP")
+        seen.add(real)
+        ds = open_netcdf(path, "MAP", "map file")
+        if not ("beta" in ds.dims and "diameter" in ds.dims):
+            raise Refusal(f"MAP {path} is not a map file: it has no beta and diameter "
+                          f"dimensions ({_kind(ds)})", "MAP")
+        args.map_datasets.append(ds)
+    _outputs(args, [("--out", args.out)], inputs=tuple(args.maps))
+
+
+PLOT_SUFFIXES = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff",
+                 "webp", "pgf", "raw", "rgba")
+
+
+def check_plot(args: argparse.Namespace) -> None:
+    ds = open_netcdf(args.file, "FILE", "result file")
+    is_map = "beta" in ds.dims and "diameter" in ds.dims
+    if not is_map:
+        need = ({"displacement", "nominal_stress"} if ds.attrs.get("test") == "brazilian"
+                else {"axial_strain", "axial_stress"})
+        if not need <= set(ds.variables):
+            raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
+                          f"uniaxial, triaxial or brazilian, or a map of sweep): it is "
+                          f"{_kind(ds)}", "FILE")
+    args.dataset = ds
+    if args.out is None:
+        args.out = os.path.splitext(args.file)[0] + ".png"
+        name = "--out (FILE with .png)"
+    else:
+        name = "--out"
+    _outputs(args, [(name, args.out)], inputs=(args.file,))
+    suffix = os.path.splitext(args.out)[1].lstrip(".").lower()
+    if suffix and suffix not in PLOT_SUFFIXES:
+        raise Refusal(f"{name} {args.out}: .{suffix} is not a figure format; use one of "
+                      f"{', '.join('.' + s for s in PLOT_SUFFIXES[:6])}", "--out")
+
+
+def check_bench(args: argparse.Namespace) -> None:
+    if args.peer_full and not (args.peer and args.quick):
+        missing = " and ".join(f for f, on in (("--peer", args.peer), ("--quick", args.quick))
+                               if not on)
+        raise Refusal(f"--peer-full applies only with --quick --peer (without {missing} it "
+                      f"changes nothing)", "--peer-full")
+    _outputs(args, [("--json", args.json), ("--markdown", args.markdown)])
+
+
+CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
+          "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
+          "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
+          "plot": check_plot, "bench": check_bench}
+
+
+def check(args: argparse.Namespace) -> None:
+    """Run the checks of ``args.command``."""
+    CHECKS[args.command](args)

@@ -1,0 +1,340 @@
+"""What each command does, once its flags have passed the checks (:mod:`jaxdem.cli.checks`):
+the specimen, the loading in SI, the run, the summary printed and the file written."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+
+def _cache() -> None:
+    import jax
+
+    path = os.environ.get("JAXDEM_CACHE", os.path.join(os.path.expanduser("~"), ".cache",
+                                                       "jaxdem-xla"))
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Unconfined compression of a small bonded 2D block between two platens."""
+    import numpy as np
+
+    from jaxdem.engine.loop import load_below, run
+    from jaxdem.engine.scene import build_scene
+    from jaxdem.physics.materials import Strength, scaled_strength
+    from jaxdem.physics.particles import make_particles
+    from jaxdem.physics.walls import Wall
+    from jaxdem.specimens.genesis import install_bonds, pack_box
+
+    w, h = args.width_mm * 1e-3, args.height_mm * 1e-3
+    x, r = pack_box((w, h), seed=args.seed)
+    pairs = install_bonds(x, r)
+    v = args.platen_speed_m_per_s
+    walls = [Wall.plane((0.0, 0.0), (0.0, 1.0), velocity=(0.0, v)),
+             Wall.plane((0.0, h), (0.0, -1.0), velocity=(0.0, -v))]
+    sigma = scaled_strength(50e6, args.beta)
+    sc = build_scene(make_particles(x, r), pairs, beta=args.beta,
+                     normal_strength=Strength.gaussian(sigma, 0.1 * sigma), seed=args.seed,
+                     walls=walls, ramp_steps=2000, record_every=200,
+                     records=("step", "wall_load", "wall_position", "bond_counts"))
+    print(f"{sc.n_particles} disks, {sc.n_bonds} bonds, dt = {float(sc.params.dt):.3e} s "
+          f"(critical {sc.dt_crit:.3e} s), beta = {args.beta}")
+    t0 = time.perf_counter()
+    res = run(sc, args.max_steps, stop=load_below(0.7, min_peak=1.0), progress=True)
+    load = 0.5 * (res.records["wall_load"][:, 0] + res.records["wall_load"][:, 1])
+    gap = res.records["wall_position"][:, 1, 1] - res.records["wall_position"][:, 0, 1]
+    strain = (h - gap) / h
+    stress = load / w  # 2D, unit thickness
+    k = int(np.argmax(stress))
+    counts = res.records["bond_counts"]
+    summary = dict(n_particles=sc.n_particles, n_bonds=sc.n_bonds, steps=res.steps,
+                   peak_stress_mpa=float(stress[k] / 1e6), strain_at_peak=float(strain[k]),
+                   broken_at_end=int(counts[-1, 2]), ever_softened_at_end=int(counts[-1, 1]),
+                   stopped_by=res.stopped_by, compile_s=res.compile_s,
+                   wall_time_s=time.perf_counter() - t0)
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+def _assembly(args: argparse.Namespace):
+    """The specimen: read from ``--assembly`` or made by the genesis (and saved with
+    ``--save-assembly``): a W × H rectangle (2D) or a D × H cylinder carved from a prism (3D)."""
+    from jaxdem.specimens.assembly import carve_cylinder, load, save, translate_to_origin
+    from jaxdem.specimens.genesis import make_assembly
+
+    if getattr(args, "specimen", None) is not None:  # read by the checks
+        return args.specimen
+    if args.assembly:
+        return load(args.assembly)
+    h = args.height_mm * 1e-3
+    if args.dim == 2:
+        a = make_assembly((args.width_mm * 1e-3, h), seed=args.seed, progress=True)
+    else:
+        d = args.diameter_mm * 1e-3
+        margin = 5e-3
+        parent = make_assembly((d + margin, d + margin, h), seed=args.seed, progress=True)
+        c = 0.5 * (d + margin)
+        a = translate_to_origin(carve_cylinder(parent, (c, c, 0.5 * h), 0.5 * d, h))
+    if args.save_assembly:
+        save(a, args.save_assembly)
+    return a
+
+
+def _loading(args: argparse.Namespace, mode: str | None = None):
+    """The loading of a uniaxial test: :func:`jaxdem.labtests.uniaxial.default_loading` of ``mode``
+    with the flags given; ``mode`` None (a β sweep of both modes) gives None (each mode's
+    default) unless --platen-speed-m-per-s is given."""
+    import dataclasses
+
+    from jaxdem.labtests.loading import Loading
+    from jaxdem.labtests.uniaxial import default_loading
+
+    speed = args.platen_speed_m_per_s
+    if mode is None and speed is None:
+        base = None
+    else:
+        base = default_loading(mode) if mode is not None else Loading()
+        base = dataclasses.replace(base, velocity=base.velocity if speed is None else speed)
+    kw = dict(ramp_steps=args.ramp_steps, stop_fraction=args.stop_fraction,
+              max_steps=args.max_steps, record_every=args.record_every)
+    if base is None:
+        return None if all(getattr(Loading(), k) == v for k, v in kw.items()) else \
+            dataclasses.replace(Loading(), **kw)
+    return dataclasses.replace(base, **kw)
+
+
+def _write(ds, path: str | None) -> None:
+    """Write a result (atomically) when a path was given, and say so."""
+    from jaxdem.common.netcdf import write_netcdf
+
+    if path:
+        write_netcdf(ds, path)
+        print(f"wrote {path}")
+
+
+def _report(ds, path: str | None) -> None:
+    a = ds.attrs
+    print(f"{a['test']} beta={a['beta']} seed={a['seed']}: peak {a['peak_stress_pa'] / 1e6:.2f} "
+          f"MPa, E {a['young_modulus_pa'] / 1e9:.2f} GPa, nu {a['poisson_ratio']:.3f}, "
+          f"{a['n_particles']} particles, {a['n_bonds']} bonds, {a['steps']} steps, "
+          f"{a['n_broken_at_peak']} broken at peak, {a['wall_time_s']:.1f} s")
+    _write(ds, path)
+
+
+def cmd_uniaxial(args: argparse.Namespace) -> int:
+    """Unconfined compression or direct tension (``--confining-mpa`` > 0: confined)."""
+    from jaxdem.labtests.uniaxial import uniaxial
+
+    ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
+                  loading=_loading(args, args.mode), confining=args.confining_mpa * 1e6,
+                  progress=True)
+    _report(ds, args.out)
+    return 0
+
+
+def cmd_genesis(args: argparse.Namespace) -> int:
+    """Make a bonded specimen and save it."""
+    args.save_assembly = args.out
+    args.assembly = None
+    args.specimen = None
+    a = _assembly(args)
+    print(f"{a.n_particles} particles, {a.n_bonds} bonds, coordination {a.coordination():.2f}, "
+          f"porosity {a.info.get('porosity', float('nan')):.3f}; wrote {args.out}")
+    if int(a.info.get("equilibrium_reached", 1)) == 0:
+        print(f"jaxdem genesis: warning: the genesis did not reach the isotropic stress "
+              f"(equilibrium_reached = 0); the tests refuse {args.out} as --assembly",
+              file=sys.stderr)
+    return 0
+
+
+def cmd_beta_sweep(args: argparse.Namespace) -> int:
+    """UCS and UTS for every beta x seed, one batched call per mode."""
+    from jaxdem.studies.beta_sweep import beta_sweep
+
+    betas = args.beta  # checked: distinct, each > 0
+    summary, _ = beta_sweep(_assembly(args), betas, seeds=args.seeds,
+                            loading=_loading(args), progress=True)
+    for b in betas:
+        ucs = summary.peak_stress.sel(mode="compression", beta=b).mean().item() / 1e6
+        uts = summary.peak_stress.sel(mode="tension", beta=b).mean().item() / 1e6
+        print(f"beta={b:<8} UCS {ucs:8.2f} MPa  UTS {uts:7.2f} MPa  ratio {ucs / uts:6.2f}")
+    _write(summary, args.out)
+    return 0
+
+
+def cmd_envelope(args: argparse.Namespace) -> int:
+    """Confined compression and tension at several confinements; Hoek-Brown fit (Table 2.4)."""
+    from jaxdem.studies.envelope import failure_envelope
+
+    comp = tuple(c * 1e6 for c in args.compression_confining_mpa)
+    tens = tuple(c * 1e6 for c in args.tension_confining_mpa)
+    loading = _loading(args)  # None: failure_envelope's own default
+    summary, _ = failure_envelope(_assembly(args), beta=args.beta, compression_confining=comp,
+                                  tension_confining=tens, seed=args.seed, progress=True,
+                                  **({} if loading is None else {"loading": loading}))
+    for k in range(summary.sizes["test"]):
+        c = summary.confining.values[k] / 1e6
+        s3 = summary.sigma3.values[k] / 1e6
+        s1 = summary.sigma1.values[k] / 1e6
+        print(f"{summary['mode'].values[k]!s:12s} confining {c:6.1f} MPa: sigma3 {s3:8.2f} MPa,"
+              f" sigma1 {s1:8.2f} MPa")
+    at = summary.attrs
+    print(f"Hoek-Brown: m {at['hb_m']:.2f}, s {at['hb_s']:.3f}, "
+          f"sigma_c {at['hb_sigma_c_pa'] / 1e6:.2f} MPa; phi {at['friction_angle_deg']:.2f} deg;"
+          f" sigma_t {at['sigma_t_pa'] / 1e6:.2f} MPa; ratio {at['strength_ratio']:.2f}")
+    _write(summary, args.out)
+    return 0
+
+
+def _brazilian_loading(args: argparse.Namespace):
+    import dataclasses
+
+    from jaxdem.labtests.brazilian import default_loading
+
+    return dataclasses.replace(
+        default_loading(), velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
+        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+        record_every=args.record_every, seating_stress=args.seating_stress_mpa * 1e6,
+        confine_steps=args.seating_max_steps, wall_friction=args.wall_friction)
+
+
+def cmd_brazilian(args: argparse.Namespace) -> int:
+    """One Brazilian test: a disk of --diameter-mm between two flat walls."""
+    from jaxdem.labtests.brazilian import brazilian
+    from jaxdem.specimens.disks import cached_disk
+
+    loading = _brazilian_loading(args)
+    a = args.specimen if args.specimen is not None else cached_disk(
+        args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed, args.packing,
+        thickness=args.thickness_mm * 1e-3)
+    ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True)
+    at = ds.attrs
+    print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "
+          f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "
+          f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, "
+          f"{at['n_particles']} particles, {at['steps']} steps, {at['wall_time_s']:.1f} s")
+    _write(ds, args.out)
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
+    Dask workers with --workers/--scheduler)."""
+    if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
+        import jax
+
+        # one XLA CPU device per core, before JAX starts: the batch is sharded over them
+        try:
+            jax.config.update("jax_num_cpu_devices", args.cpu_devices)
+        except RuntimeError:  # JAX already started in this process (called from Python)
+            print(f"jaxdem: JAX is already running; the batch is sharded over its "
+                  f"{jax.local_device_count()} device(s), not {args.cpu_devices}",
+                  file=sys.stderr)
+    from jaxdem.studies.maps import plan, sweep
+
+    diameters = [d * 1e-3 for d in args.diameter_mm]
+    members = plan(args.dim, args.beta, diameters, args.seeds)
+    ds = sweep(members, args.out, args.assembly_dir, workers=args.workers,
+               scheduler=args.scheduler, loading=_brazilian_loading(args),
+               batch_size=args.batch_size, progress=args.workers == 0, packing=args.packing)
+    for b in ds.beta.values:
+        for d in ds.diameter.values:
+            sel = ds.sel(beta=b, diameter=d)
+            print(f"beta={b:g} D={d * 1e3:.0f} mm: BTS peak "
+                  f"{float(sel.bts_peak.mean()) / 1e6:.2f} MPa (mean of {ds.sizes['seed']}), "
+                  f"initiation {float(sel.bts_initiation.mean()) / 1e6:.2f} MPa, scenarios "
+                  f"{' '.join(str(v) for v in sel.scenario.values)}")
+    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
+          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
+def cmd_merge(args: argparse.Namespace) -> int:
+    """Merge maps run separately (other diameters, β or seeds of one test) into one file."""
+    from jaxdem.common.netcdf import write_netcdf
+    from jaxdem.common.refusal import Refusal
+    from jaxdem.studies.maps import merge_maps
+
+    maps = args.map_datasets  # read by the checks
+    try:
+        ds = merge_maps(maps)
+    except ValueError as e:
+        raise Refusal(f"MAP: {e}", "MAP") from None
+    write_netcdf(ds, args.out)
+    print(f"{ds.attrs['n_members']} members (beta {', '.join(f'{b:g}' for b in ds.beta.values)}"
+          f"; D {', '.join(f'{d * 1e3:g}' for d in ds.diameter.values)} mm; "
+          f"{ds.sizes['seed']} seeds) from {len(maps)} maps; wrote {args.out}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Stress-strain curve and micro-crack map of a test result file; for a map file
+    (``jaxdem sweep``) BTS against D, normalised and in MPa, and the failure-mechanism map."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from jaxdem.plots.figures import (
+        bts_size_effect,
+        crack_map,
+        failure_map,
+        save_figure,
+        stress_strain,
+    )
+
+    ds = args.dataset  # read by the checks
+    out = args.out  # FILE's stem + .png unless given (the checks)
+    if "beta" in ds.dims and "diameter" in ds.dims:  # a map (jaxdem sweep)
+        fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+        bts_size_effect(ds, ax=ax[0], normalise=False)
+        ax[0].set_title("peak BTS (seed mean and range)")
+        bts_size_effect(ds, ax=ax[1])
+        ax[1].set_title("size effect (Figures 3.14-3.17)")
+        failure_map(ds, ax=ax[2])
+        ax[2].set_title("failure mechanisms (Figure 3.3)")
+        fig.tight_layout()
+    else:
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
+        if ds.attrs.get("test") == "brazilian":
+            ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
+                     label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
+            ax1.set_xlabel("wall approach [mm]")
+            ax1.set_ylabel("2P/(pi D t) [MPa]")
+        else:
+            stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
+        ax1.legend()
+        if ds.sizes.get("crack", 0):
+            crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
+                      ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
+        ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
+    save_figure(fig, out)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from jaxdem.bench.throughput import pin_to_cores, run_bench
+
+    if not args.all_cores:
+        if hasattr(os, "sched_setaffinity"):
+            pin_to_cores(1)
+        else:  # macOS, Windows: no affinity to set
+            print("jaxdem bench: this system cannot pin a process to one core; running on "
+                  "all of them (as with --all-cores)", file=sys.stderr)
+    parts = tuple(args.parts)
+    records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts,
+                        peer_quick=False if args.peer_full else None)
+    if args.markdown:
+        from jaxdem.bench.throughput import machine, markdown_table
+
+        text = f"Machine: {machine()}\n\n" + markdown_table(records)
+        tmp = args.markdown + ".tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, args.markdown)
+    return 0

@@ -1,0 +1,426 @@
+"""The flags of every command: each number with its allowed range in the flag's own unit, each
+default shown in ``--help``, and argparse's own errors as one line (:class:`Parser`).
+
+Every flag with a default is added with ``default=None`` and its real default kept aside
+(:func:`flag`), so that after parsing ``args.given`` says which flags the user gave: a flag that
+does not apply is refused only when given (:mod:`jaxdem.cli.checks`), and the real default is
+filled in after the checks (:func:`fill_defaults`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+from jaxdem.common.refusal import Range, Refusal, distinct, number_text
+
+# The thesis' largest particle radius [mm] (MODEL.md §14.1; the default ``rmax`` of
+# jaxdem.specimens.genesis.make_assembly and jaxdem.specimens.disks.disk_specimen): a disk
+# needs D > 8 r_max, a 3D slice t >= 4 r_max (disk_specimen); a specimen side is held to the
+# disk's floor too (pack_box needs 4 r_max; fewer than four particles across is no specimen).
+RMAX_MM = 1.66
+SIDE = Range(8 * RMAX_MM, 10_000.0, "mm", low_open=True)  # specimen sides, disk diameters
+THICKNESS = Range(4 * RMAX_MM, 10_000.0, "mm")  # and at most the diameter (checks)
+BETA = Range(0.0, math.inf, low_open=True)  # Setup, thesis_strengths
+SEED = Range(0, 2**31 - 1, integer=True)  # Setup
+SPEED = Range(0.0, 50.0, "m/s", low_open=True)  # Loading.velocity
+RAMP = Range(0, 10**8, "steps", integer=True)  # Loading.ramp_steps
+STOP = Range(0.0, 1.0, "of the peak", high_open=True)  # Loading.stop_fraction
+MAX_STEPS = Range(1, 10**10, "steps", integer=True)  # Loading.max_steps
+RECORD = Range(1, 10**6, "steps", integer=True)  # Loading.record_every
+SEATING = Range(0.0, 100.0, "MPa")  # Loading.seating_stress, 1e8 Pa
+SEAT_STEPS = Range(1, 10**10, "steps", integer=True)  # Loading.confine_steps
+FRICTION = Range(0.0, 10.0)  # Loading.wall_friction
+CONFINING = Range(0.0, 1000.0, "MPa")  # Uniaxial.confining, 1e9 Pa
+TRIAXIAL = Range(0.0, 1000.0, "MPa", low_open=True)  # triaxial(): confining > 0
+WORKERS = Range(0, 1024, "processes", integer=True)  # maps.sweep
+CPU_DEVICES = Range(1, 1024, "devices", integer=True)
+BATCH = Range(1, 100_000, "members", integer=True)  # maps.sweep
+SEED_COUNT = Range(1, 2**31 - 1, "seeds", integer=True)
+BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations")  # bench.throughput.PARTS
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (``os.sched_getaffinity`` where it exists: Linux;
+    elsewhere, macOS and Windows, ``os.cpu_count()``)."""
+    if hasattr(os, "sched_getaffinity"):
+        try:
+            return max(1, len(os.sched_getaffinity(0)))
+        except OSError:
+            pass
+    return max(1, os.cpu_count() or 1)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line, ``jaxdem <cmd>: --flag must be …``, on
+    stderr with exit status 2 (:func:`refuse`), instead of the usage and the message."""
+
+    def error(self, message: str):  # noqa: D102 (argparse's hook)
+        text = " ".join(str(message).split())
+        if text.startswith("argument "):
+            head, _, rest = text[len("argument "):].partition(": ")
+            flag = head.split("/")[-1]
+            text = f"{flag} {rest}" if rest.startswith(("must ", "lists ")) else \
+                f"{flag}: {rest}"
+        refuse(self.prog, text)
+
+
+class Refused(SystemExit):
+    """The exit of a refused command line: status 2, and ``str()`` the one line printed on
+    stderr (so ``pytest.raises(SystemExit, match=...)`` can read it)."""
+
+    def __init__(self, line: str, status: int = 2) -> None:
+        super().__init__(status)
+        self.line = line
+
+    def __str__(self) -> str:
+        return self.line
+
+
+def refuse(prog: str, message: str, status: int = 2):
+    """Print ``prog: message`` as one line on stderr and exit with ``status`` (2: refused)."""
+    line = f"{prog}: {' '.join(str(message).split())}"
+    print(line, file=sys.stderr, flush=True)
+    raise Refused(line, status)
+
+
+def _type(parse, name: str):
+    """An argparse ``type`` from ``parse(text)`` raising :class:`Refusal`: the message loses
+    its placeholder name, argparse puts the flag's."""
+
+    def convert(text: str):
+        try:
+            return parse(text)
+        except Refusal as e:
+            raise argparse.ArgumentTypeError(str(e).removeprefix("FLAG ")) from None
+
+    convert.__name__ = name
+    return convert
+
+
+def number(rng: Range):
+    """The argparse type of one number in ``rng`` (``inf`` accepted where ``rng`` allows)."""
+    return _type(lambda text: rng.parse("FLAG", text), "number")
+
+
+def numbers(rng: Range):
+    """The argparse type of a comma-separated list of distinct numbers, each in ``rng``."""
+
+    def parse(text: str) -> list:
+        items = [t.strip() for t in str(text).split(",")]
+        if not any(items) or "" in items:
+            raise Refusal(f"FLAG must be a comma-separated list of numbers in {rng.text()}, "
+                          f"got {text!r}")
+        values = []
+        for t in items:
+            try:
+                values.append(rng.parse("FLAG", t))
+            except Refusal as e:
+                raise Refusal(f"{e} (in {text})") from None
+        unit = f" {rng.unit}" if rng.unit else ""
+        return distinct("FLAG", values, show=lambda v: number_text(v) + unit)
+
+    return _type(parse, "list")
+
+
+def seeds(text: str) -> list[int]:
+    """``--seeds``: a count N (seeds 0 ... N-1) or a comma list of distinct seeds (``3,4``;
+    one seed alone as ``3,``)."""
+    t = str(text).strip()
+    if "," not in t:
+        try:
+            n = SEED_COUNT.parse("FLAG", t)
+        except Refusal:
+            raise Refusal(f"FLAG must be a count N in {SEED_COUNT.text()} (seeds 0 ... N-1) "
+                          f"or a comma list of seeds in {SEED.text()} (e.g. 3,4), "
+                          f"got {text!r}") from None
+        return list(range(n))
+    items = [s.strip() for s in t.split(",")]
+    if items[-1] == "" and len(items) > 1:
+        items = items[:-1]  # '3,': the one seed 3
+    if "" in items:
+        raise Refusal(f"FLAG must be a comma list of seeds in {SEED.text()} (e.g. 3,4), "
+                      f"got {text!r}")
+    out = []
+    for s in items:
+        try:
+            out.append(SEED.parse("FLAG", s))
+        except Refusal as e:
+            raise Refusal(f"{e} (in {text}; a seed list)") from None
+    return distinct("FLAG", out)
+
+
+SEEDS = _type(seeds, "seeds")
+
+
+def parts(text: str) -> list[str]:
+    """``bench --parts``: distinct names among :data:`BENCH_PARTS`."""
+    names = [p.strip() for p in str(text).split(",") if p.strip()]
+    if not names:
+        raise Refusal(f"FLAG must list parts among {', '.join(BENCH_PARTS)}, got {text!r}")
+    for p in names:
+        if p not in BENCH_PARTS:
+            raise Refusal(f"FLAG must list parts among {', '.join(BENCH_PARTS)}, got {p!r}")
+    return distinct("FLAG", names, show=str)
+
+
+def _show(default) -> str:
+    if isinstance(default, (list, tuple)):
+        return ",".join(number_text(v) if isinstance(v, (int, float)) else str(v)
+                        for v in default)
+    if isinstance(default, float | int) and not isinstance(default, bool):
+        return number_text(default)
+    return str(default)
+
+
+def flag(q: argparse.ArgumentParser, name: str, help: str, default=None, *,
+         rng: Range | None = None, default_text: str | None = None, unit: bool = True,
+         **kw) -> None:
+    """Add ``name`` to ``q`` with ``default=None`` (so that a given flag can be told from an
+    absent one) and its real ``default`` kept in ``q``'s ``defaults`` for
+    :func:`fill_defaults`; the help ends with the default (``default_text`` when given, else
+    the default in the range's unit) and, for a number, its allowed range."""
+    if rng is not None and "type" not in kw:
+        kw["type"] = number(rng)
+    if default_text is None:
+        if default is None:
+            default_text = "none"
+        else:
+            default_text = _show(default)
+            if rng is not None and rng.unit and unit:
+                default_text += f" {rng.unit}"
+    tail = f"; allowed {rng.text()}" if rng is not None else ""
+    action = q.add_argument(name, default=None,
+                            help=f"{help} (default: {default_text}{tail})".replace("%", "%%"),
+                            **kw)
+    q.get_default("jx_defaults")[action.dest] = default
+
+
+def switch(q: argparse.ArgumentParser, name: str, help: str) -> None:
+    """A yes/no flag (off unless given)."""
+    q.add_argument(name, action="store_true", help=f"{help} (default: off)")
+
+
+class _Version(argparse.Action):
+    """``--version``: ``jaxdem <version> (<commit>)``, the commit read only when asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help=None):
+        super().__init__(option_strings, dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from jaxdem import __version__
+        from jaxdem.common.provenance import commit
+
+        print(f"jaxdem {__version__} ({commit()})")
+        parser.exit()
+
+
+def _command(sub, name: str, help: str, func) -> argparse.ArgumentParser:
+    q = sub.add_parser(name, help=help, description=help)
+    q.set_defaults(func=func, jx_defaults={}, jx_prog=q.prog)
+    return q
+
+
+def _out(q: argparse.ArgumentParser, help: str, required: bool = False,
+         default_text: str = "not written") -> None:
+    if required:
+        q.add_argument("--out", required=True, help=f"{help} (required)")
+    else:
+        flag(q, "--out", help, default_text=default_text)
+    switch(q, "--force", "overwrite the output file(s) if they exist (else an existing file "
+                         "is refused before any compute)")
+
+
+def _specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False,
+                    stop_fraction: float = 0.7, max_steps: int = 400_000) -> None:
+    flag(q, "--dim", "2: a W x H rectangle; 3: a D x H cylinder carved from a prism", 2,
+         type=int, choices=(2, 3))
+    flag(q, "--width-mm", "2D rectangle width", 60.0, rng=SIDE)
+    flag(q, "--height-mm", "specimen height", None, rng=SIDE,
+         default_text="120 mm in 2D, 80 mm in 3D")
+    flag(q, "--diameter-mm", "3D cylinder diameter", 40.0, rng=SIDE)
+    flag(q, "--seed", "packing and bond-strength seed", 0, rng=SEED)
+    if genesis_only:
+        return
+    flag(q, "--assembly", "read the specimen from this netCDF file (written by jaxdem "
+                          "genesis); then --width-mm, --height-mm, --diameter-mm and "
+                          "--save-assembly do not apply, nor --dim unless it is the file's",
+         default_text="none: the genesis makes the specimen")
+    flag(q, "--save-assembly", "save the specimen the genesis makes to this netCDF file",
+         default_text="not saved")
+    flag(q, "--platen-speed-m-per-s", "terminal platen (grip) speed", None, rng=SPEED,
+         default_text="labtests.uniaxial.default_loading: 0.05 m/s in compression, "
+                      "0.0125 m/s in tension")
+    flag(q, "--ramp-steps", "steps over which the platens reach their speed", 2000, rng=RAMP)
+    flag(q, "--stop-fraction", "stop once the stress has fallen below this fraction of its "
+                               "peak", stop_fraction, rng=STOP, unit=False)
+    flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
+         max_steps, rng=MAX_STEPS)
+    flag(q, "--record-every", "steps between records", 100, rng=RECORD)
+
+
+def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
+    flag(q, "--dim", "2: a disk of unit thickness; 3: a slice of --thickness-mm", 2, type=int,
+         choices=(2, 3))
+    if sweep:
+        flag(q, "--thickness-mm", "refused when given: a sweep makes its 3D disks 10 mm thick "
+                                  "(jaxdem.studies.maps); jaxdem brazilian takes another", 10.0,
+             rng=THICKNESS)
+    else:
+        flag(q, "--thickness-mm", "3D disk thickness (at most the diameter)", 10.0,
+             rng=THICKNESS)
+    flag(q, "--assembly-dir", "where made disks are kept; a disk found neither there nor "
+                              "among the shipped ones is made and saved there", "specimens",
+         default_text="./specimens")
+    flag(q, "--wall-speed-m-per-s", "terminal speed of each wall (the thesis' V/2)", 0.025,
+         rng=SPEED)
+    flag(q, "--ramp-steps", "steps over which the walls reach their speed", 2000, rng=RAMP)
+    flag(q, "--stop-fraction", "stop once the load has fallen below this fraction of its "
+                               "peak", 0.7, rng=STOP, unit=False)
+    flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
+         1_000_000, rng=MAX_STEPS)
+    flag(q, "--record-every", "steps between records", 100, rng=RECORD)
+    flag(q, "--packing", "how a missing disk is made: PFC's genesis; carved from a dense "
+                         "random packing (pack); or a dense random packing made inside the "
+                         "disk's rim (round: smooth rim, fast for large disks)", "genesis",
+         choices=("genesis", "pack", "round"))
+    flag(q, "--seating-stress-mpa", "nominal stress the disk is first seated at (0: no "
+                                    "seating)", 0.02, rng=SEATING)
+    flag(q, "--seating-max-steps", "the most steps of the seating (a multiple of "
+                                   "--record-every)", 200_000, rng=SEAT_STEPS)
+    flag(q, "--wall-friction", "friction coefficient of the loading walls (0: frictionless, "
+                               "MODEL.md A16)", 0.5, rng=FRICTION)
+
+
+def build_parser(commands: dict, description: str | None = None) -> Parser:
+    """The ``jaxdem`` parser; ``commands`` maps each command name to its function."""
+    p = Parser(prog="jaxdem", description=description)
+    p.add_argument("--version", action=_Version, help="print jaxdem's version and commit")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    d = _command(sub, "demo", "small 2D bonded compression test (the default job)",
+                 commands["demo"])
+    flag(d, "--width-mm", "block width", 30.0, rng=SIDE)
+    flag(d, "--height-mm", "block height", 60.0, rng=SIDE)
+    flag(d, "--beta", "softening coefficient beta (inf: brittle)", math.inf, rng=BETA)
+    flag(d, "--seed", "packing and bond-strength seed", 0, rng=SEED)
+    flag(d, "--platen-speed-m-per-s", "platen speed", 0.05, rng=SPEED)
+    flag(d, "--max-steps", "the most steps (a multiple of 200, the demo's record interval)",
+         200_000, rng=MAX_STEPS)
+
+    for name, helptext in (("uniaxial", "unconfined compression or direct tension "
+                                        "(--confining-mpa > 0: confined)"),
+                           ("triaxial", "confined compression or tension (servo lateral "
+                                        "stress)")):
+        u = _command(sub, name, helptext, commands[name])
+        _specimen_flags(u)
+        flag(u, "--mode", "compression (platens) or direct tension (grips)", "compression",
+             choices=("compression", "tension"))
+        flag(u, "--beta", "softening coefficient beta (inf: brittle)", math.inf, rng=BETA)
+        if name == "uniaxial":
+            flag(u, "--confining-mpa", "lateral stress held by servo walls (0: unconfined)",
+                 0.0, rng=CONFINING)
+        else:
+            flag(u, "--confining-mpa", "lateral stress held by servo walls", 10.0,
+                 rng=TRIAXIAL)
+        _out(u, "netCDF result file")
+
+    g = _command(sub, "genesis", "make a bonded specimen (netCDF)", commands["genesis"])
+    _specimen_flags(g, genesis_only=True)
+    _out(g, "netCDF assembly file", required=True)
+
+    s = _command(sub, "beta-sweep", "UCS/UTS against beta as batched calls",
+                 commands["beta-sweep"])
+    _specimen_flags(s)
+    flag(s, "--beta", "comma-separated softening coefficients", [0.015, 0.1, 1.0, math.inf],
+         rng=BETA, type=numbers(BETA))
+    flag(s, "--seeds", "bond-strength seeds: a count N (seeds 0 ... N-1) or a comma list "
+                       "(3,4)", [0], type=SEEDS, default_text="1 (seed 0)")
+    _out(s, "netCDF summary file")
+
+    e = _command(sub, "envelope", "failure envelope and Hoek-Brown fit (Table 2.4)",
+                 commands["envelope"])
+    _specimen_flags(e, stop_fraction=0.85, max_steps=200_000)
+    flag(e, "--beta", "softening coefficient beta (inf: brittle)", 0.1, rng=BETA)
+    flag(e, "--compression-confining-mpa", "confinements of the compression tests (must "
+                                           "include 0: the UCS)", [0.0, 10.0, 20.0, 40.0,
+                                                                   60.0],
+         rng=CONFINING, type=numbers(CONFINING))
+    flag(e, "--tension-confining-mpa", "lateral compressions of the tension tests (must "
+                                       "include 0: the UTS)", [0.0, 10.0, 30.0, 60.0],
+         rng=CONFINING, type=numbers(CONFINING))
+    _out(e, "netCDF envelope file")
+
+    bz = _command(sub, "brazilian", "Brazilian test of a disk (Chapter III)",
+                  commands["brazilian"])
+    _brazilian_flags(bz)
+    flag(bz, "--diameter-mm", "disk diameter", 80.0, rng=SIDE)
+    flag(bz, "--beta", "softening coefficient beta (inf: brittle)", 0.1, rng=BETA)
+    flag(bz, "--seed", "packing and bond-strength seed", 0, rng=SEED)
+    flag(bz, "--assembly", "read the disk from this netCDF file; then --diameter-mm, "
+                           "--thickness-mm, --packing and --assembly-dir do not apply, nor "
+                           "--dim unless it is the file's",
+         default_text="none: the disk of --diameter-mm")
+    _out(bz, "netCDF result file")
+
+    sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D",
+                  commands["sweep"])
+    sw.add_argument("test", choices=("brazilian",), help="the test of the map (required)")
+    _brazilian_flags(sw, sweep=True)
+    flag(sw, "--beta", "comma-separated softening coefficients", [0.015, 0.1, math.inf],
+         rng=BETA, type=numbers(BETA))
+    flag(sw, "--diameter-mm", "comma-separated disk diameters", [40.0, 80.0], rng=SIDE,
+         type=numbers(SIDE))
+    flag(sw, "--seeds", "packings per cell: a count N (seeds 0 ... N-1) or a comma list "
+                        "(3,4) to split a map across jobs", [0], type=SEEDS,
+         default_text="1 (seed 0)")
+    flag(sw, "--workers", "Dask LocalCluster worker processes (0: run in this process)", 0,
+         rng=WORKERS)
+    cores = usable_cores()
+    flag(sw, "--cpu-devices", "in this process on a CPU: XLA CPU devices the batch is "
+                              "sharded over", cores, rng=CPU_DEVICES,
+         default_text=f"one per usable core, here {cores}")
+    flag(sw, "--scheduler", "address of a running Dask scheduler",
+         default_text="none: run in this process, or on --workers")
+    flag(sw, "--batch-size", "members per batched call", None, rng=BATCH,
+         default_text="one per CPU device, 64 on a GPU")
+    _out(sw, "netCDF map file", required=True)
+
+    mg = _command(sub, "merge", "merge maps run separately into one map file",
+                  commands["merge"])
+    mg.add_argument("maps", nargs="+", help="map files written by 'jaxdem sweep' (required)")
+    _out(mg, "netCDF map file", required=True)
+
+    pl = _command(sub, "plot", "stress-strain curve and crack map of a result file; size "
+                               "effect and failure map of a map file", commands["plot"])
+    pl.add_argument("file", help="a result file (uniaxial, triaxial, brazilian) or a map "
+                                 "file (sweep) (required)")
+    _out(pl, "figure file; its suffix picks the format",
+         default_text="FILE with its suffix replaced by .png")
+
+    b = _command(sub, "bench", "engine throughput benchmark", commands["bench"])
+    switch(b, "--quick", "a few-minute subset")
+    flag(b, "--json", "write the figures to this JSON file", default_text="not written")
+    flag(b, "--markdown", "write the table as markdown to this file",
+         default_text="not written")
+    flag(b, "--parts", "comma-separated parts: " + ", ".join(BENCH_PARTS), list(BENCH_PARTS),
+         type=_type(parts, "parts"))
+    switch(b, "--peer", "also run the YADE peer side by side (scripts/install_yade.sh "
+                        "installs it)")
+    switch(b, "--peer-full", "with --quick --peer, still run the peer on its full 38 x 76 mm "
+                             "cylinder")
+    switch(b, "--all-cores", "let XLA use every core (else one core, measured faster here)")
+    switch(b, "--force", "overwrite --json and --markdown files if they exist")
+    return p
+
+
+def fill_defaults(args: argparse.Namespace) -> None:
+    """Record in ``args.given`` the flags the user gave, then fill in the real defaults."""
+    defaults = getattr(args, "jx_defaults", {})
+    args.given = {k for k in defaults if getattr(args, k, None) is not None}
+    for k, v in defaults.items():
+        if getattr(args, k, None) is None:
+            setattr(args, k, list(v) if isinstance(v, list) else v)
