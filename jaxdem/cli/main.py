@@ -44,6 +44,24 @@ def parser() -> Parser:
     return build_parser(COMMANDS, description=__doc__)
 
 
+SINGLE_RESULT = ("uniaxial", "triaxial", "brazilian")  # commands whose --out is one run's result
+
+
+def _unstable(args, e) -> str:
+    """The line for a run that went unstable: what it recorded is written to --out (a command
+    of one run, when --out was given; the file says ``unstable = 1``) and the line says where."""
+    head = f"the run went unstable at step {e.step}: {e.cause}"
+    result = getattr(e, "result", None)
+    if args.command not in SINGLE_RESULT or result is None:
+        return f"{head}; nothing was written"
+    if not args.out:
+        return f"{head}; give --out to keep what it recorded"
+    from jaxdem.common.netcdf import write_netcdf
+
+    write_netcdf(result, args.out)
+    return f"{head}; what it recorded is in {args.out} (unstable = 1)"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``jaxdem`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status, or
     raises ``SystemExit`` (status 2, one line on stderr) for a refused command line."""
@@ -64,6 +82,12 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except Refusal as e:  # a check only the command could make (merge: maps that differ)
         refuse(prog, str(e))
+    except RuntimeError as e:
+        from jaxdem.engine.loop import SimulationUnstable
+
+        if not isinstance(e, SimulationUnstable) or os.environ.get("JAXDEM_TRACEBACK"):
+            raise
+        refuse(prog, _unstable(args, e), status=1)
     except KeyboardInterrupt as e:  # Ctrl-C; a sweep's SweepInterrupted says how to resume
         refuse(prog, str(e) or "interrupted", status=int(getattr(e, "exit_status", 130)))
     except (ValueError, OSError) as e:  # a library error during the run: one line, not a dump

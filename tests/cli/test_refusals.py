@@ -445,3 +445,29 @@ def test_an_interrupted_run_says_so_in_one_line(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert code == 143 and len(err.strip().splitlines()) == 1
     assert err.startswith("jaxdem sweep: terminated (SIGTERM)")
+
+
+def test_an_unstable_run_keeps_what_it_recorded(tmp_path, monkeypatch, capsys):
+    """The records of a run that went unstable are written to --out, and the line says so."""
+    import importlib
+
+    from jaxdem.engine.loop import SimulationUnstable
+
+    # by its module name: the package attribute jaxdem.labtests.uniaxial is the function
+    module = importlib.import_module("jaxdem.labtests.uniaxial")
+
+    def fake(*a, **k):
+        e = SimulationUnstable(300, {"step": np.array([100, 200])}, "a particle left the box")
+        e.result = xr.Dataset({"axial_stress": ("record", np.ones(2))},
+                              attrs={"unstable": 1, "stopped_by": "unstable at step 300"})
+        raise e
+
+    monkeypatch.setattr(module, "uniaxial", fake)
+    out = tmp_path / "u.nc"
+    with pytest.raises(SystemExit) as e:
+        main(["uniaxial", "--assembly", str(RECT), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert e.value.code == 1 and len(err.strip().splitlines()) == 1
+    assert "unstable at step 300" in err and str(out) in err
+    with xr.open_dataset(out, engine="netcdf4") as ds:
+        assert ds.attrs["unstable"] == 1 and ds.sizes["record"] == 2
