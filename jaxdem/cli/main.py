@@ -79,6 +79,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.command != "bench":  # the benchmark measures real compile times
         _cache()
     try:
+        return _run(prog, args)
+    finally:  # a Python session that calls main() again, or the library, writes its own
+        set_command(None)
+
+
+def _run(prog: str, args) -> int:
+    """The command, its run-time errors reported in one line."""
+    try:
         return args.func(args)
     except Refusal as e:  # a check only the command could make (merge: maps that differ)
         refuse(prog, str(e))

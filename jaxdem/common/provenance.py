@@ -17,14 +17,14 @@ CONVENTIONS = "CF-1.10"
 _COMMAND: list[str] = []
 
 
-def set_command(argv: list[str]) -> None:
-    """Record the command line of this process (the CLI calls it first), so that every file
-    written by the process carries it in ``history``.
+def set_command(argv: list[str] | None) -> None:
+    """Record the command line being run (the CLI sets it while a command runs and clears it
+    after), so that every file the command writes carries it in ``history``.
 
     Args:
-        argv: the arguments after the program name.
+        argv: the arguments after the program name; None clears it.
     """
-    _COMMAND[:] = ["jaxdem", *argv]
+    _COMMAND[:] = [] if argv is None else ["jaxdem", *argv]
 
 
 @functools.lru_cache(maxsize=1)
