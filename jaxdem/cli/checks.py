@@ -301,6 +301,29 @@ def check_plot(args: argparse.Namespace) -> None:
                       f"{', '.join('.' + s for s in PLOT_SUFFIXES[:6])}", "--out")
 
 
+def check_export_vtk(args: argparse.Namespace) -> None:
+    from jaxdem.plots.vtk import vtk_paths
+
+    ds = open_netcdf(args.file, "FILE", "assembly or result file")
+    if {"position", "radius", "bonds"} <= set(ds.variables):
+        kind = "assembly"
+    elif ds.attrs.get("test") and "crack_position" in ds.variables and "beta" not in ds.dims:
+        kind = "result"
+    else:
+        raise Refusal(f"FILE {args.file} is neither an assembly nor a test's result file: it "
+                      f"is {_kind(ds)}", "FILE")
+    if args.out_dir is not None and os.path.isfile(args.out_dir):
+        raise Refusal(f"--out-dir {args.out_dir} is a file, not a folder", "--out-dir")
+    if args.out_dir is not None and not os.path.isdir(args.out_dir):
+        parent = os.path.dirname(os.path.abspath(args.out_dir))
+        if not (os.path.isdir(parent) and os.access(parent, os.W_OK)):
+            raise Refusal(f"--out-dir {args.out_dir}: its folder {parent} does not exist or is "
+                          "not writable", "--out-dir")
+        return  # a new folder: nothing in it to overwrite
+    paths = vtk_paths(args.file, args.out_dir, kind)
+    _outputs(args, [("--out-dir", p) for p in paths], inputs=(args.file,))
+
+
 def check_bench(args: argparse.Namespace) -> None:
     if args.peer_full and not (args.peer and args.quick):
         missing = " and ".join(f for f, on in (("--peer", args.peer), ("--quick", args.quick))
@@ -313,7 +336,7 @@ def check_bench(args: argparse.Namespace) -> None:
 CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
           "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
           "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
-          "plot": check_plot, "bench": check_bench}
+          "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench}
 
 
 def check(args: argparse.Namespace) -> None:

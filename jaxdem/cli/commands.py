@@ -317,6 +317,19 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export_vtk(args: argparse.Namespace) -> int:
+    """ParaView (.vtu) files of an assembly or a test result (jaxdem.plots.vtk)."""
+    from jaxdem.plots.vtk import export_vtk
+
+    # existing files were refused before this unless --force (the checks)
+    written = export_vtk(args.file, args.out_dir, overwrite=True)
+    for path in written:
+        print(f"wrote {path}")
+    if written.note:
+        print(written.note)
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from jaxdem.bench.throughput import pin_to_cores, run_bench
 

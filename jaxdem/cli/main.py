@@ -22,6 +22,7 @@ from jaxdem.cli.commands import (
     cmd_brazilian,
     cmd_demo,
     cmd_envelope,
+    cmd_export_vtk,
     cmd_genesis,
     cmd_merge,
     cmd_plot,
@@ -34,7 +35,7 @@ from jaxdem.common.refusal import Refusal
 COMMANDS = {"demo": cmd_demo, "uniaxial": cmd_uniaxial, "triaxial": cmd_uniaxial,
             "genesis": cmd_genesis, "beta-sweep": cmd_beta_sweep, "envelope": cmd_envelope,
             "brazilian": cmd_brazilian, "sweep": cmd_sweep, "merge": cmd_merge,
-            "plot": cmd_plot, "bench": cmd_bench}
+            "plot": cmd_plot, "export-vtk": cmd_export_vtk, "bench": cmd_bench}
 
 __all__ = ["COMMANDS", "Refused", "main", "parser"]
 

@@ -401,6 +401,15 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     _out(pl, "figure file; its suffix picks the format",
          default_text="FILE with its suffix replaced by .png")
 
+    ev = _command(sub, "export-vtk", "ParaView files (.vtu) of an assembly (particles, bonds) "
+                                     "or of a test's result (its cracks)",
+                  commands["export-vtk"])
+    ev.add_argument("file", help="an assembly file (jaxdem genesis) or a result file "
+                                 "(uniaxial, triaxial, brazilian) (required)")
+    flag(ev, "--out-dir", "folder for the .vtu files (made when absent)",
+         default_text="FILE's folder")
+    switch(ev, "--force", "overwrite the .vtu files if they exist")
+
     b = _command(sub, "bench", "engine throughput benchmark", commands["bench"])
     switch(b, "--quick", "a few-minute subset")
     flag(b, "--json", "write the figures to this JSON file", default_text="not written")

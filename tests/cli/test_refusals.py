@@ -334,7 +334,8 @@ def test_every_flag_has_help_and_shows_its_default():
     top = parser()
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subs.choices) == {"demo", "uniaxial", "triaxial", "genesis", "beta-sweep",
-                                 "envelope", "brazilian", "sweep", "merge", "plot", "bench"}
+                                 "envelope", "brazilian", "sweep", "merge", "plot", "export-vtk",
+                                 "bench"}
     for name, q in subs.choices.items():
         for a in q._actions:
             if isinstance(a, argparse._HelpAction):
