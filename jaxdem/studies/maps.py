@@ -13,16 +13,22 @@ On a CPU one XLA process uses about one core, so the members are spread over Das
 (a ``LocalCluster`` with one single-threaded worker process per core by default, or an
 existing cluster at ``scheduler``); the map is cut into tasks of one bucket's members, a
 batch each, which the workers take as they come free. Every finished member is written
-at once to ``OUT.parts/`` (atomically); a sweep started again
-skips the members found there, and the map is written (atomically) when all are done.
+at once to ``OUT.parts/`` (atomically), with the settings it was run with; a sweep started
+again skips the members found there when their settings are the ones asked for (and refuses
+to mix in members of other settings), reruns members whose file is unreadable, and the map is
+written (atomically) when all are done. Ctrl-C or SIGTERM stop a sweep with
+:class:`SweepInterrupted`, saying how to resume.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import shutil
+import signal
+import threading
 import time
 from collections.abc import Iterable
 
@@ -33,6 +39,7 @@ from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
 from jaxdem.engine.loop import union_spec
 from jaxdem.labtests.brazilian import Brazilian, default_loading
+from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.runner import build_stage, run_tests
 from jaxdem.labtests.setup import Setup
 from jaxdem.specimens.disks import cached_disk, pad, specimen_file
@@ -94,11 +101,14 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         packing: how missing disks are made.
 
     Returns:
-        The members' Datasets.
+        The members' Datasets, each with the settings it was run with as the JSON attribute
+        ``sweep_settings`` (:func:`settings`).
     """
     test = Brazilian()
     loading = default_loading() if loading is None else loading
     out: dict[Member, object] = {}
+    stamps = {dim: json.dumps(settings(dim, loading, packing))
+              for dim in {m.dim for m in members}}
     buckets: dict[tuple[int, float], list[Member]] = {}
     for m in members:
         buckets.setdefault((m.dim, m.diameter), []).append(m)
@@ -126,6 +136,7 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
 
         def done(k: int, ds, group=group, n_pad=n_pad, m_max=m_max) -> None:
             ds.attrs.update(padded_particles=n_pad, padded_bonds=m_max)
+            ds.attrs[SETTINGS_ATTR] = stamps[group[k].dim]
             out[group[k]] = ds
             if on_done is not None:
                 on_done(group[k], ds)
@@ -166,6 +177,123 @@ def default_batch_size() -> int:
     return jax.local_device_count() if jax.default_backend() == "cpu" else 64
 
 
+SETTINGS_ATTR = "sweep_settings"  # a member file's settings, JSON (see settings)
+
+
+def settings(dim: int, loading: Loading, packing: str) -> dict:
+    """Every setting that defines a member's run besides its β, D and seed (its key): ``dim``,
+    ``packing`` and every field of the :class:`~jaxdem.labtests.loading.Loading`. The package
+    version is not one of them: a sweep resumed after a code update keeps its members.
+
+    Returns:
+        A JSON-able dict, in that order.
+    """
+    out = {"dim": int(dim), "packing": str(packing)}
+    for f in dataclasses.fields(Loading):
+        v = getattr(loading, f.name)
+        out[f.name] = v.item() if isinstance(v, np.generic) else v
+    return out
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C (SIGINT) or SIGTERM; its finished members are kept.
+
+    ``str(exc)`` is one line saying how to resume. Attributes: ``signum`` (``signal.SIGINT``
+    or ``signal.SIGTERM``), ``exit_status`` (128 + signum: 130, 143), ``kept`` (members kept
+    in the parts folder), ``total`` (members of the map) and ``parts`` (that folder). A
+    subclass of ``KeyboardInterrupt``, so code that handles Ctrl-C handles it.
+    """
+
+    def __init__(self, message: str, signum: int = signal.SIGINT, kept: int = 0,
+                 total: int = 0, parts: str = "") -> None:
+        super().__init__(message)
+        self.signum = int(signum)
+        self.exit_status = 128 + int(signum)
+        self.kept = kept
+        self.total = total
+        self.parts = parts
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+def _part(parts: str, m: Member) -> str:
+    return os.path.join(parts, m.key + ".nc")
+
+
+def _readable(path: str) -> tuple[bool, object]:
+    """Whether a member file opens and holds a member's variables and read-outs, and the
+    settings it records (None: none)."""
+    import netCDF4  # noqa: F401  (a missing library must not read as broken files)
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            ds.load()
+            ok = (all(v in ds.variables for v in ("step",) + HISTORIES + CRACKS)
+                  and all(k in ds.attrs for k in (*SCALARS, "scenario", "stopped_by")))
+            return ok, ds.attrs.get(SETTINGS_ATTR)
+    except Exception:  # noqa: BLE001 (any failure to read it means it is not a result)
+        return False, None
+
+
+def _differs(path: str, parts: str, got, want: dict) -> str | None:
+    """The one-line refusal when a saved member's settings are not ``want``, else None."""
+    tail = (f"parts of other settings are not mixed into one map: use another --out, or "
+            f"delete {parts} to start again")
+    if got is None:
+        return f"{path} records no settings (saved by an older jaxdem); {tail}"
+    try:
+        got = json.loads(got)
+        if not isinstance(got, dict):
+            raise ValueError
+    except (TypeError, ValueError):
+        return f"{path} records unreadable settings {got!r}; {tail}"
+    missing = _NotRecorded()
+    for name in [*want, *(k for k in got if k not in want)]:
+        a, b = got.get(name, missing), want.get(name, missing)
+        if a != b:
+            return (f"{path} was run with {name}={a!r}, this sweep asks for {name}={b!r}; "
+                    f"{tail}")
+    return None
+
+
+class _NotRecorded:
+    def __repr__(self) -> str:
+        return "(not recorded)"
+
+
+def _remove_partials(out: str, parts: str) -> None:
+    """Remove the temporary files of this sweep's atomic writes: ``.OUT.<pid>.partial``
+    beside ``out`` and every ``*.partial`` in ``parts`` (other files' are left alone)."""
+    folder = os.path.dirname(os.path.abspath(out))
+    mine = f".{os.path.basename(out)}."
+    for where, start in ((folder, mine), (parts, "")):
+        try:
+            names = os.listdir(where)
+        except OSError:
+            continue
+        for f in names:
+            if f.endswith(".partial") and f.startswith(start):
+                try:
+                    os.remove(os.path.join(where, f))
+                except OSError:
+                    pass
+
+
+def _on_sigterm():
+    """A SIGTERM handler that raises :class:`SweepInterrupted` once (a second SIGTERM while
+    the sweep cleans up is ignored)."""
+    fired = []
+
+    def handler(signum, frame):
+        if not fired:
+            fired.append(signum)
+            raise SweepInterrupted("terminated (SIGTERM)", signal.SIGTERM)
+
+    return handler
+
+
 def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
           scheduler: str | None = None, loading=None, batch_size: int | None = None,
           progress: bool = False, devices: int | None = None, packing: str = "genesis"):
@@ -173,25 +301,98 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
 
     ``workers`` 0 runs every member in this process; N > 0 starts a Dask ``LocalCluster``
     of N single-threaded worker processes; ``scheduler`` (an address) uses a running Dask
-    cluster instead. Finished members are kept in ``out + '.parts'`` as they arrive; members
-    found there are not run again. ``batch_size`` members per batched call (default
+    cluster instead. ``batch_size`` members per batched call (default
     :func:`default_batch_size`). In this process each batch is sharded over ``devices``
     local devices (default: all of them; on a CPU as many as ``jax_num_cpu_devices``).
     ``packing`` how missing disks are made (:func:`jaxdem.specimens.disks.disk_specimen`).
-    """
-    import jax
 
+    Resume: finished members are kept in ``out + '.parts'`` as they arrive, each with the
+    settings it was run with (:func:`settings`: ``dim``, ``packing`` and every loading knob;
+    not the package version). A sweep started again skips the members found there whose
+    settings are the ones asked for. If a saved member was run with other settings the sweep
+    refuses, before it runs anything or touches a file: ``ValueError`` naming the first
+    differing setting and both values (use another ``out``, or delete the parts folder) —
+    members of other settings are never mixed into one map. A member file that does not open
+    or lacks a member's variables (a truncated or empty file) is deleted and run again. Stray
+    ``.partial`` files of this sweep (beside ``out`` and in the parts folder) are removed at
+    the start and on an interruption.
+
+    Interruption: Ctrl-C (``KeyboardInterrupt``) or SIGTERM (a handler is installed for the
+    sweep's duration when called from the main thread and SIGTERM is not ignored; the
+    previous one is restored after)
+    stop the sweep with :class:`SweepInterrupted`, whose message is one line: how many
+    members are kept and that the same command resumes it; its ``exit_status`` is 130
+    (Ctrl-C) or 143 (SIGTERM).
+
+    Raises:
+        ValueError: bad arguments, or saved members of other settings.
+        SweepInterrupted: on Ctrl-C or SIGTERM.
+    """
     check_range("workers", workers, 0, 1024)
     batch_size = default_batch_size() if batch_size is None else batch_size
     check_range("batch_size", batch_size, 1, 100_000)
+    if not members:
+        raise ValueError("sweep: give at least one member (plan)")
+    if len({m.dim for m in members}) > 1:
+        raise ValueError("sweep: the members of one map have one dim")
+    loading = default_loading() if loading is None else loading
+    want = json.loads(json.dumps(settings(members[0].dim, loading, packing)))  # as saved
     parts = out + ".parts"
+    # signals are handled in the main thread only; a SIGTERM the caller ignores stays ignored
+    main = (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm()) if main else None
+    try:
+        try:
+            ds = _sweep(members, out, parts, want, assembly_dir, workers, scheduler,
+                        loading, batch_size, progress, devices, packing)
+        except KeyboardInterrupt as e:
+            signum = e.signum if isinstance(e, SweepInterrupted) else signal.SIGINT
+            _remove_partials(out, parts)
+            kept = sum(os.path.exists(_part(parts, m)) for m in members)
+            name = signal.Signals(signum).name
+            raise SweepInterrupted(
+                f"sweep interrupted ({name}): {kept} of {len(members)} members are kept in "
+                f"{parts}; run the same command again (same --out and settings) to resume",
+                signum, kept, len(members), parts) from e
+    finally:
+        if main:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+    shutil.rmtree(parts, ignore_errors=True)  # the map is written
+    return ds
+
+
+def _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading, batch_size,
+           progress, devices, packing):
+    """:func:`sweep` up to the map written; the parts are left for the caller to remove."""
+    import jax
+
+    # every saved member is checked before anything is run, deleted or written
+    done, broken = set(), []
+    for m in members:
+        path = _part(parts, m)
+        if not os.path.lexists(path):
+            continue
+        ok, got = _readable(path)
+        if not ok:
+            broken.append(path)
+            continue
+        why = _differs(path, parts, got, want)
+        if why is not None:
+            raise ValueError(why)
+        done.add(m)
     os.makedirs(parts, exist_ok=True)
-    done = {m for m in members if os.path.exists(os.path.join(parts, m.key + ".nc"))}
+    _remove_partials(out, parts)
+    for path in broken:
+        if os.path.isdir(path) and not os.path.islink(path):
+            shutil.rmtree(path)
+        else:
+            os.remove(path)
     todo = [m for m in members if m not in done]
     t0 = time.perf_counter()
 
     def keep(m: Member, ds) -> None:
-        write_netcdf(ds, os.path.join(parts, m.key + ".nc"))
+        write_netcdf(ds, _part(parts, m))
 
     seeds = _bucket_seeds(members)
     if todo and workers == 0 and scheduler is None:
@@ -224,12 +425,11 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
             client.close()
             if cluster is not None:
                 cluster.close()
-    ds = combine([_load(os.path.join(parts, m.key + ".nc")) for m in members], members)
+    ds = combine([_load(_part(parts, m)) for m in members], members)
     ds.attrs.update(wall_time_s=time.perf_counter() - t0, members_run=len(todo), packing=packing,
                     members_resumed=len(done), workers=workers,
                     scheduler=scheduler or ("local cluster" if workers else "in process"))
     write_netcdf(ds, out)
-    shutil.rmtree(parts, ignore_errors=True)
     return ds
 
 

@@ -1,9 +1,12 @@
-"""Batched beta x D maps of the Brazilian test: sharded and padded batches, resume, the Dask
+"""Batched beta x D maps of the Brazilian test: sharded and padded batches, resume (keyed on
+the settings, truncated parts rerun, Ctrl-C and SIGTERM, stray .partial files), the Dask
 cluster, refused members, one compilation per size bucket."""
 
+import dataclasses
 import math
 import os
 import shutil
+import signal
 
 import numpy as np
 import pytest
@@ -159,7 +162,7 @@ def test_sweep_refuses_bad_members_before_compute():
 
 
 def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
-    """Members of one diameter, two packings (171 and 146 disks) × two β, run one at a time:
+    """Members of one diameter, two packings (171 and 179 disks) × two β, run one at a time:
     one neighbor setting and list shape for the bucket, so only the first compiles."""
     from jaxdem.studies import maps as sw
     adir = tmp_path / "disks"
@@ -169,3 +172,199 @@ def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
     compiles = [ds.attrs["compile_s"] for ds in datasets]
     assert sum(c > 0 for c in compiles) <= 1
     assert len({ds.attrs["n_particles"] for ds in datasets}) == 2
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """One member (beta = inf, 40 mm, seed 0) run with ``_small_loading()``, as an earlier,
+    interrupted sweep left it; and the disks folder."""
+    from jaxdem.studies import maps as sw
+    adir = tmp_path_factory.mktemp("resume") / "disks"
+    shutil.copytree(DISKS, adir)
+    member = sw.plan(2, [math.inf], [D40], [0])[0]
+    return member, sw.run_members([member], str(adir), _small_loading())[0], str(adir)
+
+
+def _save_part(out, member, ds):
+    from jaxdem.common.netcdf import write_netcdf
+    path = os.path.join(out + ".parts", member.key + ".nc")
+    write_netcdf(ds, path)
+    return path
+
+
+class Stop(Exception):  # noqa: N818 (a sentinel, not an error)
+    """Stops a sweep at its compute."""
+
+
+def test_restart_with_other_settings_is_refused_before_compute(tmp_path, monkeypatch, finished):
+    """A part run at 0.1 m/s is not mixed into a map asked at 0.025 m/s (or with another
+    loading knob): refused in one line naming the setting and both values, before any run,
+    the part untouched."""
+    from jaxdem.studies import maps as sw
+    member, ds, adir = finished
+    out = str(tmp_path / "map.nc")
+    path = _save_part(out, member, ds)
+    before = (open(path, "rb").read(), os.stat(path).st_mtime_ns)
+    asked = []
+    monkeypatch.setattr(sw, "run_members", lambda ms, *a, **k: asked.extend(ms) or [])
+    members = sw.plan(2, [math.inf, 0.1], [D40], [0])
+    for change, said in (({"velocity": 0.025}, "velocity=0.1, this sweep asks for "
+                                               "velocity=0.025"),
+                         ({"max_steps": 2000}, "max_steps=3000, this sweep asks for "
+                                               "max_steps=2000"),
+                         ({"skin": 0.2}, "skin=None, this sweep asks for skin=0.2")):
+        loading = dataclasses.replace(_small_loading(), **change)
+        with pytest.raises(ValueError) as e:
+            sw.sweep(members, out, adir, loading=loading)
+        msg = str(e.value)
+        assert said in msg and member.key in msg and "\n" not in msg
+        assert "--out" in msg and "delete" in msg and out + ".parts" in msg
+    with pytest.raises(ValueError, match="packing='genesis', this sweep asks for "
+                                         "packing='pack'"):
+        sw.sweep(members, out, adir, loading=_small_loading(), packing="pack")
+    assert asked == []
+    assert (open(path, "rb").read(), os.stat(path).st_mtime_ns) == before
+    assert sorted(os.listdir(out + ".parts")) == [member.key + ".nc"]
+    assert not os.path.exists(out)
+    # a part that records no settings (an older jaxdem) is not taken for one of these
+    legacy = ds.copy()
+    legacy.attrs = {k: v for k, v in ds.attrs.items() if k != sw.SETTINGS_ATTR}
+    _save_part(out, member, legacy)
+    with pytest.raises(ValueError, match="records no settings"):
+        sw.sweep(members, out, adir, loading=_small_loading())
+    assert asked == []
+
+
+def test_a_truncated_part_is_rerun(tmp_path, monkeypatch):
+    """Garbage bytes in OUT.parts/<key>.nc (a write killed outside the atomic rename) are not
+    kept and do not crash the map: the member is run again and its file rewritten."""
+    from jaxdem.studies import maps as sw
+    adir = tmp_path / "disks"
+    shutil.copytree(DISKS, adir)
+    out = str(tmp_path / "map.nc")
+    members = sw.plan(2, [math.inf], [D40], [0])
+    os.makedirs(out + ".parts")
+    with open(os.path.join(out + ".parts", members[0].key + ".nc"), "wb") as f:
+        f.write(b"\x89HDF\r\n\x1a\n" + os.urandom(3000))
+    asked = []
+    real = sw.run_members
+
+    def spy(ms, *a, **k):
+        asked.extend(ms)
+        return real(ms, *a, **k)
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    ds = sw.sweep(members, out, str(adir), loading=_small_loading())
+    assert asked == members
+    assert ds.attrs["members_run"] == 1 and ds.attrs["members_resumed"] == 0
+    assert np.isfinite(float(ds.bts_peak.sel(beta=math.inf, diameter=D40, seed=0)))
+
+
+def test_empty_and_incomplete_parts_are_rerun(tmp_path, monkeypatch):
+    """A zero-length part and a netCDF file without a member's variables are deleted and
+    their members asked for again (no compute: the run is stopped at its call)."""
+    import xarray as xr
+
+    from jaxdem.studies import maps as sw
+    out = str(tmp_path / "map.nc")
+    members = sw.plan(2, [math.inf, 0.1], [D40], [0])
+    parts = out + ".parts"
+    os.makedirs(parts)
+    open(os.path.join(parts, members[0].key + ".nc"), "wb").close()
+    xr.Dataset({"step": ("record", np.arange(3))}).to_netcdf(
+        os.path.join(parts, members[1].key + ".nc"), engine="netcdf4")
+    asked = []
+
+    def spy(ms, *a, **k):
+        asked.extend(ms)
+        assert os.listdir(parts) == []  # deleted before the runs
+        raise Stop
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    with pytest.raises(Stop):
+        sw.sweep(members, out, str(tmp_path), loading=_small_loading())
+    assert asked == members
+
+
+def test_sigterm_stops_a_sweep_with_a_resume_hint(tmp_path, monkeypatch, finished):
+    """SIGTERM during the runs: SweepInterrupted (exit status 143) whose one line says how many
+    members are kept and how to resume; the finished part stays, no .partial file is left,
+    and the previous SIGTERM handler is back."""
+    from jaxdem.studies import maps as sw
+    member, ds, adir = finished
+    out = str(tmp_path / "map.nc")
+    members = sw.plan(2, [math.inf, 0.1], [D40], [0])
+    assert members[0] == member
+    path = _save_part(out, member, ds)
+    calls = []
+
+    def spy(ms, *a, **k):
+        calls.append(ms)
+        # a write in progress beside the map and in the parts folder
+        for where, name in ((out + ".parts", members[1].key + ".nc"), (str(tmp_path), "map.nc")):
+            open(os.path.join(where, f".{name}.{os.getpid()}.partial"), "wb").close()
+        os.kill(os.getpid(), signal.SIGTERM)
+        raise Stop  # not reached: the handler raises first
+
+    def guard(signum, frame):  # the code before the change would let SIGTERM kill pytest
+        raise Stop("SIGTERM not handled by the sweep")
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    previous = signal.signal(signal.SIGTERM, guard)
+    try:
+        with pytest.raises(sw.SweepInterrupted) as e:
+            sw.sweep(members, out, adir, loading=_small_loading())
+        assert signal.getsignal(signal.SIGTERM) is guard
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    err = e.value
+    assert isinstance(err, KeyboardInterrupt) and len(calls) == 1
+    assert err.signum == signal.SIGTERM and err.exit_status == 143
+    assert (err.kept, err.total, err.parts) == (1, 2, out + ".parts")
+    msg = str(err)
+    assert "\n" not in msg and "SIGTERM" in msg and "1 of 2 members" in msg
+    assert out + ".parts" in msg and "same command" in msg and "resume" in msg
+    assert os.path.exists(path) and not os.path.exists(out)
+    assert not [f for _, _, fs in os.walk(tmp_path) for f in fs if f.endswith(".partial")]
+
+
+def test_ctrl_c_stops_a_sweep_with_exit_status_130(tmp_path, monkeypatch):
+    from jaxdem.studies import maps as sw
+    out = str(tmp_path / "map.nc")
+    members = sw.plan(2, [math.inf], [D40], [0])
+
+    def spy(ms, *a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    with pytest.raises(sw.SweepInterrupted) as e:
+        sw.sweep(members, out, str(tmp_path), loading=_small_loading())
+    assert e.value.signum == signal.SIGINT and e.value.exit_status == 130
+    assert "SIGINT" in str(e.value) and "0 of 1 members" in str(e.value)
+
+
+def test_stray_partial_files_are_removed_at_the_start(tmp_path, monkeypatch):
+    """Temporary files of an earlier sweep's atomic writes (beside the map and in its parts
+    folder) are gone before anything runs; other files' are left alone."""
+    from jaxdem.studies import maps as sw
+    out = str(tmp_path / "map.nc")
+    members = sw.plan(2, [math.inf], [D40], [0])
+    parts = out + ".parts"
+    os.makedirs(parts)
+    stray = [os.path.join(parts, f".{members[0].key}.nc.999.partial"),
+             os.path.join(str(tmp_path), ".map.nc.999.partial")]
+    other = os.path.join(str(tmp_path), ".other.nc.999.partial")
+    for p in [*stray, other]:
+        with open(p, "wb") as f:
+            f.write(b"half a file")
+    seen = []
+
+    def spy(ms, *a, **k):
+        seen.append([os.path.exists(p) for p in stray])
+        raise Stop
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    with pytest.raises(Stop):
+        sw.sweep(members, out, str(tmp_path), loading=_small_loading())
+    assert seen == [[False, False]]
+    assert os.path.exists(other)
