@@ -13,6 +13,39 @@ import numpy as np
 
 from jaxdem.common.validation import check_finite, check_range
 
+# The allowed range of each micro-parameter of :class:`Material`: name -> (unit, low, high,
+# low_open); the upper bound is always closed and finite.
+MATERIAL_RANGES: dict[str, tuple[str, float, float, bool]] = {
+    "contact_modulus": ("Pa", 0.0, 1e13, True),
+    "bond_modulus": ("Pa", 0.0, 1e13, True),
+    "contact_stiffness_ratio": ("-", 0.0, 1e3, True),
+    "bond_stiffness_ratio": ("-", 0.0, 1e3, True),
+    "friction": ("-", 0.0, 100.0, False),
+    "radius_multiplier": ("-", 0.0, 10.0, True),
+    "density": ("kg/m³", 0.0, 1e5, True),
+    "unload_alpha": ("-", 0.0, 1.0, True),
+    "moment_factor": ("-", 0.0, 1.0, False),
+}
+
+
+def _check_parameter(name: str, unit: str, value, low: float, high: float,
+                     low_open: bool) -> None:
+    """Refuse a material parameter outside ``(low, high]`` (``[low, high]`` unless
+    ``low_open``), NaN and ±inf included, in one line naming it, its unit and the range."""
+    shown = " (dimensionless)" if unit == "-" else f" {unit}"
+    allowed = f"allowed {'(' if low_open else '['}{low:g}, {high:g}]{shown}"
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = None
+    if v is None or isinstance(value, bool):
+        raise ValueError(f"Material {name} must be a number, got {value!r}; {allowed}")
+    try:
+        check_range(name, v, low, high, low_open=low_open)
+    except ValueError:
+        given = f"{v:.10g}" + ("" if unit == "-" else f" {unit}")
+        raise ValueError(f"Material {name} = {given} is out of range: {allowed}") from None
+
 
 @dataclasses.dataclass(frozen=True)
 class Material:
@@ -26,6 +59,30 @@ class Material:
     K_n = 2E_c t (MODEL.md's recommendation), or ``"literal"`` K_n = 2E_c(R_A + R_B) as Eq. 1
     prints it. "series" is the default: it is the one that brings the 2D modulus of
     Table 2.2 back (docs/engine_notes.md, materials).
+
+    Every parameter is checked when the material is made, before any scene is built or
+    stepped, and refused (``ValueError`` naming the parameter, its unit and the allowed range)
+    outside :data:`MATERIAL_RANGES`; NaN and ±inf are always refused:
+
+    ============================  ==========  ===========  ==================================
+    parameter                     unit        allowed      why the bounds
+    ============================  ==========  ===========  ==================================
+    ``contact_modulus``           Pa          (0, 1e13]    10× the stiffest solid (diamond,
+    ``bond_modulus``              Pa          (0, 1e13]    1.2 TPa); soft test moduli (1e3)
+                                                           stay allowed
+    ``contact_stiffness_ratio``   -           (0, 1e3]     k_n/k_s, 1–10 in practice
+    ``bond_stiffness_ratio``      -           (0, 1e3]     k̄_n/k̄_s
+    ``friction``                  -           [0, 100]     μ = 100 already never slips
+    ``radius_multiplier``         -           (0, 10]      λ̄, ≤ 1 in practice
+    ``density``                   kg/m³       (0, 1e5]     4× the densest element (osmium,
+                                                           22,600 kg/m³)
+    ``unload_alpha``              -           (0, 1]       unloading no stiffer than the
+                                                           elastic slope (Eq. 40)
+    ``moment_factor``             -           [0, 1]       PFC's β̄ (A35)
+    ============================  ==========  ===========  ==================================
+
+    A modulus of 1e20 Pa or an infinite density would otherwise be accepted and give a
+    critical time step of zero or NaN, or break every bond in the first step.
     """
 
     contact_modulus: float = 50e9
@@ -40,17 +97,8 @@ class Material:
     contact_2d: str = "series"
 
     def __post_init__(self) -> None:
-        check_range("contact_modulus", self.contact_modulus, 0.0, math.inf, low_open=True)
-        check_range("bond_modulus", self.bond_modulus, 0.0, math.inf, low_open=True)
-        check_range("contact_stiffness_ratio", self.contact_stiffness_ratio, 0.0, math.inf,
-                    low_open=True)
-        check_range("bond_stiffness_ratio", self.bond_stiffness_ratio, 0.0, math.inf,
-                    low_open=True)
-        check_range("friction", self.friction, 0.0, math.inf)
-        check_range("radius_multiplier", self.radius_multiplier, 0.0, math.inf, low_open=True)
-        check_range("density", self.density, 0.0, math.inf, low_open=True)
-        check_range("unload_alpha", self.unload_alpha, 0.0, math.inf, low_open=True)
-        check_range("moment_factor", self.moment_factor, 0.0, math.inf)
+        for name, (unit, low, high, low_open) in MATERIAL_RANGES.items():
+            _check_parameter(name, unit, getattr(self, name), low, high, low_open)
         if self.contact_2d not in ("series", "v4", "literal"):
             raise ValueError("contact_2d must be 'series', 'v4' or 'literal', got "
                              f"{self.contact_2d!r}")

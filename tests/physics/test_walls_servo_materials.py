@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -91,3 +92,59 @@ def test_load_below_stop_condition():
     assert not cond(rec)
     rec = {"wall_load": np.array([[1.0], [3.0], [1.4]])}
     assert cond(rec)
+
+
+@pytest.mark.parametrize("kw,name,unit,allowed", [
+    (dict(contact_modulus=1e20), "contact_modulus", "Pa", "(0, 1e+13] Pa"),
+    (dict(bond_modulus=1e20), "bond_modulus", "Pa", "(0, 1e+13] Pa"),
+    (dict(contact_modulus=math.inf), "contact_modulus", "Pa", "(0, 1e+13] Pa"),
+    (dict(bond_modulus=math.nan), "bond_modulus", "Pa", "(0, 1e+13] Pa"),
+    (dict(contact_modulus=0.0), "contact_modulus", "Pa", "(0, 1e+13] Pa"),
+    (dict(density=math.inf), "density", "kg/m³", "(0, 100000] kg/m³"),
+    (dict(density=math.nan), "density", "kg/m³", "(0, 100000] kg/m³"),
+    (dict(density=-2630.0), "density", "kg/m³", "(0, 100000] kg/m³"),
+    (dict(density=1e6), "density", "kg/m³", "(0, 100000] kg/m³"),
+    (dict(contact_stiffness_ratio=math.inf), "contact_stiffness_ratio", None,
+     "(0, 1000] (dimensionless)"),
+    (dict(friction=math.inf), "friction", None, "[0, 100] (dimensionless)"),
+    (dict(radius_multiplier=math.nan), "radius_multiplier", None, "(0, 10] (dimensionless)"),
+    (dict(unload_alpha=2.0), "unload_alpha", None, "(0, 1] (dimensionless)"),
+    (dict(moment_factor=-0.5), "moment_factor", None, "[0, 1] (dimensionless)"),
+])
+def test_material_refuses_blow_ups_naming_parameter_unit_and_range(kw, name, unit, allowed):
+    """A modulus of 1e20 Pa, an infinite or NaN density or modulus (issue 17, §2 "bounded
+    blow-ups") are refused when the material is made, before any scene is built or stepped:
+    one line naming the parameter, its unit and the allowed range."""
+    with pytest.raises(ValueError) as e:
+        Material(**kw)
+    msg = str(e.value)
+    assert msg.startswith(f"Material {name} = ") and msg.endswith(f"is out of range: allowed "
+                                                                  f"{allowed}")
+    if unit is not None:
+        assert f" {unit} is out of range" in msg
+    assert "\n" not in msg
+    # dataclasses.replace (genesis imposes its density so) checks as well
+    with pytest.raises(ValueError, match=f"Material {name} = "):
+        dataclasses.replace(Material(), **kw)
+
+
+def test_material_refuses_a_non_number():
+    with pytest.raises(ValueError, match=r"Material density must be a number, got 'x'; "
+                                         r"allowed \(0, 100000\] kg/m³"):
+        Material(density="x")
+
+
+def test_the_project_materials_pass_the_ranges():
+    """The materials the project uses: Table 2.1, the soft test moduli (1e3 Pa), frictions up
+    to 10, the YADE comparison's (kn/ks = 0.4, no moment contribution), the bounds
+    themselves."""
+    Material()
+    Material(contact_modulus=1e3, friction=0.0, bond_stiffness_ratio=1.0)
+    Material(friction=10.0)
+    Material(moment_factor=0.5)
+    Material(contact_modulus=50e9, contact_stiffness_ratio=1 / 0.4, bond_modulus=50e9,
+             bond_stiffness_ratio=1 / 0.4, radius_multiplier=1.0, density=2630.0,
+             moment_factor=0.0)
+    Material(contact_modulus=1e13, bond_modulus=1e-3, density=1e5, friction=100.0,
+             unload_alpha=1.0, moment_factor=1.0, radius_multiplier=10.0,
+             contact_stiffness_ratio=1e3, bond_stiffness_ratio=1e-3)
