@@ -7,6 +7,7 @@ R = 1.23 mm, λ̄ = 1, Ē_c = E_c = 50 GPa, ρ = 2630 kg/m³.
 from __future__ import annotations
 
 import functools
+import math
 import os
 import pathlib
 
@@ -126,3 +127,16 @@ SMALL_2D = shipped_path("rect2d_25x50mm_seed0.nc")  # 198 disks, 349 bonds
 def shipped_disk(seed: int):
     """The shipped 2D 40 mm disk of ``seed``."""
     return load(os.path.join(DISKS, f"disk2d_D40mm_seed{seed}.nc"))
+
+
+def triangular_lattice(nx: int, ny: int, r: float = 1.2e-3):
+    """A bonded triangular lattice of ``nx`` × ``ny`` touching disks of radius ``r`` [m]
+    (rows along x, every other row shifted by r), bonds at every contact."""
+    from jaxdem.engine.scene import contact_pairs
+    from jaxdem.specimens.assembly import Assembly
+
+    pts = [((2 * i + (j % 2)) * r + r, j * math.sqrt(3) * r + r)
+           for j in range(ny) for i in range(nx)]
+    x = np.array(pts)
+    rad = np.full(len(x), r)
+    return Assembly(x, rad, contact_pairs(x, rad, 1e-9))

@@ -105,6 +105,17 @@ def number(rng: Range):
     return _type(lambda text: rng.parse("FLAG", text), "number")
 
 
+def _each(items: list[str], rng: Range, where: str) -> list:
+    """Each item of a list parsed in ``rng``; a refusal names the list (``where``)."""
+    out = []
+    for item in items:
+        try:
+            out.append(rng.parse("FLAG", item))
+        except Refusal as e:
+            raise Refusal(f"{e} ({where})") from None
+    return out
+
+
 def numbers(rng: Range):
     """The argparse type of a comma-separated list of distinct numbers, each in ``rng``."""
 
@@ -113,12 +124,7 @@ def numbers(rng: Range):
         if not any(items) or "" in items:
             raise Refusal(f"FLAG must be a comma-separated list of numbers in {rng.text()}, "
                           f"got {text!r}")
-        values = []
-        for t in items:
-            try:
-                values.append(rng.parse("FLAG", t))
-            except Refusal as e:
-                raise Refusal(f"{e} (in {text})") from None
+        values = _each(items, rng, f"in {text}")
         unit = f" {rng.unit}" if rng.unit else ""
         return distinct("FLAG", values, show=lambda v: number_text(v) + unit)
 
@@ -143,13 +149,7 @@ def seeds(text: str) -> list[int]:
     if "" in items:
         raise Refusal(f"FLAG must be a comma list of seeds in {SEED.text()} (e.g. 3,4), "
                       f"got {text!r}")
-    out = []
-    for s in items:
-        try:
-            out.append(SEED.parse("FLAG", s))
-        except Refusal as e:
-            raise Refusal(f"{e} (in {text}; a seed list)") from None
-    return distinct("FLAG", out)
+    return distinct("FLAG", _each(items, SEED, f"in {text}; a seed list"))
 
 
 SEEDS = _type(seeds, "seeds")

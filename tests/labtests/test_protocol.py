@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from helpers import triangular_lattice
 
-from jaxdem.engine.scene import contact_pairs
 from jaxdem.labtests import Loading, Setup, Stage, run_test, run_tests
 from jaxdem.physics.materials import Material
 from jaxdem.specimens.assembly import Assembly
@@ -93,11 +93,7 @@ class SidePull:
 
 
 def _lattice(nx: int = 30, ny: int = 16, r: float = 1.2e-3) -> Assembly:
-    pts = [((2 * i + (j % 2)) * r + r, j * math.sqrt(3) * r + r)
-           for j in range(ny) for i in range(nx)]
-    x = np.array(pts)
-    rad = np.full(len(x), r)
-    return Assembly(x, rad, contact_pairs(x, rad, 1e-9))
+    return triangular_lattice(nx, ny, r)
 
 
 @pytest.fixture(scope="module")

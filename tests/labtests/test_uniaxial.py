@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from helpers import triangular_lattice
 
-from jaxdem.engine.scene import contact_pairs
 from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.uniaxial import specimen_geometry, uniaxial
 from jaxdem.physics.materials import Material
@@ -23,11 +23,7 @@ SMALL_2D = DATA / "rect2d_25x50mm_seed0.nc"
 
 
 def _triangular_lattice(nx: int = 16, ny: int = 30, r: float = 1.2e-3) -> Assembly:
-    pts = [((2 * i + (j % 2)) * r + r, j * math.sqrt(3) * r + r)
-           for j in range(ny) for i in range(nx)]
-    x = np.array(pts)
-    rad = np.full(len(x), r)
-    return Assembly(x, rad, contact_pairs(x, rad, 1e-9))
+    return triangular_lattice(nx, ny, r)
 
 
 @pytest.mark.parametrize("ratio", [4.0, 1.0])

@@ -90,6 +90,19 @@ def test_padded_batch_matches_single_runs():
         assert not bool(jnp.any(res.state.bonds.break_step[a.n_bonds:] >= 0))
 
 
+def _spy_run_members(monkeypatch, sw) -> list:
+    """Record the members ``sw.run_members`` is asked to run (and run them)."""
+    asked = []
+    real = sw.run_members
+
+    def spy(ms, *a, **k):
+        asked.extend(ms)
+        return real(ms, *a, **k)
+
+    monkeypatch.setattr(sw, "run_members", spy)
+    return asked
+
+
 def _small_loading():
     from jaxdem.labtests.loading import Loading
 
@@ -107,14 +120,7 @@ def test_sweep_resumes_without_redoing_finished_members(tmp_path, monkeypatch):
     os.makedirs(out + ".parts")
     from jaxdem.common.netcdf import write_netcdf
     write_netcdf(first[0], os.path.join(out + ".parts", members[0].key + ".nc"))
-    asked = []
-    real = sw.run_members
-
-    def spy(ms, *a, **k):
-        asked.extend(ms)
-        return real(ms, *a, **k)
-
-    monkeypatch.setattr(sw, "run_members", spy)
+    asked = _spy_run_members(monkeypatch, sw)
     ds = sw.sweep(members, out, str(adir), loading=_small_loading())
     assert asked == members[1:]
     assert ds.attrs["members_resumed"] == 1 and ds.attrs["members_run"] == 1
@@ -246,14 +252,7 @@ def test_a_truncated_part_is_rerun(tmp_path, monkeypatch):
     os.makedirs(out + ".parts")
     with open(os.path.join(out + ".parts", members[0].key + ".nc"), "wb") as f:
         f.write(b"\x89HDF\r\n\x1a\n" + os.urandom(3000))
-    asked = []
-    real = sw.run_members
-
-    def spy(ms, *a, **k):
-        asked.extend(ms)
-        return real(ms, *a, **k)
-
-    monkeypatch.setattr(sw, "run_members", spy)
+    asked = _spy_run_members(monkeypatch, sw)
     ds = sw.sweep(members, out, str(adir), loading=_small_loading())
     assert asked == members
     assert ds.attrs["members_run"] == 1 and ds.attrs["members_resumed"] == 0
