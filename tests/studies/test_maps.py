@@ -140,6 +140,7 @@ def test_sweep_resumes_without_redoing_finished_members(tmp_path, monkeypatch):
         assert key in ds.attrs
 
 
+@pytest.mark.slow  # 85 s here: starting a Dask LocalCluster of two processes
 def test_sweep_on_a_local_dask_cluster_matches_in_process(tmp_path):
     from jaxdem.studies import maps as sw
     adir = tmp_path / "disks"
