@@ -135,7 +135,11 @@ class _Progress:
             self._bar.update(steps)
 
     def close(self) -> None:
+        """End the bar at the run's real end: a run stopped by its stop condition (or an
+        error) before ``total`` counts to the steps it ran, as 100 %."""
         if self._bar is not None:
+            self._bar.total = self._bar.n
+            self._bar.refresh()
             self._bar.close()
 
 

@@ -88,3 +88,14 @@ def test_continued_stop_sees_records_kept_before():
     cond = _continued(lambda rec: len(rec["step"]) >= 5, keeper)
     assert not cond(_chunk(30, 1))
     assert cond(_chunk(30, 2))
+
+
+def test_progress_counts_to_the_runs_real_end(capsys):
+    """A run stopped at 3,000 of its 400,000 steps ends its bar at 100 % (3000/3000), not at
+    1 % of --max-steps."""
+    bar = _Progress(True, 400_000)
+    bar.update(1000)
+    bar.update(2000)
+    bar.close()
+    err = capsys.readouterr().err
+    assert "3000/3000" in err and "100%" in err and "400000" not in err.rsplit("\r", 2)[-2]
