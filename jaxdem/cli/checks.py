@@ -10,6 +10,7 @@ each other, then the files read, then the files written; all before any compute.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 
 from jaxdem.cli.options import THICKNESS
@@ -135,6 +136,52 @@ def _specimen(args: argparse.Namespace, genesis: bool = False) -> None:
                       "--diameter-mm x --height-mm", "--width-mm")
     if args.height_mm is None:
         args.height_mm = 120.0 if args.dim == 2 else 80.0
+    h = args.height_mm * 1e-3
+    if args.dim == 2:
+        _size(args, 2, (args.width_mm * 1e-3, h), "--width-mm x --height-mm")
+    else:
+        d = args.diameter_mm * 1e-3
+        _size(args, 3, (d * math.sqrt(math.pi) / 2, d * math.sqrt(math.pi) / 2, h),
+              "--diameter-mm x --height-mm")
+
+
+# XLA buffer bytes per particle of a scene in float64 (BENCHMARKS.md, jaxdem bench: 3,614-4,055
+# in 2D, 17,979 in 3D), rounded up, and the porosity a made specimen has about (2D 0.2, 3D 0.4)
+BYTES_PER_PARTICLE = {2: 4_500, 3: 20_000}
+POROSITY = {2: 0.2, 3: 0.4}
+LARGE = 200_000  # particles: warn that such a specimen takes hours here
+
+
+def memory_bytes() -> int:
+    """This machine's physical memory [bytes] (0 where it cannot be read)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def _size(args: argparse.Namespace, dim: int, size_m: tuple[float, ...], flags: str) -> None:
+    """A specimen to be made: refused when its scene would not fit in half of this machine's
+    memory, with the estimate; a warning line when it is large."""
+    import sys
+
+    n = _particles(dim, size_m)
+    need = n * BYTES_PER_PARTICLE[dim]
+    have = memory_bytes()
+    estimate = (f"about {n:,} particles and {need / 1e9:.3g} GB (about "
+                f"{BYTES_PER_PARTICLE[dim] / 1e3:g} kB a particle, BENCHMARKS.md)")
+    if have and need > 0.5 * have:
+        raise Refusal(f"{flags}: the specimen would have {estimate}, more than half of this "
+                      f"machine's {have / 1e9:.3g} GB; make it smaller", flags.split()[0])
+    if n > LARGE and math.isfinite(n):
+        print(f"jaxdem {args.command}: warning: {flags}: a large specimen, {estimate}; its "
+              "genesis and test take hours here", file=sys.stderr)
+
+
+def _particles(dim: int, size_m: tuple[float, ...]) -> int:
+    from jaxdem.specimens.genesis import particle_count
+
+    return particle_count(size_m, 0.8e-3, 1.66e-3, POROSITY[dim])
 
 
 def _loading_steps(args: argparse.Namespace) -> None:
@@ -219,6 +266,15 @@ def _is_disk(args: argparse.Namespace, a) -> None:
                       f"(jaxdem brazilian --diameter-mm makes one)", "--assembly")
 
 
+def _disk_size(args: argparse.Namespace, diameter_mm: float) -> None:
+    d = diameter_mm * 1e-3
+    side = d * math.sqrt(math.pi) / 2  # the square of the disk's area
+    if args.dim == 2:
+        _size(args, 2, (side, side), "--diameter-mm")
+    else:
+        _size(args, 3, (side, side, args.thickness_mm * 1e-3), "--diameter-mm")
+
+
 def check_brazilian(args: argparse.Namespace) -> None:
     args.specimen = None
     if args.assembly is not None:
@@ -227,6 +283,7 @@ def check_brazilian(args: argparse.Namespace) -> None:
     else:
         _thickness(args, [args.diameter_mm])
         _assembly_dir(args)
+        _disk_size(args, args.diameter_mm)
     _seating(args)
     if args.assembly is not None:
         args.specimen = read_assembly(args.assembly)
@@ -253,6 +310,7 @@ def check_sweep(args: argparse.Namespace) -> None:
         raise Refusal("--cpu-devices applies only to a sweep run in this process (--workers 0,"
                       " no --scheduler)", "--cpu-devices")
     _assembly_dir(args)
+    _disk_size(args, max(args.diameter_mm))
     _seating(args)
     _outputs(args, [("--out", args.out)])
 
