@@ -192,11 +192,23 @@ def check_demo(args: argparse.Namespace) -> None:
     _multiple(args, "max_steps", 200, "the demo's record interval")
 
 
+def _states(args: argparse.Namespace) -> list[tuple[str, str | None]]:
+    """``--from-state`` read as a checkpoint before any compute; ``--save-state`` an output."""
+    if getattr(args, "from_state", None) is not None:
+        ds = open_netcdf(args.from_state, "--from-state", "checkpoint")
+        if "jaxdem_checkpoint" not in ds.attrs:
+            raise Refusal(f"--from-state {args.from_state} is not a checkpoint (written by "
+                          f"--save-state): it is {_kind(ds)}", "--from-state")
+    return [("--save-state", getattr(args, "save_state", None))]
+
+
 def check_uniaxial(args: argparse.Namespace) -> None:
     _specimen(args)
     _loading_steps(args)
-    _outputs(args, [("--out", args.out), ("--save-assembly", args.save_assembly)],
-             inputs=(args.assembly,) if args.assembly else ())
+    states = _states(args) if args.command in ("uniaxial", "triaxial") else []
+    reads = tuple(p for p in (args.assembly, getattr(args, "from_state", None)) if p)
+    _outputs(args, [("--out", args.out), ("--save-assembly", args.save_assembly), *states],
+             inputs=reads)
 
 
 check_triaxial = check_uniaxial
@@ -289,7 +301,8 @@ def check_brazilian(args: argparse.Namespace) -> None:
         args.specimen = read_assembly(args.assembly)
         _dim_of_assembly(args, args.specimen)
         _is_disk(args, args.specimen)
-    _outputs(args, [("--out", args.out)], inputs=(args.assembly,) if args.assembly else ())
+    reads = tuple(p for p in (args.assembly, args.from_state) if p)
+    _outputs(args, [("--out", args.out), *_states(args)], inputs=reads)
 
 
 def check_sweep(args: argparse.Namespace) -> None:

@@ -131,7 +131,7 @@ def cmd_uniaxial(args: argparse.Namespace) -> int:
 
     ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
                   loading=_loading(args, args.mode), confining=args.confining_mpa * 1e6,
-                  progress=True)
+                  progress=True, save_state=args.save_state, from_state=args.from_state)
     _report(ds, args.out)
     return 0
 
@@ -211,7 +211,8 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
     a = args.specimen if args.specimen is not None else cached_disk(
         args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed, args.packing,
         thickness=args.thickness_mm * 1e-3)
-    ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True)
+    ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True,
+                   save_state=args.save_state, from_state=args.from_state)
     at = ds.attrs
     print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "
           f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "

@@ -234,6 +234,15 @@ def _out(q: argparse.ArgumentParser, help: str, required: bool = False,
                          "is refused before any compute)")
 
 
+def _state_flags(q: argparse.ArgumentParser) -> None:
+    flag(q, "--save-state", "write the final state to this netCDF checkpoint (to continue "
+                            "with --from-state)", default_text="not written")
+    flag(q, "--from-state", "continue the loading from this checkpoint (written by "
+                            "--save-state of the same test and specimen): --max-steps more "
+                            "steps, or to the stop rule over the new records",
+         default_text="none: start from the specimen at rest")
+
+
 def _specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False,
                     stop_fraction: float = 0.7, max_steps: int = 400_000) -> None:
     flag(q, "--dim", "2: a W x H rectangle; 3: a D x H cylinder carved from a prism", 2,
@@ -326,6 +335,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
         else:
             flag(u, "--confining-mpa", "lateral stress held by servo walls", 10.0,
                  rng=TRIAXIAL)
+        _state_flags(u)
         _out(u, "netCDF result file")
 
     g = _command(sub, "genesis", "make a bonded specimen (netCDF)", commands["genesis"])
@@ -364,6 +374,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
                            "--thickness-mm, --packing and --assembly-dir do not apply, nor "
                            "--dim unless it is the file's",
          default_text="none: the disk of --diameter-mm")
+    _state_flags(bz)
     _out(bz, "netCDF result file")
 
     sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D",

@@ -252,7 +252,8 @@ def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int 
 
 def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None,
               seed: int = 0, loading=None, dt: float | None = None, dtype=jnp.float64,
-              progress: bool = False, softening: bool | None = None):
+              progress: bool = False, softening: bool | None = None,
+              save_state=None, from_state=None):
     """The Brazilian test of disk ``a`` (:func:`jaxdem.specimens.disks.disk_specimen`):
     ``run_test(Brazilian(), Setup(a, ...))``.
 
@@ -267,6 +268,8 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
         dtype: float64 or float32.
         progress: show a progress bar.
         softening: compile the softening branch even for β = ∞.
+        save_state: write the final state to this checkpoint file (:func:`run_test`).
+        from_state: continue the loading stage from this checkpoint (:func:`run_test`).
 
     Returns:
         The result Dataset: ``displacement`` (walls' approach, m), ``force`` P (N; 2D per
@@ -279,4 +282,5 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
     kw = {} if material is None else {"material": material}
     setup = Setup(a, beta=beta, strengths=strengths, seed=seed, loading=loading,
                   dtype=str(jnp.dtype(dtype)), dt=dt, softening=softening, **kw)
-    return run_test(Brazilian(), setup, progress=progress)
+    return run_test(Brazilian(), setup, progress=progress, save_state=save_state,
+                    from_state=from_state)

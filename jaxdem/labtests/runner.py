@@ -7,11 +7,15 @@ same path."""
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 import time
 
 import jax.numpy as jnp
 import numpy as np
 
+from jaxdem.engine.checkpoint import checkpoint_scene, load_state
+from jaxdem.engine.checkpoint import save_state as save_checkpoint
 from jaxdem.engine.loop import (
     RunResult,
     SimulationUnstable,
@@ -223,7 +227,9 @@ def _call(test: LabTest, setup: Setup) -> str:
             f"seed={setup.seed}, loading={setup.loading!r}, dtype={setup.dtype!r}))")
 
 
-def run_test(test: LabTest, setup: Setup, progress: bool = False):
+def run_test(test: LabTest, setup: Setup, progress: bool = False,
+             save_state: str | os.PathLike | None = None,
+             from_state: str | os.PathLike | None = None):
     """Run one laboratory test.
 
     Args:
@@ -231,18 +237,73 @@ def run_test(test: LabTest, setup: Setup, progress: bool = False):
             :class:`jaxdem.labtests.brazilian.Brazilian`.
         setup: the set-up.
         progress: show a progress bar.
+        save_state: write the loading stage's final state to this netCDF checkpoint
+            (:func:`jaxdem.engine.checkpoint.save_state`, with the test's geometry).
+        from_state: continue the loading stage from this checkpoint (saved by a run of the
+            same test and set-up): the first stages are not run again, the step counter goes
+            on, and the run ends at ``max_steps`` more steps or at the stop rule, which sees
+            the continued run's records only.
 
     Returns:
-        The result Dataset (:func:`jaxdem.labtests.result.result_dataset`).
+        The result Dataset (:func:`jaxdem.labtests.result.result_dataset`); a continued run's
+        records are those after the checkpoint (attribute ``from_state``: the file's name).
     """
     t0 = time.perf_counter()
     try:
-        ((res, geo, steps),) = run_staged(test, [setup], progress=progress)
+        if from_state is None:
+            ((res, geo, steps),) = run_staged(test, [setup], progress=progress)
+        else:
+            res, geo, steps = _continued_run(test, setup, from_state, progress)
     except SimulationUnstable as e:
         _attach_partial(test, e, time.perf_counter() - t0)
         raise
-    return result_dataset(test, setup, res, geo, steps, time.perf_counter() - t0,
-                          call=_call(test, setup))
+    if save_state is not None:
+        save_checkpoint(save_state, res.scene, res.state, test_name=test.name, stage="load",
+                        geometry_json=_geometry_json(geo))
+    ds = result_dataset(test, setup, res, geo, steps, time.perf_counter() - t0,
+                        call=_call(test, setup))
+    if from_state is not None:
+        ds.attrs["from_state"] = os.path.basename(os.fspath(from_state))
+    return ds
+
+
+def _geometry_json(geo) -> str:
+    """A test's geometry (a dataclass of floats and arrays) as JSON, for a checkpoint."""
+    return json.dumps({f.name: np.asarray(v).tolist() if isinstance(v, np.ndarray) else v
+                       for f in dataclasses.fields(geo) for v in [getattr(geo, f.name)]})
+
+
+def _geometry_from(geo, text: str):
+    """``geo`` with the values a checkpoint's geometry JSON holds (seated walls, ...)."""
+    saved = json.loads(text)
+    return dataclasses.replace(geo, **{
+        k: np.asarray(v) if isinstance(getattr(geo, k), np.ndarray) else v
+        for k, v in saved.items() if hasattr(geo, k)})
+
+
+def _continued_run(test: LabTest, setup: Setup, path, progress: bool):
+    """The loading stage of ``test`` continued from the checkpoint ``path``."""
+    import xarray as xr
+
+    test.check(setup)
+    dt, _ = time_step(test, setup)
+    setup = setup if setup.dt is not None else setup.replace(dt=dt)
+    with xr.open_dataset(path, engine="netcdf4") as f:
+        attrs = dict(f.attrs)
+    if attrs.get("test_name") not in (None, test.name):
+        raise ValueError(f"from_state: {path} is a checkpoint of a {attrs['test_name']} test, "
+                         f"not of a {test.name} test")
+    geo = test.geometry(setup)
+    if "geometry_json" in attrs:
+        geo = _geometry_from(geo, attrs["geometry_json"])
+    name = test.stages(setup)[-1]
+    scene, stage = build_stage(test, setup, geo, name, setup.dt)
+    scene = checkpoint_scene(path, scene)
+    state = load_state(path, scene)
+    loading = loading_of(test, setup)
+    (res,) = run_batch([scene], loading.max_steps, stops=[test.stop(setup, geo)],
+                       chunk_records=stage.chunk_records, states=[state], progress=progress)
+    return res, geo, {}
 
 
 def _attach_partial(test: LabTest, e: SimulationUnstable, wall_time: float) -> None:

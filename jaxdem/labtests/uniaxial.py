@@ -334,7 +334,8 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
              material: Material = Material(), strengths: tuple[Strength, Strength] | None = None,
              seed: int = 0, loading: Loading | None = None, confining: float = 0.0,
              dt: float | None = None, dtype=jnp.float64, progress: bool = False,
-             softening: bool | None = None):
+             softening: bool | None = None, save_state=None,
+             from_state=None):
     """Unconfined or confined compression/tension test of a specimen:
     ``run_test(Uniaxial(mode, confining), Setup(a, ...))``.
 
@@ -351,6 +352,8 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
         dtype: float64, or float32 (refused for tension, :func:`check_precision`).
         progress: show a progress bar.
         softening: compile the softening branch even for β = ∞.
+        save_state: write the final state to this checkpoint file (:func:`run_test`).
+        from_state: continue the loading stage from this checkpoint (:func:`run_test`).
 
     Returns:
         The result Dataset: ``axial_strain``, ``lateral_strain``, ``axial_stress`` [Pa,
@@ -360,7 +363,8 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
     """
     setup = Setup(a, beta=beta, material=material, strengths=strengths, seed=seed,
                   loading=loading, dtype=str(jnp.dtype(dtype)), dt=dt, softening=softening)
-    return run_test(Uniaxial(mode, confining), setup, progress=progress)
+    return run_test(Uniaxial(mode, confining), setup, progress=progress, save_state=save_state,
+                    from_state=from_state)
 
 
 def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):

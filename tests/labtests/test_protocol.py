@@ -192,3 +192,31 @@ def test_an_unstable_run_keeps_what_it_recorded_in_a_result_marked_unstable():
     assert 0 < ds.sizes["record"] <= e.step // 10
     assert int(ds.step[-1]) < e.step and np.all(np.isfinite(ds.stress.values))
     assert ds.attrs["Conventions"].startswith("CF-")
+
+
+def test_a_test_continued_from_its_saved_state_gives_the_uninterrupted_records(tmp_path):
+    """Compression of the shipped 25 × 50 mm specimen: 10,000 steps in one go, against 5,000
+    steps saved to a checkpoint and 5,000 more continued from it (the step counter goes on):
+    the second half's records are the same, bitwise."""
+    from helpers import SMALL_2D
+
+    from jaxdem.labtests import Uniaxial
+    from jaxdem.specimens.assembly import load
+
+    a = load(SMALL_2D)
+    whole = run_test(Uniaxial("compression"), Setup(a, beta=0.1, loading=Loading(
+        max_steps=10_000, stop_fraction=0.0, density_scale=2.0)))
+    half = Setup(a, beta=0.1, loading=Loading(max_steps=5_000, stop_fraction=0.0,
+                                              density_scale=2.0))
+    first = run_test(Uniaxial("compression"), half, save_state=tmp_path / "ucs.state.nc")
+    rest = run_test(Uniaxial("compression"), half, from_state=tmp_path / "ucs.state.nc")
+    assert rest.attrs["from_state"] == "ucs.state.nc"
+    assert int(first.step[-1]) == 5_000 and int(rest.step[0]) == 5_100
+    for name in ("axial_stress", "axial_strain", "lateral_strain", "n_broken", "step"):
+        np.testing.assert_array_equal(rest[name].values, whole[name].values[50:])
+    with pytest.raises(ValueError, match="not of a brazilian"):
+        from jaxdem.labtests import Brazilian
+        from jaxdem.specimens.shipped import shipped_path
+
+        run_test(Brazilian(), Setup(load(shipped_path("disks/disk2d_D40mm_seed0.nc"))),
+                 from_state=tmp_path / "ucs.state.nc")
