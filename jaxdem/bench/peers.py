@@ -538,7 +538,8 @@ def run_jaxdem_ucs(ps: PeerScene, spec: UcsSpec, chunk_records: int = 10) -> dic
     # compile first, so that the CPU time measured over the run is the stepping's
     _, compile_s = compiled_chunk(sc.config, chunk_records, sc.params, sc.state)
     c0 = _cpu_probe()
-    res = run(sc, spec.maxsteps, stop=stop, chunk_records=chunk_records)
+    # a peer time step may exceed the estimate (up to √2 of it, checked in build_peer_scene)
+    res = run(sc, spec.maxsteps, stop=stop, chunk_records=chunk_records, check_dt=False)
     c1 = _cpu_probe()
     cpu_s = c1[1] - c0[1]
     c = ucs_curves(ps, res.records)

@@ -12,6 +12,7 @@ far (all from before that step).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 
@@ -190,14 +191,32 @@ def _reallocate(scene: Scene, st: State, spec: nbl.NeighborSpec) -> tuple[Scene,
     return dataclasses.replace(scene, config=cfg, neighbor_fns=fns), st.set(free=free)
 
 
+def check_time_step(scene: Scene) -> None:
+    """Refuse, before any compute, a scene whose time step is above the critical step it was
+    built with (a time step raised after the build would break bonds or blow up).
+
+    Raises:
+        ValueError: naming dt and the critical step [s].
+    """
+    dt = float(np.max(np.asarray(scene.params.dt)))
+    if math.isfinite(scene.dt_crit) and dt > scene.dt_crit * (1.0 + 1e-9):
+        raise ValueError(f"dt = {dt!r} s is above the scene's critical time step "
+                         f"{scene.dt_crit!r} s (set after the build?); allowed (0, "
+                         f"{scene.dt_crit!r}] s")
+
+
 def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool] | None = None,
-        chunk_records: int = 50, state: State | None = None, progress: bool = False
-        ) -> RunResult:
+        chunk_records: int = 50, state: State | None = None, progress: bool = False,
+        check_dt: bool = True) -> RunResult:
     """Run up to ``n_steps`` steps in chunks of ``chunk_records × record_every`` steps.
 
     ``stop(records)`` is called on the host after every chunk with all records so far and ends
-    the run when it returns True.
+    the run when it returns True. ``check_dt`` refuses a time step above the scene's critical
+    one before any compute (:func:`check_time_step`; the stability tests turn it off to
+    drive a scene unstable on purpose).
     """
+    if check_dt:
+        check_time_step(scene)
     every = scene.config.record_every
     n_records_total = max(1, n_steps // every)
     st = scene.state if state is None else state
@@ -384,7 +403,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
               stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
               chunk_records: int = 50, states: list[State] | None = None,
               progress: bool = False, compact: bool = True,
-              devices: int = 1) -> list[RunResult]:
+              devices: int = 1, check_dt: bool = True) -> list[RunResult]:
     """Run scenes that share one configuration and array shapes as one batched (``vmap``)
     program: members differing in β, bond strengths, seed or packing (of equal particle and
     bond counts; pad otherwise) compile once together.
@@ -400,10 +419,13 @@ def run_batch(scenes: list[Scene], n_steps: int,
     which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
     many local devices (:func:`_place`) whenever they divide the members stacked.
     """
+    if check_dt:
+        for sc in scenes:
+            check_time_step(sc)
     if len(scenes) == 1:
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
                     chunk_records=chunk_records, state=None if states is None else states[0],
-                    progress=progress)]
+                    progress=progress, check_dt=False)]
     scenes, sts, cfg = _batch_members(scenes, states)
     stops = stops or [None] * len(scenes)
     every = cfg.record_every
@@ -431,7 +453,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
             try:
                 res = run(scenes[b], (n_records_total - done) * every,
                           stop=_continued(stops[b], keepers[b]), chunk_records=chunk_records,
-                          state=_member(st, 0))
+                          state=_member(st, 0), check_dt=False)
             except SimulationUnstable as e:  # the records kept before this path, then its
                 e.records = {key: np.concatenate([keepers[b].records()[key], v])
                              for key, v in e.records.items()} if keepers[b].n_records() \

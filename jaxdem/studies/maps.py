@@ -79,7 +79,8 @@ def plan(dim: int, betas: Iterable[float], diameters: Iterable[float], seeds: It
     return [Member(dim, b, d, s) for d in diameters for b in betas for s in seeds]
 
 
-def run_members(members: list[Member], assembly_dir: str, loading=None, batch_size: int = 64,
+def run_members(members: list[Member], assembly_dir: str, loading=None,
+                batch_size: int | None = 64,
                 progress: bool = False, bucket_seeds: dict | None = None,
                 on_done=None, devices: int = 1, packing: str = "genesis") -> list:
     """Run members (on this process) bucket by bucket as padded batches of at most
@@ -93,7 +94,8 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
         members: the members to run.
         assembly_dir: folder of made disks (:func:`jaxdem.specimens.disks.cached_disk`).
         loading: default :func:`jaxdem.labtests.brazilian.default_loading`.
-        batch_size: members per batched call.
+        batch_size: members per batched call; None: :func:`default_batch_size` of the
+            process running them (a Dask worker picks its own).
         progress: show a progress bar.
         bucket_seeds: every seed of each diameter in the whole map.
         on_done: ``on_done(member, dataset)`` called as each batch finishes.
@@ -142,7 +144,8 @@ def run_members(members: list[Member], assembly_dir: str, loading=None, batch_si
                 on_done(group[k], ds)
 
         run_tests(test, setups, progress=progress, devices=devices, neighbors=spec,
-                  batch_size=batch_size, on_done=done)
+                  batch_size=default_batch_size() if batch_size is None else batch_size,
+                  on_done=done)
     return [out[m] for m in members]
 
 
@@ -329,8 +332,8 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
         SweepInterrupted: on Ctrl-C or SIGTERM.
     """
     check_range("workers", workers, 0, 1024)
-    batch_size = default_batch_size() if batch_size is None else batch_size
-    check_range("batch_size", batch_size, 1, 100_000)
+    if batch_size is not None:  # None: each process running members picks its own
+        check_range("batch_size", batch_size, 1, 100_000)
     if not members:
         raise ValueError("sweep: give at least one member (plan)")
     if len({m.dim for m in members}) > 1:
@@ -398,7 +401,8 @@ def _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading,
     if todo and workers == 0 and scheduler is None:
         for d in sorted({m.diameter for m in todo}, reverse=True):
             run_members([m for m in todo if m.diameter == d], assembly_dir, loading,
-                        batch_size, progress, seeds, on_done=keep,
+                        default_batch_size() if batch_size is None else batch_size,
+                        progress, seeds, on_done=keep,
                         devices=jax.local_device_count() if devices is None else devices,
                         packing=packing)
     elif todo:
@@ -414,7 +418,9 @@ def _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading,
             client.gather(client.map(_make_disk, [assembly_dir] * len(specs),
                                      *zip(*specs, strict=True), [packing] * len(specs),
                                      pure=False))
-            shares = _shares(todo, batch_size)
+            # a worker picks its own batch size (one per local device, 64 on a GPU) unless
+            # one was given: a task is then a whole size bucket
+            shares = _shares(todo, len(todo) if batch_size is None else batch_size)
             futures = {client.submit(run_members, s, assembly_dir, loading, batch_size,
                                      False, seeds, packing=packing, pure=False): s
                        for s in shares}

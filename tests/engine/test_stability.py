@@ -145,7 +145,7 @@ def test_time_step_at_and_above_the_critical_one():
     assert 1.8 * scene.dt_crit < limit < 2.5 * scene.dt_crit  # the estimate is conservative
     e_launch = 0.5 * m * v**2
     for dt in (scene.dt_crit, 0.98 * limit):
-        res = run(with_dt(scene, dt), 5000, chunk_records=CHUNK)
+        res = run(with_dt(scene, dt), 5000, chunk_records=CHUNK, check_dt=False)
         rec = res.records
         assert _finite(rec)
         e = energy(rec)
@@ -153,7 +153,8 @@ def test_time_step_at_and_above_the_critical_one():
         # the half-step velocity peaks at v₀/cos(θ/2), sin(θ/2) = ωΔt/2
         assert rec["kinetic_energy"].max() <= e_launch / (1 - (omega * dt / 2) ** 2) * (1 + 1e-9)
         assert int(res.state.bad_step) == -1
-    err = _stops_unstable(with_dt(scene, 1.02 * limit), 5000, CAUSES, 100, chunk_records=CHUNK)
+    err = _stops_unstable(with_dt(scene, 1.02 * limit), 5000, CAUSES, 100, chunk_records=CHUNK,
+                          check_dt=False)
     assert len(err.records["step"]) == err.step // EVERY
     p = scene.state.particles
     with pytest.raises(ValueError, match=r"dt = .* above the critical time step"):
@@ -301,7 +302,7 @@ def test_large_initial_overlap_is_released(overlap):
     e0 = initial_energy(scene, st)
     assert e0 == pytest.approx(0.5 * KN_C * delta**2, rel=1e-9)
     for dt, tol in ((float(scene.params.dt), 0.25), (scene.dt_crit / 20, 2e-3)):
-        res = run(with_dt(scene, dt), 1000, chunk_records=CHUNK, state=st)
+        res = run(with_dt(scene, dt), 1000, chunk_records=CHUNK, state=st, check_dt=False)
         rec = res.records
         assert _finite(rec)
         vel = np.asarray(res.state.particles.vel[:, 0])
@@ -387,7 +388,7 @@ def test_stiffness_contrast_100x(specimen_assembly):
     bal = energy_balance(rec, initial=e0)
     assert np.max(np.abs(bal["residual"])) < 3e-3 * e0
     _stops_unstable(with_dt(scene, float(soft.params.dt)), 4000, CAUSES, 4000,
-                    chunk_records=SPEC_CHUNK)
+                    chunk_records=SPEC_CHUNK, check_dt=False)
 
 
 def test_wall_at_the_wave_speed_is_refused_or_stopped(specimen_assembly):

@@ -140,7 +140,7 @@ def test_unstable_run_raises(dim):
     scene = _oscillating_pair(dim)
     bad = dataclasses.replace(scene, params=scene.params.set(dt=scene.params.dt * 10))
     with pytest.raises(SimulationUnstable) as info:
-        run(bad, 5000, chunk_records=100)
+        run(bad, 5000, chunk_records=100, check_dt=False)  # past the dt check on purpose
     err = info.value
     assert isinstance(err.step, int) and not isinstance(err.step, bool)
     assert 0 <= err.step < 5000
@@ -158,6 +158,19 @@ def test_unstable_run_keeps_only_finite_records(dim):
     scene = _oscillating_pair(dim, every=1)
     bad = dataclasses.replace(scene, params=scene.params.set(dt=scene.params.dt * 10))
     with pytest.raises(SimulationUnstable) as info:
-        run(bad, 5000, chunk_records=100)
+        run(bad, 5000, chunk_records=100, check_dt=False)  # past the dt check on purpose
     for name, values in info.value.records.items():
         assert np.all(np.isfinite(values)), name
+
+
+def test_a_time_step_raised_after_the_build_is_refused_before_any_compute():
+    """A scene whose dt was raised past its critical step after the build (a hand-edited
+    scene) is refused by the loops, naming dt and the critical step, before a step runs."""
+    from jaxdem.engine.loop import run_batch
+
+    scene = _oscillating_pair(2)
+    bad = dataclasses.replace(scene, params=scene.params.set(dt=scene.params.dt * 3))
+    with pytest.raises(ValueError, match="above the scene's critical time step"):
+        run(bad, 100)
+    with pytest.raises(ValueError, match="set after the build"):
+        run_batch([scene, bad], 100)

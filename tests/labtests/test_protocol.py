@@ -167,12 +167,14 @@ def test_shipped_specimens_are_found_by_name(tmp_path):
 
 @dataclasses.dataclass(frozen=True)
 class OverSteppedPull(SidePull):
-    """The side pull with its time step raised to 3 × the stable one after the build (as a
-    user's hand-edited scene would be): it must go unstable."""
+    """The side pull with its time step raised to 3 × the stable one after the build, and its
+    recorded critical step with it (a scene that hides its time step from the loops' check,
+    :func:`jaxdem.engine.loop.check_time_step`): it must go unstable."""
 
     def stage(self, setup: Setup, geo: SideGeometry, name: str, dt) -> Stage:
         def over(sc):
-            return dataclasses.replace(sc, params=sc.params.set(dt=3.0 * sc.params.dt))
+            return dataclasses.replace(sc, params=sc.params.set(dt=3.0 * sc.params.dt),
+                                       dt_crit=3.0 * sc.dt_crit)
 
         return dataclasses.replace(super().stage(setup, geo, name, dt), tune=over)
 

@@ -368,3 +368,29 @@ def test_stray_partial_files_are_removed_at_the_start(tmp_path, monkeypatch):
         sw.sweep(members, out, str(tmp_path), loading=_small_loading())
     assert seen == [[False, False]]
     assert os.path.exists(other)
+
+
+def test_the_process_running_members_picks_its_batch_size(tmp_path, monkeypatch):
+    """batch_size None reaches the process that runs the members (a Dask worker on a GPU
+    picks 64, not the client's 1): run_members resolves it there, and the Dask tasks are
+    whole size buckets."""
+    import xarray as xr
+
+    from jaxdem.studies import maps as sw
+
+    adir = tmp_path / "disks"
+    shutil.copytree(DISKS, adir)
+    members = sw.plan(2, [math.inf, 0.1], [D40], [0])
+    seen = {}
+
+    def fake_run_tests(test, setups, batch_size=None, on_done=None, **kw):
+        seen["batch_size"] = batch_size
+        for k in range(len(setups)):
+            on_done(k, xr.Dataset())
+
+    monkeypatch.setattr(sw, "default_batch_size", lambda: 7)
+    monkeypatch.setattr(sw, "run_tests", fake_run_tests)
+    sw.run_members(members, str(adir), _small_loading(), batch_size=None)
+    assert seen["batch_size"] == 7
+    tasks = sw._shares(members + sw.plan(2, [0.1], [0.08], [0]), 3)
+    assert [len(t) for t in tasks] == [1, 2]  # biggest bucket first, each bucket its own
