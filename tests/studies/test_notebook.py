@@ -19,3 +19,7 @@ def test_failure_mechanism_notebook_executes():
     assert not [o for o in outputs if o.get("output_type") == "error"]
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
     assert "BTS peak" in text and "scenarios" in text
+    # the figures show in the notebook (inline), not only in files: one per figure cell
+    images = [o for o in outputs if o.get("output_type") == "display_data"
+              and "image/png" in o.get("data", {})]
+    assert len(images) >= 3
