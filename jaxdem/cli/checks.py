@@ -351,14 +351,24 @@ PLOT_SUFFIXES = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif",
 
 def check_plot(args: argparse.Namespace) -> None:
     ds = open_netcdf(args.file, "FILE", "result file")
-    is_map = "beta" in ds.dims and "diameter" in ds.dims
-    if not is_map:
+    names = set(ds.variables)
+    if {"position", "radius", "bonds"} <= names:
+        kind = "assembly"
+    elif "beta" in ds.dims and "diameter" in ds.dims:
+        kind = "map"
+    elif "peak_stress" in names and {"mode", "beta", "seed"} <= set(ds["peak_stress"].dims):
+        kind = "beta-sweep"
+    elif {"sigma3", "sigma1"} <= names and {"hb_m", "hb_s", "hb_sigma_c_pa"} <= set(ds.attrs):
+        kind = "envelope"
+    else:
+        kind = "result"
         need = ({"displacement", "nominal_stress"} if ds.attrs.get("test") == "brazilian"
                 else {"axial_strain", "axial_stress"})
-        if not need <= set(ds.variables):
+        if not need <= names:
             raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
-                          f"uniaxial, triaxial or brazilian, or a map of sweep): it is "
-                          f"{_kind(ds)}", "FILE")
+                          f"uniaxial, triaxial or brazilian, a map of sweep, an assembly, a "
+                          f"beta-sweep summary or an envelope): it is {_kind(ds)}", "FILE")
+    args.plot_kind = kind
     args.dataset = ds
     if args.out is None:
         args.out = os.path.splitext(args.file)[0] + ".png"

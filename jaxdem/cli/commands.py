@@ -273,16 +273,24 @@ def cmd_merge(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    """Stress-strain curve and micro-crack map of a test result file; for a map file
-    (``jaxdem sweep``) BTS against D, normalised and in MPa, and the failure-mechanism map."""
+    """Draw what FILE holds: a test result (stress-strain or load-displacement and the
+    micro-crack map in mm, tension and shear told apart, with the specimen outline where the
+    file has its geometry); a map (``jaxdem sweep``: BTS against D, normalised and in MPa, and
+    the failure-mechanism map); an assembly (particles and bonds); a beta-sweep summary (UCS,
+    UTS and UCS/UTS against beta); an envelope (sigma1 against sigma3 and its Hoek-Brown
+    curve)."""
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from jaxdem.plots.figures import (
+        assembly_figure,
+        beta_sweep_figure,
         bts_size_effect,
         crack_map,
+        envelope_figure,
         failure_map,
         save_figure,
         stress_strain,
@@ -290,7 +298,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     ds = args.dataset  # read by the checks
     out = args.out  # FILE's stem + .png unless given (the checks)
-    if "beta" in ds.dims and "diameter" in ds.dims:  # a map (jaxdem sweep)
+    kind = getattr(args, "plot_kind", "result")  # set by the checks
+    if kind == "map":  # jaxdem sweep
         fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
         bts_size_effect(ds, ax=ax[0], normalise=False)
         ax[0].set_title("peak BTS (seed mean and range)")
@@ -299,21 +308,47 @@ def cmd_plot(args: argparse.Namespace) -> int:
         failure_map(ds, ax=ax[2])
         ax[2].set_title("failure mechanisms (Figure 3.3)")
         fig.tight_layout()
+    elif kind == "assembly":
+        fig, ax = plt.subplots(figsize=(7, 7))
+        assembly_figure(ds, ax=ax)
+        fig.tight_layout()
+    elif kind == "beta-sweep":
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+        beta_sweep_figure(ds, axes=axes)
+        fig.tight_layout()
+    elif kind == "envelope":
+        fig, ax = plt.subplots(figsize=(7, 5.5))
+        envelope_figure(ds, ax=ax)
+        fig.tight_layout()
     else:
-        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
-        if ds.attrs.get("test") == "brazilian":
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
+        brazilian = ds.attrs.get("test") == "brazilian"
+        if brazilian:
             ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
                      label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
             ax1.set_xlabel("wall approach [mm]")
             ax1.set_ylabel("2P/(pi D t) [MPa]")
         else:
             stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
-        ax1.legend()
+        ax1.legend(loc="best")
+        dim = int(ds.attrs.get("dim", ds.sizes.get("axis", 2)))
         if ds.sizes.get("crack", 0):
+            disk = None
+            if brazilian and "diameter_m" in ds.attrs and "centre_m" in ds.attrs:
+                c = np.ravel(ds.attrs["centre_m"]).astype(float)
+                disk = (c[0], c[1], 0.5 * float(ds.attrs["diameter_m"]))
+            # the 3D Brazilian slice lies along z: its crack map is drawn in the disk's x-y
+            # plane; a 3D uniaxial cylinder (axis z) on x-z. A uniaxial result holds its
+            # height and width but not where the specimen was, so no outline is drawn.
+            plane = (0, 1) if brazilian else None
             crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
-                      ds.crack_step.values, ax=ax2, dim=int(ds.attrs.get("dim", 2)))
+                      ds.crack_step.values, ax=ax2, dim=dim, plane=plane, units="mm",
+                      mode=ds.crack_mode.values if "crack_mode" in ds.variables else None,
+                      disk=disk)
         ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
+        fig.tight_layout()
     save_figure(fig, out)
+    plt.close(fig)
     print(f"wrote {out}")
     return 0
 

@@ -1,5 +1,6 @@
 """Figures of the numerical laboratory tests: stress–strain curves and micro-crack maps
-(MODEL.md §14.1 "micro-crack visualisation", §14.2), and an atomic figure writer.
+(MODEL.md §14.1 "micro-crack visualisation", §14.2), assemblies (particles and bonds), β-sweep
+summaries, failure envelopes with their Hoek–Brown curve, and an atomic figure writer.
 
 matplotlib's Agg backend is selected when a figure is created and no backend has been chosen
 yet (a backend set by the user, ``MPLBACKEND`` or a notebook is left alone).
@@ -8,6 +9,7 @@ yet (a backend set by the user, ``MPLBACKEND`` or a notebook is left alone).
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -54,18 +56,21 @@ def stress_strain(ds_or_dict: Any, ax: Axes | None = None, label: str | None = N
 
 
 def crack_segments(positions: np.ndarray, normals: np.ndarray,
-                   rbar: np.ndarray | float) -> np.ndarray:
+                   rbar: np.ndarray | float,
+                   plane: tuple[int, int] | None = None) -> np.ndarray:
     """Segments [c, 2, 2] of length 2·R̄, centred at the crack positions and perpendicular to
-    the bond normal. 3D input ([c, 3]) is projected on the x–z plane: the segment is then the
-    major axis of the projected crack disk, perpendicular to the projected normal (along x
-    where the normal is along y)."""
+    the bond normal. 3D input ([c, 3]) is projected on the plane of the axes ``plane``
+    (default ``(0, 2)``, the x–z plane; ``(0, 1)`` the x–y plane of a Brazilian slice along z):
+    the segment is then the major axis of the projected crack disk, perpendicular to the
+    projected normal (along x where the normal is along the dropped axis)."""
     p = np.asarray(positions, dtype=float)
     n = np.asarray(normals, dtype=float)
     if p.ndim != 2 or p.shape[1] not in (2, 3) or n.shape != p.shape:
         raise ValueError(f"positions, normals: need matching [c, 2] or [c, 3] arrays, got "
                          f"{p.shape}, {n.shape}")
     if p.shape[1] == 3:
-        p, n = p[:, [0, 2]], n[:, [0, 2]]
+        ij = list((0, 2) if plane is None else plane)
+        p, n = p[:, ij], n[:, ij]
     length = np.linalg.norm(n, axis=1)
     deg = length < 1e-12
     t = np.stack([-n[:, 1], n[:, 0]], axis=1) / np.where(deg, 1.0, length)[:, None]
@@ -74,37 +79,223 @@ def crack_segments(positions: np.ndarray, normals: np.ndarray,
     return np.stack([p - r * t, p + r * t], axis=1)
 
 
+_UNITS = {"m": 1.0, "mm": 1e3}
+CRACK_STYLES = {1: ("tension", "-", 1.2), 2: ("shear", ":", 2.0)}
+
+
 def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | float,
               break_step: np.ndarray, ax: Axes | None = None, dim: int = 2,
               cmap: str = "jet",
-              outline: tuple[float, float, float, float] | None = None) -> Axes:
+              outline: tuple[float, float, float, float] | None = None,
+              plane: tuple[int, int] | None = None, units: str = "m",
+              mode: np.ndarray | None = None,
+              disk: tuple[float, float, float] | None = None) -> Axes:
     """Micro-crack map (MODEL.md §14.1): each broken bond a segment of length 2·R̄ centred at
     its position and perpendicular to its normal (see :func:`crack_segments`), coloured by the
     normalised time of breaking (break_step − min)/(max − min) in a LineCollection, with a
-    colorbar. ``dim = 3`` (or [c, 3] input) projects on the x–z plane (cylinder axis z).
-    ``outline = (xmin, xmax, ymin, ymax)`` [m] draws the specimen rectangle. Equal aspect,
-    coordinates in m. Returns the Axes."""
+    colorbar. ``dim = 3`` (or [c, 3] input) projects on the plane of the axes ``plane``
+    (default x–z, the cylinder axis z; ``(0, 1)`` for a Brazilian slice along z).
+    ``outline = (xmin, xmax, ymin, ymax)`` [m] draws the specimen rectangle, ``disk = (cx, cy,
+    r)`` [m] the specimen circle. ``units``: 'm' or 'mm' for the axes. ``mode`` (1 tension,
+    2 shear, per crack): tension cracks solid, shear cracks dotted, one LineCollection each,
+    with a legend. Equal aspect. Returns the Axes."""
     p = np.asarray(positions, dtype=float)
     if dim not in (2, 3) or (p.ndim == 2 and p.shape[1] != dim):
         raise ValueError(f"dim: {dim} does not match positions of shape {p.shape}")
+    if units not in _UNITS:
+        raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
+    k = _UNITS[units]
     step = np.asarray(break_step, dtype=float).ravel()
     if step.size != p.shape[0]:
         raise ValueError(f"break_step: {step.size} values for {p.shape[0]} cracks")
-    seg = crack_segments(p, normals, rbar)
+    seg = crack_segments(p, normals, rbar, plane) * k
     span = step.max() - step.min() if step.size else 0.0
     t = (step - step.min()) / span if span > 0 else np.zeros_like(step)
     ax = _new_axes() if ax is None else ax
-    lc = LineCollection(seg, cmap=cmap, norm=Normalize(0.0, 1.0))
-    lc.set_array(t)
-    ax.add_collection(lc)
+    norm = Normalize(0.0, 1.0)
+    if mode is None:
+        lc = LineCollection(seg, cmap=cmap, norm=norm)
+        lc.set_array(t)
+        ax.add_collection(lc)
+    else:
+        from matplotlib.lines import Line2D
+
+        m = np.asarray(mode).ravel()
+        if m.size != p.shape[0]:
+            raise ValueError(f"mode: {m.size} values for {p.shape[0]} cracks")
+        lc, handles = None, []
+        for code, (name, ls, lw) in CRACK_STYLES.items():
+            sel = m == code
+            c = LineCollection(seg[sel], cmap=cmap, norm=norm, linestyles=ls, linewidths=lw,
+                               label=f"{name} ({int(sel.sum())})")
+            c.set_array(t[sel])
+            ax.add_collection(c)
+            lc = lc or c
+            handles.append(Line2D([], [], color="k", ls=ls, lw=lw,
+                                  label=f"{name} cracks ({int(sel.sum())})"))
+        ax.legend(handles=handles, loc="best", fontsize="small", framealpha=0.8)
     if outline is not None:
-        x0, x1, y0, y1 = outline
+        x0, x1, y0, y1 = (k * v for v in outline)
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, color="k", lw=1.0))
+    if disk is not None:
+        from matplotlib.patches import Circle
+
+        cx, cy, r = (k * v for v in disk)
+        ax.add_patch(Circle((cx, cy), r, fill=False, color="k", lw=1.0))
     ax.autoscale_view()
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]" if dim == 2 else "z [m]")
+    names = "xyz"
+    ij = (0, 1) if dim == 2 else ((0, 2) if plane is None else plane)
+    ax.set_xlabel(f"{names[ij[0]]} [{units}]")
+    ax.set_ylabel(f"{names[ij[1]]} [{units}]")
     ax.figure.colorbar(lc, ax=ax, label="normalised time of breaking")
+    return ax
+
+
+def assembly_plane(position: np.ndarray) -> tuple[int, int]:
+    """The plane an assembly is drawn in: x–y in 2D; in 3D x–z, or for a thin slice (its
+    smallest extent under half the next one) the plane of its two largest extents."""
+    p = np.asarray(position, dtype=float)
+    if p.shape[1] == 2:
+        return (0, 1)
+    ext = np.ptp(p, axis=0) if len(p) else np.ones(3)
+    order = np.argsort(ext)
+    if ext[order[0]] < 0.5 * ext[order[1]]:
+        return tuple(sorted(int(i) for i in order[1:]))
+    return (0, 2)
+
+
+def assembly_figure(ds: Any, ax: Axes | None = None,
+                    plane: tuple[int, int] | None = None) -> Axes:
+    """An assembly (``position`` [particle, axis], ``radius``, ``bonds`` [bond, end]; an
+    xarray Dataset or a mapping): the particles as circles of their true radii
+    (an EllipseCollection) and the bonds as a LineCollection between centres, in mm; 3D
+    projected on ``plane`` (default :func:`assembly_plane`). Title: particle and bond counts
+    and the porosity when the attributes hold it. Returns the Axes."""
+    from matplotlib.collections import EllipseCollection
+
+    pos = np.asarray(ds["position"], dtype=float)
+    rad = np.asarray(ds["radius"], dtype=float).ravel()
+    bonds = np.asarray(ds["bonds"], dtype=np.int64).reshape(-1, 2)
+    if pos.ndim != 2 or pos.shape[1] not in (2, 3) or rad.size != pos.shape[0]:
+        raise ValueError(f"position {pos.shape}, radius {rad.shape}: not an assembly")
+    ij = list(assembly_plane(pos) if plane is None else plane)
+    xy = pos[:, ij] * 1e3
+    ax = _new_axes() if ax is None else ax
+    d = 2e3 * rad
+    circles = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=xy,
+                                offset_transform=ax.transData, facecolors="0.85",
+                                edgecolors="0.35", linewidths=0.4)
+    ax.add_collection(circles)
+    ax.add_collection(LineCollection(xy[bonds], colors="tab:red", linewidths=0.6))
+    if len(xy):
+        lo, hi = (xy - d[:, None] / 2).min(0), (xy + d[:, None] / 2).max(0)
+        pad = 0.02 * float((hi - lo).max())
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"{'xyz'[ij[0]]} [mm]")
+    ax.set_ylabel(f"{'xyz'[ij[1]]} [mm]")
+    attrs = getattr(ds, "attrs", {})
+    title = f"{len(rad)} particles, {len(bonds)} bonds"
+    if "porosity" in attrs:
+        title += f", porosity {float(attrs['porosity']):.3f}"
+    if pos.shape[1] == 3:
+        title += f" (projection on {'xyz'[ij[0]]}–{'xyz'[ij[1]]})"
+    ax.set_title(title)
+    return ax
+
+
+def _beta_positions(betas: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """x positions of β on a log axis (β = ∞ one decade right of the largest finite β) and
+    their tick labels."""
+    b = np.asarray(betas, dtype=float)
+    fin = b[np.isfinite(b)]
+    at_inf = 10.0 * fin.max() if fin.size else 1.0
+    x = np.where(np.isfinite(b), b, at_inf)
+    return x, ["∞" if np.isinf(v) else f"{v:g}" for v in b]
+
+
+def _mean_range(ax: Axes, x: np.ndarray, v: np.ndarray, **kw):
+    """Seed mean (over the last axis) with its min–max range as error bars."""
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN members
+        mean = np.nanmean(v, axis=-1)
+        lo, hi = np.nanmin(v, axis=-1), np.nanmax(v, axis=-1)
+    return ax.errorbar(x, mean, yerr=[mean - lo, hi - mean], capsize=3, **kw)
+
+
+def beta_sweep_figure(ds: Any, axes: tuple[Axes, Axes] | None = None) -> tuple[Axes, Axes]:
+    """A β-sweep summary (``jaxdem beta-sweep``): UCS and UTS [MPa] against β (seed mean and
+    range, log x axis, β = ∞ at the right end labelled '∞') and the strength ratio UCS/UTS
+    against β (Fig. 2.13; drawn when the file holds ``strength_ratio``). Returns both Axes."""
+    if axes is None:
+        if matplotlib.get_backend(auto_select=False) is None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    ax1, ax2 = axes
+    betas = np.asarray(ds["beta"].values, dtype=float)
+    x, labels = _beta_positions(betas)
+    modes = [str(m) for m in ds["mode"].values]
+    for mode, name, mk in (("compression", "UCS", "o"), ("tension", "UTS", "s")):
+        if mode in modes:
+            v = np.asarray(ds["peak_stress"].sel(mode=mode).values, dtype=float) / 1e6
+            _mean_range(ax1, x, v, marker=mk, label=f"{name} (seed mean and range)")
+    ax1.set_ylabel("peak stress [MPa]")
+    ax1.set_title("strength against β")
+    ax1.legend(loc="best", fontsize="small")
+    if "strength_ratio" in ds.variables:
+        v = np.asarray(ds["strength_ratio"].transpose("beta", "seed").values, dtype=float)
+        _mean_range(ax2, x, v, marker="o", color="tab:green", label="UCS/UTS")
+        ax2.legend(loc="best", fontsize="small")
+    else:
+        ax2.text(0.5, 0.5, "no strength ratio (the sweep ran one mode)", ha="center",
+                 va="center", transform=ax2.transAxes)
+    ax2.set_ylabel("strength ratio UCS/UTS")
+    ax2.set_title("strength ratio (Fig. 2.13)")
+    for ax in (ax1, ax2):
+        ax.set_xscale("log")
+        ax.set_xticks(x, labels)
+        ax.minorticks_off()
+        ax.set_xlabel("β")
+        if len(x):
+            ax.set_xlim(x.min() / 2.0, x.max() * 2.0)
+    return ax1, ax2
+
+
+def envelope_figure(ds: Any, ax: Axes | None = None) -> Axes:
+    """A failure envelope (``jaxdem envelope``): the tests' σ1 against σ3 [MPa] and the
+    Hoek–Brown curve of Eq. 12 (:func:`jaxdem.analysis.hoek_brown.hoek_brown` with the file's
+    ``hb_sigma_c_pa``, ``hb_m``, ``hb_s``) from σ3 = −σt (``sigma_t_pa``) to the largest σ3,
+    σ3 = 0 among its points. Returns the Axes."""
+    from jaxdem.analysis.hoek_brown import hoek_brown
+
+    at = ds.attrs
+    s3 = np.asarray(ds["sigma3"], dtype=float)
+    s1 = np.asarray(ds["sigma1"], dtype=float)
+    sc, m, s = float(at["hb_sigma_c_pa"]), float(at["hb_m"]), float(at["hb_s"])
+    st = float(at.get("sigma_t_pa", 0.0))
+    ax = _new_axes() if ax is None else ax
+    grid = np.union1d(np.linspace(-abs(st), max(float(np.nanmax(s3)), 0.0), 300), [0.0])
+    curve = hoek_brown(grid, sc, m, s)
+    ax.plot(grid / 1e6, np.asarray(curve) / 1e6, "-", color="k",
+            label=f"Hoek–Brown (Eq. 12): m = {m:.3g}, s = {s:.3g}, σc = {sc / 1e6:.3g} MPa")
+    modes = (np.asarray(ds["mode"].values).astype(str) if "mode" in ds.variables
+             else np.full(s3.shape, "test"))
+    for mode, mk, c in (("compression", "o", "tab:blue"), ("tension", "s", "tab:red"),
+                        ("test", "o", "tab:blue")):
+        sel = modes == mode
+        if sel.any():
+            ax.plot(s3[sel] / 1e6, s1[sel] / 1e6, mk, color=c, ls="none",
+                    label=f"{mode} tests" if mode != "test" else "tests")
+    ax.axhline(0.0, color="0.7", lw=0.6)
+    ax.axvline(0.0, color="0.7", lw=0.6)
+    ax.set_xlabel("σ3 [MPa]")
+    ax.set_ylabel("σ1 [MPa]")
+    ax.set_title(f"failure envelope, β = {at.get('beta', '?')}")
+    ax.legend(loc="best", fontsize="small")
     return ax
 
 

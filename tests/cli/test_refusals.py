@@ -202,7 +202,6 @@ CASES = [
     ("merge-truncated", ["merge", f"{T}/truncated.nc", "--out", f"{T}/m.nc"], "MAP", ""),
     ("plot-missing", ["plot", f"{T}/missing.nc"], "FILE", ""),
     ("plot-folder", ["plot", f"{T}/adir"], "FILE", ""),
-    ("plot-assembly", ["plot", str(RECT), "--out", f"{T}/r.png"], "FILE", ""),
     ("plot-not-netcdf", ["plot", f"{T}/notnetcdf.nc"], "FILE", ""),
     # files written: checked first, before any compute
     ("out-folder", ["uniaxial", "--assembly", str(RECT), "--out", f"{T}/adir"], "--out", ""),
@@ -293,6 +292,13 @@ def test_an_existing_out_is_kept_without_force_and_replaced_with_it(tmp_path, ca
     fig = tmp_path / "map.png"
     fig.write_bytes(b"an earlier figure")
     assert main(["plot", str(out), "--out", str(fig), "--force"]) == 0
+    assert fig.stat().st_size > 10_000
+
+
+def test_plot_of_an_assembly_is_drawn_not_refused(tmp_path):
+    """An assembly was refused by plot before issue 17; it is now drawn (particles, bonds)."""
+    fig = tmp_path / "r.png"
+    assert main(["plot", str(RECT), "--out", str(fig)]) == 0
     assert fig.stat().st_size > 10_000
 
 
