@@ -347,6 +347,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
                       disk=disk)
         ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
         fig.tight_layout()
+        if ax2.get_legend() is not None:  # the crack modes' legend, under the crack map
+            fig.subplots_adjust(bottom=max(fig.subplotpars.bottom, 0.2),
+                                top=min(fig.subplotpars.top, 0.92))
     save_figure(fig, out)
     plt.close(fig)
     print(f"wrote {out}")

@@ -133,7 +133,9 @@ def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | flo
             lc = lc or c
             handles.append(Line2D([], [], color="k", ls=ls, lw=lw,
                                   label=f"{name} cracks ({int(sel.sum())})"))
-        ax.legend(handles=handles, loc="best", fontsize="small", framealpha=0.8)
+        # outside, under the x label: a crack map has data everywhere inside the specimen
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+                  fontsize="small", frameon=False)
     if outline is not None:
         x0, x1, y0, y1 = (k * v for v in outline)
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, color="k", lw=1.0))
