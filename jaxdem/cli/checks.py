@@ -267,14 +267,11 @@ def _is_disk(args: argparse.Namespace, a) -> None:
     """A Brazilian test loads a disk: the library's own criterion
     (:meth:`jaxdem.labtests.brazilian.Brazilian.check`), checked here so that the refusal names
     the flag and comes before the run (a rectangle is not read as a disk of its diagonal)."""
-    from jaxdem.labtests.brazilian import RIM_TOLERANCE, rim_gap
+    from jaxdem.labtests.brazilian import not_a_disk
 
-    gap, angle = rim_gap(a)
-    limit = RIM_TOLERANCE * float(a.radius.max())
-    if gap > limit:
-        raise Refusal(f"--assembly {args.assembly} is not a disk: its rim falls "
-                      f"{gap * 1e3:.3g} mm inside its circle at {angle:.0f} deg (at most "
-                      f"{RIM_TOLERANCE:g} largest radii = {limit * 1e3:.3g} mm); give a disk "
+    why = not_a_disk(a)
+    if why:
+        raise Refusal(f"--assembly {args.assembly} is not a disk: {why}; give a disk "
                       f"(jaxdem brazilian --diameter-mm makes one)", "--assembly")
 
 

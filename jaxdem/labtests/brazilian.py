@@ -21,7 +21,7 @@ from jaxdem.analysis.mechanisms import classify_scenario, crack_initiation
 from jaxdem.common.validation import check_range
 from jaxdem.engine.scene import Scene
 from jaxdem.labtests.loading import Loading
-from jaxdem.labtests.protocol import Stage
+from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
 from jaxdem.labtests.setup import Setup
 from jaxdem.physics.walls import Wall
@@ -89,6 +89,24 @@ def rim_gap(a: Assembly) -> tuple[float, float]:
     return 0.5 * g.diameter - float(outer[k]), (k + 0.5) * 360.0 / sectors - 180.0
 
 
+def not_a_disk(a: Assembly) -> str | None:
+    """Why ``a`` is not a disk for the Brazilian test (its rim falls more than
+    :data:`RIM_TOLERANCE` largest radii inside its circle somewhere), or None.
+
+    Args:
+        a: the specimen (without batch padding).
+
+    Returns:
+        The reason as a phrase (mm, deg), or None for a disk.
+    """
+    gap, angle = rim_gap(a)
+    limit = RIM_TOLERANCE * float(a.radius.max())
+    if gap <= limit:
+        return None
+    return (f"its rim falls {gap * 1e3:.3g} mm inside its circle at {angle:.0f} deg; at most "
+            f"{RIM_TOLERANCE:g} largest radii = {limit * 1e3:.3g} mm")
+
+
 def _seat_gain(sc: Scene) -> Scene:
     """The seating servos' gain: half of what one particle contact absorbs per step (the
     scene's largest contact stiffness and its time step)."""
@@ -120,12 +138,9 @@ class Brazilian:
                              "(equilibrium_reached = 0); make the disk again")
         if setup.ghosts:
             a = a.subset(np.arange(a.n_particles) < a.n_particles - setup.ghosts)
-        gap, angle = rim_gap(a)
-        rmax = float(a.radius.max())
-        if gap > RIM_TOLERANCE * rmax:
-            raise ValueError(f"specimen: not a disk (its rim falls {gap * 1e3:.3g} mm inside "
-                             f"the circle at {angle:.0f} deg; at most {RIM_TOLERANCE:g} largest "
-                             f"radii = {RIM_TOLERANCE * rmax * 1e3:.3g} mm is allowed)")
+        why = not_a_disk(a)
+        if why:
+            raise ValueError(f"specimen: not a disk ({why})")
 
     def geometry(self, setup: Setup) -> DiskGeometry:
         a = setup.specimen
@@ -134,7 +149,7 @@ class Brazilian:
         return disk_geometry(a)
 
     def stages(self, setup: Setup) -> tuple[str, ...]:
-        loading = setup.loading or self.default_loading()
+        loading = loading_of(self, setup)
         return ("seating", "load") if loading.seating_stress > 0 else ("load",)
 
     def stage(self, setup: Setup, geo: DiskGeometry, name: str, dt: float | None) -> Stage:
@@ -143,7 +158,7 @@ class Brazilian:
         ``seating_stress`` (speed at most SEAT_SPEED × V/2, gain half of what one particle
         contact absorbs per step). In 3D frictionless front and back walls hold the slice
         (plane strain)."""
-        loading = setup.loading or self.default_loading()
+        loading = loading_of(self, setup)
         d = setup.specimen.dim
         ey = np.zeros(d)
         ey[LOAD_AXIS] = 1.0
@@ -176,7 +191,7 @@ class Brazilian:
         return dataclasses.replace(geo, lo=float(y[0]), hi=float(y[1]))
 
     def stop(self, setup: Setup, geo: DiskGeometry):
-        loading = setup.loading or self.default_loading()
+        loading = loading_of(self, setup)
         return stop_condition(geo, loading.stop_fraction,
                               setup.specimen.n_bonds - setup.padded_bonds)
 

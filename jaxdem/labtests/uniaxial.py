@@ -31,7 +31,7 @@ import numpy as np
 from jaxdem.analysis.elastic import elastic_constants, peak
 from jaxdem.common.validation import check_range
 from jaxdem.labtests.loading import Loading
-from jaxdem.labtests.protocol import Stage
+from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
 from jaxdem.labtests.setup import Setup
 from jaxdem.physics.materials import Material, Strength, contact_stiffness
@@ -198,7 +198,7 @@ class Uniaxial:
         grips and the lateral servos); 'load' moves the platens or grips at the loading
         speed while the lateral servos hold the confining stress."""
         a = setup.specimen
-        loading = setup.loading or self.default_loading()
+        loading = loading_of(self, setup)
         d = a.dim
         load = name == "load"
         ax = np.zeros(d)
@@ -259,7 +259,7 @@ class Uniaxial:
         test) has fallen below ``stop_fraction`` of its positive peak. A confined tension
         test starts in axial compression (the lateral stress squeezes the held grips), so
         its stress first rises through zero."""
-        loading = setup.loading or self.default_loading()
+        loading = loading_of(self, setup)
         sign = 1.0 if self.mode == "compression" else -1.0
         fraction = loading.stop_fraction
         bare = dataclasses.replace(self, confining=0.0)

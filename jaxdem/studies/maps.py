@@ -40,7 +40,7 @@ from jaxdem.common.validation import check_range
 from jaxdem.engine.loop import union_spec
 from jaxdem.labtests.brazilian import Brazilian, default_loading
 from jaxdem.labtests.loading import Loading
-from jaxdem.labtests.runner import build_stage, run_tests
+from jaxdem.labtests.runner import run_tests, stage_scene
 from jaxdem.labtests.setup import Setup
 from jaxdem.specimens.disks import cached_disk, pad, specimen_file
 
@@ -126,9 +126,8 @@ def run_members(members: list[Member], assembly_dir: str, loading=None,
         padded = {s: pad(a, n_pad, m_max) if ragged else (a, 0, 0) for s, a in disks.items()}
         # the bucket's time step (the smallest packing's: each member runs below its limit)
         # and neighbor setting (the union of the packings')
-        probes = [build_stage(test, Setup(p, loading=loading, ghosts=gh, padded_bonds=ex),
-                              test.geometry(Setup(p, ghosts=gh, padded_bonds=ex)), "load",
-                              None)[0] for p, gh, ex in padded.values()]
+        probes = [stage_scene(test, Setup(p, loading=loading, ghosts=gh, padded_bonds=ex),
+                              "load")[0] for p, gh, ex in padded.values()]
         dt = min(float(sc.params.dt) for sc in probes)
         spec = None if probes[0].config.neighbors is None else union_spec(
             [sc.config.neighbors for sc in probes])
