@@ -286,18 +286,22 @@ def _continued_run(test: LabTest, setup: Setup, path, progress: bool):
     import xarray as xr
 
     test.check(setup)
-    dt, _ = time_step(test, setup)
-    setup = setup if setup.dt is not None else setup.replace(dt=dt)
     with xr.open_dataset(path, engine="netcdf4") as f:
         attrs = dict(f.attrs)
     if attrs.get("test_name") not in (None, test.name):
         raise ValueError(f"from_state: {path} is a checkpoint of a {attrs['test_name']} test, "
                          f"not of a {test.name} test")
+    dt, scene = time_step(test, setup)
+    setup = setup if setup.dt is not None else setup.replace(dt=dt)
+    # the loading scene as the uninterrupted run built it (before any seating); the saved
+    # geometry (seated walls) is what the read-outs and the stop rule measure from
     geo = test.geometry(setup)
+    name = test.stages(setup)[-1]
+    stage = test.stage(setup, geo, name, setup.dt)
+    if scene is None:
+        scene = build_stage(test, setup, geo, name, setup.dt)[0]
     if "geometry_json" in attrs:
         geo = _geometry_from(geo, attrs["geometry_json"])
-    name = test.stages(setup)[-1]
-    scene, stage = build_stage(test, setup, geo, name, setup.dt)
     scene = checkpoint_scene(path, scene)
     state = load_state(path, scene)
     loading = loading_of(test, setup)

@@ -222,3 +222,26 @@ def test_a_test_continued_from_its_saved_state_gives_the_uninterrupted_records(t
 
         run_test(Brazilian(), Setup(load(shipped_path("disks/disk2d_D40mm_seed0.nc"))),
                  from_state=tmp_path / "ucs.state.nc")
+
+
+def test_a_seated_brazilian_disk_continued_from_its_state_gives_the_uninterrupted_records(
+        tmp_path):
+    """The seated 40 mm disk: the continued loading is built as the uninterrupted run built
+    it, and measures from the seated walls the checkpoint keeps (displacement, force and N_b
+    of the second half bitwise those of one run straight through)."""
+    from jaxdem.labtests import Brazilian
+    from jaxdem.labtests.brazilian import default_loading
+    from jaxdem.specimens.assembly import load
+    from jaxdem.specimens.shipped import shipped_path
+
+    a = load(shipped_path("disks/disk2d_D40mm_seed0.nc"))
+
+    def setup(steps):
+        return Setup(a, beta=0.1, loading=dataclasses.replace(
+            default_loading(), max_steps=steps, stop_fraction=0.0))
+
+    whole = run_test(Brazilian(), setup(10_000))
+    run_test(Brazilian(), setup(5_000), save_state=tmp_path / "bz.state.nc")
+    rest = run_test(Brazilian(), setup(5_000), from_state=tmp_path / "bz.state.nc")
+    for name in ("displacement", "force", "n_broken"):
+        np.testing.assert_array_equal(rest[name].values, whole[name].values[50:])
