@@ -402,6 +402,23 @@ def check_export_vtk(args: argparse.Namespace) -> None:
     _outputs(args, [("--out-dir", p) for p in paths], inputs=(args.file,))
 
 
+def check_calibrate(args: argparse.Namespace) -> None:
+    """The four targets given, UTS below UCS; the specimen read; --out writable."""
+    for dest in ("e_gpa", "nu", "ucs_mpa", "uts_mpa"):
+        if getattr(args, dest) is None:
+            raise Refusal(f"{_flag(dest)} is required: calibrate needs the four targets "
+                          f"--e-gpa, --nu, --ucs-mpa and --uts-mpa", _flag(dest))
+    if args.uts_mpa >= args.ucs_mpa:
+        raise Refusal(f"--uts-mpa {number_text(args.uts_mpa)} MPa must be below --ucs-mpa "
+                      f"{number_text(args.ucs_mpa)} MPa", "--uts-mpa")
+    if args.assembly is not None:
+        args.specimen = read_assembly(args.assembly)
+        _dim_of_assembly(args, args.specimen)
+    else:
+        args.specimen = None
+    _outputs(args, [("--out", args.out)], inputs=tuple(p for p in (args.assembly,) if p))
+
+
 def check_bench(args: argparse.Namespace) -> None:
     if args.peer_full and not (args.peer and args.quick):
         missing = " and ".join(f for f, on in (("--peer", args.peer), ("--quick", args.quick))
@@ -414,7 +431,8 @@ def check_bench(args: argparse.Namespace) -> None:
 CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
           "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
           "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
-          "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench}
+          "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench,
+          "calibrate": check_calibrate}
 
 
 def check(args: argparse.Namespace) -> None:

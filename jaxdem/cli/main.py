@@ -1,7 +1,7 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
 ``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem envelope``,
 ``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem merge``,
-``jaxdem plot`` and ``jaxdem bench``.
+``jaxdem plot``, ``jaxdem bench`` and ``jaxdem calibrate``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the
 library inside is SI. Every input is checked before any compute: a refused one is reported
@@ -20,6 +20,7 @@ from jaxdem.cli.commands import (
     cmd_bench,
     cmd_beta_sweep,
     cmd_brazilian,
+    cmd_calibrate,
     cmd_demo,
     cmd_envelope,
     cmd_export_vtk,
@@ -35,7 +36,8 @@ from jaxdem.common.refusal import Refusal
 COMMANDS = {"demo": cmd_demo, "uniaxial": cmd_uniaxial, "triaxial": cmd_uniaxial,
             "genesis": cmd_genesis, "beta-sweep": cmd_beta_sweep, "envelope": cmd_envelope,
             "brazilian": cmd_brazilian, "sweep": cmd_sweep, "merge": cmd_merge,
-            "plot": cmd_plot, "export-vtk": cmd_export_vtk, "bench": cmd_bench}
+            "plot": cmd_plot, "export-vtk": cmd_export_vtk, "bench": cmd_bench,
+            "calibrate": cmd_calibrate}
 
 __all__ = ["COMMANDS", "Refused", "main", "parser"]
 

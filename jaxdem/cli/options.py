@@ -39,6 +39,11 @@ WORKERS = Range(0, 1024, "processes", integer=True)  # maps.sweep
 CPU_DEVICES = Range(1, 1024, "devices", integer=True)
 BATCH = Range(1, 100_000, "members", integer=True)  # maps.sweep
 SEED_COUNT = Range(1, 2**31 - 1, "seeds", integer=True)
+E_GPA = Range(0.001, 10_000.0, "GPa", low_open=True)  # calibrate.Targets: (1e6, 1e13] Pa
+NU = Range(0.0, 1.0, low_open=True, high_open=True)  # calibrate.Targets
+STRENGTH_MPA = Range(0.0, 10_000.0, "MPa", low_open=True)  # calibrate.Targets, (0, 1e10] Pa
+TOLERANCE = Range(0.0, 1.0, "relative", low_open=True, high_open=True)  # calibrate()
+MAX_SIMS = Range(8, 100_000, "simulations", integer=True)  # calibrate(): a round and a check
 BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations")  # bench.throughput.PARTS
 
 
@@ -153,6 +158,17 @@ def seeds(text: str) -> list[int]:
 
 
 SEEDS = _type(seeds, "seeds")
+
+
+def _beta_or_auto(text: str):
+    """``calibrate --beta``: a number in :data:`BETA`, or 'auto' (None: found from UCS/UTS)."""
+    if str(text).strip().lower() == "auto":
+        return None
+    try:
+        return BETA.parse("FLAG", text)
+    except Refusal:
+        raise Refusal(f"FLAG must be a number in {BETA.text()} or 'auto', got {text!r}") \
+            from None
 
 
 def parts(text: str) -> list[str]:
@@ -420,6 +436,31 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(ev, "--out-dir", "folder for the .vtu files (made when absent)",
          default_text="FILE's folder")
     switch(ev, "--force", "overwrite the .vtu files if they exist")
+
+    c = _command(sub, "calibrate", "calibrate E_c = Ebar_c, kn/ks, sigma_c, tau_c (and beta) "
+                                   "to E', nu', UCS and UTS targets", commands["calibrate"])
+    flag(c, "--dim", "2: the shipped 60 x 120 mm rectangle; 3: the shipped 40 x 80 mm "
+                     "cylinder (when no --assembly)", 2, type=int, choices=(2, 3))
+    flag(c, "--assembly", "the specimen (netCDF, written by jaxdem genesis)",
+         default_text="the shipped specimen of --dim")
+    flag(c, "--beta", "softening coefficient beta, or 'auto': found from UCS/UTS with "
+                      "tau_c = 10 sigma_c", "auto", type=_type(_beta_or_auto, "beta"),
+         default_text="auto")
+    flag(c, "--e-gpa", "target Young's modulus E'", None, rng=E_GPA,
+         default_text="required")
+    flag(c, "--nu", "target Poisson's ratio nu'", None, rng=NU, default_text="required")
+    flag(c, "--ucs-mpa", "target unconfined compressive strength", None, rng=STRENGTH_MPA,
+         default_text="required")
+    flag(c, "--uts-mpa", "target direct tensile strength (below --ucs-mpa)", None,
+         rng=STRENGTH_MPA, default_text="required")
+    flag(c, "--seeds", "bond-strength seeds of the final check: a count N (seeds 0 ... N-1) "
+                       "or a comma list (3,4)", [0, 1, 2], type=SEEDS,
+         default_text="3 (seeds 0, 1, 2)")
+    flag(c, "--tolerance", "relative tolerance on each of the four targets", 0.05,
+         rng=TOLERANCE, unit=False)
+    flag(c, "--max-simulations", "the most simulations in all (one compression or tension "
+                                 "run of one member is one)", 30, rng=MAX_SIMS)
+    _out(c, "netCDF calibration file", required=True)
 
     b = _command(sub, "bench", "engine throughput benchmark", commands["bench"])
     switch(b, "--quick", "a few-minute subset")

@@ -36,6 +36,7 @@ COMPUTE = [("jaxdem.labtests.runner", "run_staged"), ("jaxdem.engine.loop", "run
            ("jaxdem.studies.maps", "sweep"), ("jaxdem.studies.maps", "merge_maps"),
            ("jaxdem.studies.beta_sweep", "beta_sweep"),
            ("jaxdem.studies.envelope", "failure_envelope"),
+           ("jaxdem.studies.calibrate", "calibrate"),
            ("jaxdem.bench.throughput", "run_bench"), ("jaxdem.plots.figures", "save_figure")]
 
 
@@ -83,6 +84,7 @@ def _tree(root: pathlib.Path) -> dict:
 
 
 T = "{tmp}"  # the test's folder
+CAL = ["--e-gpa", "51.18", "--nu", "0.29", "--ucs-mpa", "93.53", "--uts-mpa", "8.37"]
 
 # (id, argv, the flag the line names, the unit it must show ('' none))
 CASES = [
@@ -225,13 +227,35 @@ CASES = [
     ("bench-json-exists", ["bench", "--json", f"{T}/exists.json"], "--json", ""),
     ("bench-same-files", ["bench", "--json", f"{T}/b.json", "--markdown", f"{T}/b.json"],
      "--markdown", ""),
+    # calibrate: targets in their units, missing targets, UTS above UCS, its own flags
+    ("calibrate-e-zero", ["calibrate", *CAL[2:], "--e-gpa", "0"], "--e-gpa", "GPa"),
+    ("calibrate-nu-one", ["calibrate", *CAL[:2], *CAL[4:], "--nu", "1"], "--nu", ""),
+    ("calibrate-ucs-negative", ["calibrate", *CAL[:4], *CAL[6:], "--ucs-mpa", "-5"],
+     "--ucs-mpa", "MPa"),
+    ("calibrate-uts-nan", ["calibrate", *CAL[:6], "--uts-mpa", "nan"], "--uts-mpa", "MPa"),
+    ("calibrate-no-target", ["calibrate", *CAL[:6], "--out", f"{T}/c.nc"], "--uts-mpa", ""),
+    ("calibrate-uts-above-ucs", ["calibrate", *CAL[:4], "--ucs-mpa", "5", "--uts-mpa", "8",
+                                 "--out", f"{T}/c.nc"], "--uts-mpa", "MPa"),
+    ("calibrate-beta-text", ["calibrate", *CAL, "--beta", "soft"], "--beta", ""),
+    ("calibrate-beta-zero", ["calibrate", *CAL, "--beta", "0"], "--beta", ""),
+    ("calibrate-tolerance-zero", ["calibrate", *CAL, "--tolerance", "0"], "--tolerance",
+     "relative"),
+    ("calibrate-max-simulations", ["calibrate", *CAL, "--max-simulations", "4"],
+     "--max-simulations", "simulations"),
+    ("calibrate-seeds-duplicate", ["calibrate", *CAL, "--seeds", "1,1"], "--seeds", ""),
+    ("calibrate-dim-beside-assembly", ["calibrate", *CAL, "--assembly", str(RECT), "--dim",
+                                       "3", "--out", f"{T}/c.nc"], "--dim", ""),
+    ("calibrate-assembly-is-result", ["calibrate", *CAL, "--assembly", f"{T}/result.nc",
+                                      "--out", f"{T}/c.nc"], "--assembly", ""),
+    ("calibrate-no-out", ["calibrate", *CAL], "--out", ""),
+    ("calibrate-out-exists", ["calibrate", *CAL, "--out", f"{T}/exists.nc"], "--force", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
 
 
 assert len(CASES) >= 30 and len({c[0] for c in CASES}) == len(CASES)  # many kinds, named once
-assert len({c[1][0] for c in CASES if c[1]}) == 11  # across every command
+assert len({c[1][0] for c in CASES if c[1]}) == 12  # across every command
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -341,7 +365,7 @@ def test_every_flag_has_help_and_shows_its_default():
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subs.choices) == {"demo", "uniaxial", "triaxial", "genesis", "beta-sweep",
                                  "envelope", "brazilian", "sweep", "merge", "plot", "export-vtk",
-                                 "bench"}
+                                 "bench", "calibrate"}
     for name, q in subs.choices.items():
         for a in q._actions:
             if isinstance(a, argparse._HelpAction):
