@@ -1,0 +1,124 @@
+"""The static stiffness solve (against the triangular lattice's closed form and the dynamic
+uniaxial test) and jaxdem.studies.calibrate (recovering known micro-parameters from the
+macro-properties they produced), on small assemblies."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax
+import numpy as np
+import pytest
+import xarray as xr
+from helpers import SMALL_2D, triangular_lattice
+
+from jaxdem.analysis.stiffness import ActiveSet, closed_set, static_model, tangent_moduli
+from jaxdem.common.netcdf import write_netcdf
+from jaxdem.labtests.runner import run_tests
+from jaxdem.labtests.setup import Setup
+from jaxdem.labtests.uniaxial import Uniaxial, default_loading
+from jaxdem.physics.materials import Material, Strength
+from jaxdem.specimens.assembly import load
+from jaxdem.studies.calibrate import Micro, Runner, Targets, calibrate
+
+UNBREAKABLE = Strength.gaussian(1e15, 0.0)
+
+
+@pytest.fixture(scope="module")
+def small():
+    a = load(SMALL_2D)
+    return a, static_model(Setup(a, beta=0.1))
+
+
+@pytest.mark.parametrize("ratio", [4.0, 1.0])
+def test_static_solve_of_a_triangular_lattice_gives_the_closed_form(ratio):
+    """Bonds only, rigid frictionless platens: ν = (1 − α)/(3 + α), E = 2√3 k (1 + α)/(3 + α)
+    with α = k̄_s/k̄_n, k = k̄_n A = Ē_c t; the rows' half-radius stagger makes the bounding
+    box 33 r wide where the lattice carries its load on 32 r."""
+    nx, ny = 16, 30
+    a = triangular_lattice(nx, ny)
+    mat = Material(contact_stiffness_ratio=ratio, bond_stiffness_ratio=ratio)
+    m = static_model(Setup(a, material=mat))
+    m = dataclasses.replace(m, top_k=1e4 * m.top_k, bottom_k=1e4 * m.bottom_k)
+    act = ActiveSet(np.zeros(len(m.g0), bool), m.top_gap <= 1e-12, m.bottom_gap <= 1e-12)
+    assert act.top.sum() == act.bottom.sum() == nx
+    e, nu = tangent_moduli(m, act, 50e9, ratio)
+    alpha = 1.0 / ratio
+    e_closed = 2 * math.sqrt(3) * 50e9 * (1 + alpha) / (3 + alpha) * (2 * nx) / (2 * nx + 1)
+    assert float(nu) == pytest.approx((1 - alpha) / (3 + alpha), abs=0.015)
+    assert float(e) == pytest.approx(e_closed, rel=0.03)
+
+
+def test_static_moduli_scale_with_e_c_and_differentiate_implicitly(small):
+    _, m = small
+    act = closed_set(m, 6e-4)
+    e1, nu1 = tangent_moduli(m, act, 50e9, 4.0)
+    e2, nu2 = tangent_moduli(m, act, 75e9, 4.0)
+    assert float(e2) / float(e1) == pytest.approx(1.5, rel=1e-12)  # E′ exactly ∝ E_c
+    assert float(nu2) == pytest.approx(float(nu1), rel=1e-12)  # ν′ on the ratio only
+    # the gradient through the solve against a central difference
+    g = float(jax.grad(lambda r: tangent_moduli(m, act, 50e9, r)[1])(4.0))
+    h = 1e-4
+    fd = (float(tangent_moduli(m, act, 50e9, 4.0 + h)[1])
+          - float(tangent_moduli(m, act, 50e9, 4.0 - h)[1])) / (2 * h)
+    assert g == pytest.approx(fd, rel=1e-5)
+    assert g > 0  # softer shear springs: a larger ν′
+
+
+def test_static_solve_brackets_the_dynamic_test(small):
+    """The dynamic test (bonds that never break, 10–50 % of the final stress) lies between
+    the static solve with every closed contact sticking and the one that lets the contacts
+    slide where one proportional step overloads them; measured 41.4 / 35.4 GPa and
+    0.359 / 0.470 around 37.9 GPa and 0.423 (docs/calibration.md)."""
+    a, m = small
+    act = closed_set(m, 6e-4)
+    stick = dataclasses.replace(act, stick=None)
+    e_stick, nu_stick = (float(v) for v in tangent_moduli(m, stick, 50e9, 4.0))
+    e_slip, nu_slip = (float(v) for v in tangent_moduli(m, act, 50e9, 4.0))
+    assert act.counts(m)["sliding"] > 0
+    loading = dataclasses.replace(default_loading("compression"), max_steps=8000)
+    (ds,) = run_tests(Uniaxial("compression"),
+                      [Setup(a, strengths=(UNBREAKABLE, UNBREAKABLE), loading=loading)])
+    e_dyn, nu_dyn = ds.attrs["young_modulus_pa"], ds.attrs["poisson_ratio"]
+    assert e_slip < e_dyn < e_stick
+    assert nu_stick < nu_dyn < nu_slip
+    assert abs(e_slip / e_dyn - 1) < 0.10 and abs(nu_slip - nu_dyn) < 0.07
+
+
+@pytest.mark.slow
+def test_calibration_recovers_known_micro_parameters(tmp_path):
+    """(About 50 s.) Run the tests at known E_c, r, σ̄_c, τ̄_c; calibrate from the default
+    start (50 GPa, r = 4, σ̄_c = 2 UTS, τ̄_c = 20 UTS) and get them back."""
+    a = load(SMALL_2D)
+    truth = Micro(e_c=40e9, ratio=2.5, sigma_c=12e6, tau_c=40e6, beta=0.1)
+    (macro,) = Runner(a).run([truth])
+    targets = Targets(macro["young_modulus"], macro["poisson_ratio"], macro["ucs"],
+                      macro["uts"])
+    ds = calibrate(a, targets, beta=0.1, seeds=[0], tolerance=0.03, max_simulations=30)
+    at = ds.attrs
+    assert at["converged"] == 1 and at["simulations"] <= 30
+    for key in ("young_modulus", "poisson_ratio", "ucs", "uts"):
+        assert abs(at[f"{key}_error"]) <= 0.03
+    assert at["e_c_pa"] == pytest.approx(truth.e_c, rel=0.03)
+    assert at["ratio"] == pytest.approx(truth.ratio, rel=0.06)
+    assert at["sigma_c_pa"] == pytest.approx(truth.sigma_c, rel=0.05)
+    # τ̄_c is seen through the UCS alone (most bonds fail in tension): the loosest
+    assert at["tau_c_pa"] == pytest.approx(truth.tau_c, rel=0.2)
+    # the history has every simulation, and the file is written and read back
+    assert ds.sizes["run"] == at["simulations"]
+    assert set(np.unique(ds.history_mode.values)) == {"compression", "tension"}
+    assert np.all(ds.history_wall_time.values > 0)
+    write_netcdf(ds, tmp_path / "cal.nc")
+    with xr.open_dataset(tmp_path / "cal.nc", engine="netcdf4") as back:
+        assert back.attrs["sigma_c_pa"] == at["sigma_c_pa"]
+        assert "jaxdem_commit" in back.attrs
+
+
+def test_bad_targets_are_refused():
+    with pytest.raises(ValueError, match="uts"):
+        Targets(50e9, 0.3, 10e6, 20e6)
+    with pytest.raises(ValueError, match="poisson_ratio"):
+        Targets(50e9, 1.2, 100e6, 10e6)
+    with pytest.raises(ValueError, match="tolerance"):
+        calibrate(load(SMALL_2D), Targets(50e9, 0.3, 100e6, 10e6), tolerance=0.0)
