@@ -164,6 +164,64 @@ def step_cost(sc: Scene) -> dict:
         return {}
 
 
+def step_parts(sc: Scene, repeats: int = 5, calls: int = 10) -> dict:
+    """Where one step of ``sc`` goes: each piece of :func:`jaxdem.engine.step.make_step`
+    jitted alone and timed on the scene's state [µs per call, best of ``repeats`` runs of
+    ``calls`` calls]: ``step`` (the whole step, no rebuild test), ``bonds`` (the bond law with
+    its point contacts, loads not summed), ``bond_scatter`` (the bonds' loads summed onto the
+    particles, the difference of two timings), ``free`` and ``free_scatter`` alike for the
+    free contacts, ``rebuild`` (one neighbor-list rebuild), ``rebuild_test``, ``walls`` and
+    ``integrate``. Each piece alone also writes its outputs to fresh buffers, which the step
+    inside a chunk does in place, so the pieces add up to more than ``step``."""
+    from jaxdem.engine import step as stp
+    from jaxdem.physics import neighbors as nbl
+    from jaxdem.physics.integrator import integrate
+    from jaxdem.physics.walls import wall_forces
+
+    cfg, prm, st = sc.config, sc.params, sc.state
+    p = st.particles
+    x = p.ref + p.disp
+    n = sc.n_particles
+    inc = prm.dt
+
+    def best(fn, *args, k=calls):
+        jax.block_until_ready(fn(*args))
+        out = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(k):
+                r = fn(*args)
+            jax.block_until_ready(r)
+            out = min(out, (time.perf_counter() - t0) / k)
+        return 1e6 * out
+
+    def summed(loads):
+        return stp._scatter_pairs(n, [loads])
+
+    res = {"step": best(jax.jit(stp.make_step(cfg, rebuild=False)), prm, st)}
+    res["bonds"] = best(jax.jit(lambda prm, st: stp.bonded_forces(cfg, prm, st, inc)), prm, st)
+    both = jax.jit(lambda prm, st: (lambda b: (b[0], summed(b[1])))(
+        stp.bonded_forces(cfg, prm, st, inc)))
+    res["bond_scatter"] = best(both, prm, st) - res["bonds"]
+    if cfg.neighbors is not None:
+        def free(prm, st, x):
+            return stp.free_forces(cfg, prm, st, x, inc, rebuild=False)
+
+        res["free"] = best(jax.jit(free), prm, st, x)
+        res["free_scatter"] = best(jax.jit(lambda prm, st, x: (lambda f: (f[0], summed(f[1])))(
+            free(prm, st, x))), prm, st, x) - res["free"]
+        res["rebuild"] = best(jax.jit(lambda st, x: nbl.rebuild(
+            cfg.neighbors, st.free, x, p.radius, prm.bond_keys)), st, x, k=2)
+        res["rebuild_test"] = best(jax.jit(lambda st: stp.rebuild_due(cfg, st)), st)
+    if cfg.walls:
+        res["walls"] = best(jax.jit(lambda prm, st, x: wall_forces(
+            cfg.walls, prm.walls, st.walls, x, st.particles.vel, st.particles.angvel,
+            st.particles.radius, prm.kn_self, prm.ks_self, inc)), prm, st, x)
+    res["integrate"] = best(jax.jit(lambda q, f, m: integrate(q, f, m, prm.dt, prm.damping, 1.0)),
+                            p, p.force, p.moment)
+    return res
+
+
 def _tree_bytes(tree) -> int:
     return int(sum(x.size * x.dtype.itemsize for x in jax.tree_util.tree_leaves(tree)
                    if hasattr(x, "dtype")))

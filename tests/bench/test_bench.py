@@ -35,3 +35,24 @@ def test_markdown_table_rows_and_peer_ratios(tmp_path):
     write_json(recs, str(path))
     assert json.loads(path.read_text())[2]["peer"] == "yade"
     assert not (tmp_path / "b.json.tmp").exists()
+
+
+def test_step_parts_times_every_piece_of_a_scene_with_free_contacts_and_walls():
+    import numpy as np
+
+    from jaxdem.bench.throughput import step_parts
+    from jaxdem.engine.scene import build_scene, contact_pairs
+    from jaxdem.physics.particles import make_particles
+    from jaxdem.physics.walls import Wall
+
+    g = np.arange(6) * 2e-3
+    x = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2) + 1e-3
+    r = np.full(len(x), 1e-3)
+    bonds = contact_pairs(x, r, 1e-6)[::2]  # every other pair: the rest are free contacts
+    walls = [Wall.plane((0.0, 0.0), (0.0, 1.0)),
+             Wall.plane((0.0, 12e-3), (0.0, -1.0), velocity=(0.0, -0.01))]
+    sc = build_scene(make_particles(x, r), bonds, walls=walls)
+    parts = step_parts(sc, repeats=1, calls=1)
+    assert set(parts) == {"step", "bonds", "bond_scatter", "free", "free_scatter", "rebuild",
+                          "rebuild_test", "walls", "integrate"}
+    assert all(np.isfinite(v) for v in parts.values()) and parts["step"] > 0
