@@ -62,8 +62,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def _assembly(args: argparse.Namespace):
     """The specimen: read from ``--assembly`` or made by the genesis (and saved with
-    ``--save-assembly``): a W × H rectangle (2D) or a D × H cylinder carved from a prism (3D)."""
-    from jaxdem.specimens.assembly import carve_cylinder, load, save, translate_to_origin
+    ``--save-assembly``): a W × H rectangle (2D) or a D × H cylinder (3D), each in its own
+    container (:func:`jaxdem.specimens.genesis.make_assembly`)."""
+    from jaxdem.specimens.assembly import load, save
     from jaxdem.specimens.genesis import make_assembly
 
     if getattr(args, "specimen", None) is not None:  # read by the checks
@@ -75,10 +76,7 @@ def _assembly(args: argparse.Namespace):
         a = make_assembly((args.width_mm * 1e-3, h), seed=args.seed, progress=True)
     else:
         d = args.diameter_mm * 1e-3
-        margin = 5e-3
-        parent = make_assembly((d + margin, d + margin, h), seed=args.seed, progress=True)
-        c = 0.5 * (d + margin)
-        a = translate_to_origin(carve_cylinder(parent, (c, c, 0.5 * h), 0.5 * d, h))
+        a = make_assembly((d, d, h), seed=args.seed, container="disk", progress=True)
     if args.save_assembly:
         save(a, args.save_assembly)
     return a

@@ -308,9 +308,11 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
     flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
          1_000_000, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 100, rng=RECORD)
-    flag(q, "--packing", "how a missing disk is made: PFC's genesis; carved from a dense "
-                         "random packing (pack); or a dense random packing made inside the "
-                         "disk's rim (round: smooth rim, fast for large disks)", "genesis",
+    flag(q, "--packing", "how a missing disk is made: PFC's genesis (the one material of "
+                         "every specimen); carved from a dense random packing (pack); or a "
+                         "dense random packing made inside the disk's rim (round); pack and "
+                         "round are fast but bond across open gaps: another material",
+         "genesis",
          choices=("genesis", "pack", "round"))
     flag(q, "--seating-stress-mpa", "nominal stress the disk is first seated at (0: no "
                                     "seating)", 0.02, rng=SEATING)

@@ -13,24 +13,27 @@ from jaxdem.labtests.loading import Loading
 from jaxdem.physics.materials import Material, Strength, scaled_strength
 from jaxdem.specimens.assembly import Assembly
 
-# Table 2.2 (2D) and the 3D set: mean normal bond strength [Pa] per β; other β are scaled
-# from 50 MPa by Eq. 10.
+# Table 2.2 (2D): mean normal bond strength [Pa] per β as the table prints it (rounded); other
+# β, and every β in 3D, get Eq. 10's σ̄_c(β) = √(β/(1+β)) × 50 MPa exactly (6.078 and
+# 15.076 MPa at β = 0.015 and 0.1).
 THESIS_NORMAL_STRENGTH = {0.015: 6e6, 0.1: 15e6, math.inf: 50e6}
 DTYPES = ("float64", "float32")
 
 
-def thesis_strengths(beta: float) -> tuple[Strength, Strength]:
-    """Normal and shear bond strength laws of Table 2.2 for ``beta``.
+def thesis_strengths(beta: float, dim: int = 2) -> tuple[Strength, Strength]:
+    """Normal and shear bond strength laws of Table 2.2 for ``beta`` (Eq. 10).
 
     Args:
         beta: the softening coefficient β (> 0, ``inf`` for the brittle bond).
+        dim: 2 (Table 2.2's printed, rounded strengths where it has β) or 3 (Eq. 10 exactly).
 
     Returns:
         (normal, shear): Gaussian laws, std 10 % of the mean; shear 320 ± 32 MPa; a β not in
-        the table gets Eq. 10's σ̄_c(β) from σ̄_c(∞) = 50 MPa.
+        the table, and every β in 3D, gets Eq. 10's σ̄_c(β) from σ̄_c(∞) = 50 MPa.
     """
     check_range("beta", beta, 0.0, math.inf, low_open=True)
-    mean = THESIS_NORMAL_STRENGTH.get(beta, scaled_strength(50e6, beta))
+    exact = scaled_strength(50e6, beta)
+    mean = THESIS_NORMAL_STRENGTH.get(beta, exact) if dim == 2 else exact
     return Strength.gaussian(mean, 0.1 * mean), Strength.gaussian(320e6, 32e6)
 
 
@@ -42,7 +45,8 @@ class Setup:
         specimen: the bonded assembly (SI).
         beta: softening coefficient β (> 0; ``inf``: PFC's brittle parallel bond).
         material: micro-parameters (Table 2.1).
-        strengths: (normal, shear) bond strength laws; None: :func:`thesis_strengths` of β.
+        strengths: (normal, shear) bond strength laws; None: :func:`thesis_strengths` of β
+            and the specimen's dimension.
         seed: seed of the per-bond strength draws.
         loading: the loading knobs; None: the test's own default.
         dtype: 'float64' or 'float32'.
@@ -77,7 +81,8 @@ class Setup:
         if self.specimen.n_bonds - self.padded_bonds <= 0:
             raise ValueError("specimen: the assembly has no bonds")
         if self.strengths is None:
-            object.__setattr__(self, "strengths", thesis_strengths(self.beta))
+            object.__setattr__(self, "strengths",
+                               thesis_strengths(self.beta, self.specimen.dim))
 
     @property
     def compile_softening(self) -> bool:

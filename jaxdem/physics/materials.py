@@ -53,12 +53,16 @@ class Material:
 
     ``contact_modulus`` E_c [Pa], ``bond_modulus`` Ē_c [Pa], stiffness ratios k_n/k_s and
     k̄_n/k̄_s [-], friction μ [-], radius multiplier λ̄ [-], density ρ [kg/m³], unloading
-    factor α of Eq. 40 [-], moment contribution factor of Eq. 7 [-] (PFC's β̄, A35), and
-    ``contact_2d`` the 2D point-contact convention (A03): ``"series"`` K_n = E_c t (default:
-    PFC2D's ball stiffness 2E_c t for each disk, the two in series at a contact), ``"v4"``
-    K_n = 2E_c t (MODEL.md's recommendation), or ``"literal"`` K_n = 2E_c(R_A + R_B) as Eq. 1
-    prints it. "series" is the default: it is the one that brings the 2D modulus of
-    Table 2.2 back (docs/engine_notes.md, materials).
+    factor α of Eq. 40 [-], moment contribution factor of Eq. 7 [-] (PFC's β̄, A35), and the
+    point-contact conventions (A03), one for both dimensions by default: ``"series"``, each
+    particle a spring of PFC's ball stiffness (2D 2E_c t, 3D 4E_c R) and the two in series
+    at a contact, K_n = E_c t (2D) and K_n = 4E_c R_A R_B/(R_A + R_B) (3D; 2E_c R for equal
+    radii). ``contact_2d`` may also be ``"v4"`` K_n = 2E_c t (MODEL.md's recommendation) or
+    ``"literal"`` K_n = 2E_c(R_A + R_B); ``contact_3d`` ``"literal"`` K_n = 2E_c(R_A + R_B),
+    Eq. 1 as printed (one ball's stiffness, twice the series value for equal radii).
+    "series" brings the 2D modulus of Table 2.2 back (docs/engine_notes.md, materials), and
+    in both dimensions it makes K_n of two equal particles equal the parallel bond's k̄_n A
+    up to the cross-section's shape (2D: both Ē_c t; 3D: 2E_c R against πĒ_c R/2).
 
     Every parameter is checked when the material is made, before any scene is built or
     stepped, and refused (``ValueError`` naming the parameter, its unit and the allowed range)
@@ -95,6 +99,7 @@ class Material:
     unload_alpha: float = 1.0
     moment_factor: float = 1.0
     contact_2d: str = "series"
+    contact_3d: str = "series"
 
     def __post_init__(self) -> None:
         for name, (unit, low, high, low_open) in MATERIAL_RANGES.items():
@@ -102,16 +107,22 @@ class Material:
         if self.contact_2d not in ("series", "v4", "literal"):
             raise ValueError("contact_2d must be 'series', 'v4' or 'literal', got "
                              f"{self.contact_2d!r}")
+        if self.contact_3d not in ("series", "literal"):
+            raise ValueError(f"contact_3d must be 'series' or 'literal', got "
+                             f"{self.contact_3d!r}")
 
 
 def contact_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Point-contact K_n, K_s [N/m] (Eq. 1; 2D convention A03 of MODEL.md)."""
+    """Point-contact K_n, K_s [N/m] (Eq. 1; the conventions of A03, :class:`Material`)."""
+    ra, rb = np.asarray(ra, float), np.asarray(rb, float)
     if dim == 2 and mat.contact_2d != "literal":
         factor = 2.0 if mat.contact_2d == "v4" else 1.0
         kn = np.full(np.shape(ra), factor * mat.contact_modulus * 1.0)
+    elif dim == 3 and mat.contact_3d == "series":
+        kn = 4.0 * mat.contact_modulus * ra * rb / (ra + rb)
     else:
-        kn = 2.0 * mat.contact_modulus * (np.asarray(ra) + np.asarray(rb))
+        kn = 2.0 * mat.contact_modulus * (ra + rb)
     return kn, kn / mat.contact_stiffness_ratio
 
 

@@ -61,24 +61,23 @@ class Assembly:
                         self.density, {**self.info, **info})
 
 
-def porosity(a: Assembly, margin: float | None = None, region: str = "box") -> float:
-    """Porosity of the assembly's interior: 1 − (volume of the particles whose centres lie in
-    the region) / (the region's volume).
+def interior(a: Assembly, margin: float | None = None, region: str = "box"
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The particles whose centres lie in the assembly's interior, and that region.
 
     Args:
         a: the assembly.
         margin: [m] kept out of the region on every side (default two mean diameters: the
             wall-side layers stay out of the measure).
-        region: 'box', the bounding box shrunk by ``margin``; 'disk' (a disk or a 3D slice,
-            axis z), the square inscribed in the disk shrunk by ``margin``, over the slice's
-            whole thickness in 3D (a 10 mm slice is only a few particles thick). The square,
+        region: 'box', the bounding box shrunk by ``margin``; 'disk' (a disk, a 3D slice or
+            a cylinder, axis z), the square inscribed in the disk shrunk by ``margin``, over
+            the whole height in 3D when it is less than four margins (a 10 mm slice is only
+            a few particles thick), else shrunk by ``margin`` at both ends. The square,
             because the bounding box of a disk takes in the empty corners outside its rim
             (docs/design_notes.md).
 
     Returns:
-        The porosity [-] (3D: volumes; 2D: areas). Centres are counted, so a region edge that
-        cuts a lattice's rows moves the figure by about a particle diameter over the region's
-        side.
+        ``(inside, lo, hi)``: the mask [n] and the region's corners [d] [m].
     """
     lo, hi = a.bounds()
     m = 4.0 * float(a.radius.mean()) if margin is None else margin
@@ -93,9 +92,31 @@ def porosity(a: Assembly, margin: float | None = None, region: str = "box") -> f
                              f"{rim / np.sqrt(2.0):.4g}, got {m:.4g}")
         lo, hi = lo.copy(), hi.copy()
         lo[:2], hi[:2] = centre - half, centre + half
+        if a.dim == 3 and hi[2] - lo[2] > 4.0 * m:
+            lo[2], hi[2] = lo[2] + m, hi[2] - m
     else:
         raise ValueError(f"region must be 'box' or 'disk', got {region!r}")
-    inside = np.all((a.position >= lo) & (a.position <= hi), axis=1)
+    if np.any(hi <= lo):
+        raise ValueError(f"margin [m] must leave an interior: {m:.4g} is too large for this "
+                         "assembly")
+    return np.all((a.position >= lo) & (a.position <= hi), axis=1), lo, hi
+
+
+def porosity(a: Assembly, margin: float | None = None, region: str = "box") -> float:
+    """Porosity of the assembly's interior (:func:`interior`): 1 − (volume of the particles
+    whose centres lie in the region) / (the region's volume).
+
+    Args:
+        a: the assembly.
+        margin: [m] kept out of the region on every side (default two mean diameters).
+        region: 'box' or 'disk' (:func:`interior`).
+
+    Returns:
+        The porosity [-] (3D: volumes; 2D: areas). Centres are counted, so a region edge that
+        cuts a lattice's rows moves the figure by about a particle diameter over the region's
+        side.
+    """
+    inside, lo, hi = interior(a, margin, region)
     r = a.radius[inside]
     vol = np.pi * r**2 if a.dim == 2 else 4.0 / 3.0 * np.pi * r**3
     return float(1.0 - vol.sum() / np.prod(hi - lo))

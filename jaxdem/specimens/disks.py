@@ -5,13 +5,12 @@ makes, and the padding that lets disks of different packings run as one batch.""
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 
 import numpy as np
 
 from jaxdem.common.validation import check_range
-from jaxdem.specimens.assembly import Assembly, carve_cylinder, load, save
+from jaxdem.specimens.assembly import Assembly, load, save
 from jaxdem.specimens.assembly import porosity as measured_porosity
 from jaxdem.specimens.genesis import install_bonds, make_assembly, pack_box
 from jaxdem.specimens.shipped import shipped_dir
@@ -26,18 +25,16 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
     (MODEL.md §14.1, §14.5).
 
     ``packing`` 'genesis' (default) is PFC's procedure
-    (:func:`jaxdem.specimens.genesis.make_assembly`): in 2D the genesis runs inside a circular
-    wall (``container='disk'``), so the rim is smooth (a disk carved from a box has a rim as
-    rough as a particle, and rocks on flat walls); in 3D the disk is carved from a genesis box
-    of side D + 8 r_max and thickness t, because inside a cylindrical wall the genesis did not
-    reach the isotropic stress (docs/design_notes.md). 'pack' carves the disk from a dense
-    random packing of a square (:func:`jaxdem.specimens.genesis.pack_box`, geometric overlap
-    relaxation, porosity 0.18 in 2D), bonds every contact and drops particles with fewer than
-    two bonds until none is left: far faster than the genesis, but its rim is as rough as a
-    particle, and a flat wall then loads one or two rim particles, which can lose their bonds
-    and roll out between wall and disk (docs/design_notes.md). 'round' makes the same packing
-    inside the disk's circular rim (``pack_box(container='disk')``), as fast, with a rim as
-    smooth as the genesis'.
+    (:func:`jaxdem.specimens.genesis.make_assembly`) inside a circular wall (3D: a cylinder
+    of height t), so the rim is smooth (a disk carved from a box has a rim as rough as a
+    particle, and rocks on flat walls), with the material every other specimen has. 'pack'
+    carves the disk from a dense random packing of a square
+    (:func:`jaxdem.specimens.genesis.pack_box`, geometric overlap relaxation, porosity 0.18 in
+    2D), bonds every contact and every gap up to 0.05 R̄, and drops particles with fewer
+    than two bonds until none is left; 'round' makes the same packing inside the disk's
+    circular rim. Both are fast and serve the engine's benchmarks, but they are not the
+    genesis' material: their bonds bridge open gaps, and their gaps depend on D
+    (docs/design_notes.md).
 
     Args:
         diameter: D [m], from 8 r_max to 10 m.
@@ -46,9 +43,7 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
         thickness: t [m] of the 3D slice, from 4 r_max to D (2D: 1 m).
         rmin, rmax: the radius range [m] (default the thesis' 0.8–1.66 mm, MODEL.md §14.1).
         packing: 'genesis', 'pack' or 'round'.
-        **genesis: further keywords of :func:`jaxdem.specimens.genesis.make_assembly`
-            (defaults: 2D ``round_steps`` :func:`disk_round_steps`; 3D ``tolerance`` 0.2,
-            ``kinetic_ratio`` inf, ``round_steps`` 2000).
+        **genesis: further keywords of :func:`jaxdem.specimens.genesis.make_assembly`.
 
     Returns:
         The disk :class:`~jaxdem.specimens.assembly.Assembly`; ``info`` holds ``diameter_m``,
@@ -61,23 +56,12 @@ def disk_specimen(diameter: float, dim: int = 2, seed: int = 0, thickness: float
         raise ValueError(f"packing must be one of {PACKINGS}, got {packing!r}")
     if packing in ("pack", "round"):
         return _packed_disk(diameter, dim, seed, thickness, rmin, rmax, packing)
-    if dim == 2:
-        genesis.setdefault("round_steps", disk_round_steps(diameter))
-        disk = make_assembly((diameter, diameter), rmin=rmin, rmax=rmax, seed=seed,
-                             container="disk", **genesis)
-        disk.info.update(diameter_m=diameter, thickness_m=1.0)
-        return disk
-    check_range("thickness [m]", thickness, 4.0 * rmax, diameter)
-    genesis.setdefault("tolerance", 0.2)
-    genesis.setdefault("kinetic_ratio", math.inf)
-    genesis.setdefault("round_steps", 2000)
-    side = diameter + 8.0 * rmax
-    parent = make_assembly((side, side, thickness), rmin=rmin, rmax=rmax, seed=seed,
-                           **genesis)
-    disk = carve_cylinder(parent, (0.5 * side, 0.5 * side, 0.5 * thickness), 0.5 * diameter,
-                          height=2.0 * thickness, diameter_m=diameter, thickness_m=thickness,
-                          parent_particles=parent.n_particles)
-    disk.info["porosity"] = measured_porosity(disk, region="disk")
+    if dim == 3:
+        check_range("thickness [m]", thickness, 4.0 * rmax, diameter)
+    size = (diameter, diameter) if dim == 2 else (diameter, diameter, thickness)
+    disk = make_assembly(size, rmin=rmin, rmax=rmax, seed=seed, container="disk", **genesis)
+    disk.info.update(diameter_m=diameter, thickness_m=1.0 if dim == 2 else thickness,
+                     packing="genesis")
     return disk
 
 
@@ -108,14 +92,6 @@ def _packed_disk(diameter: float, dim: int, seed: int, thickness: float, rmin: f
     a.info["porosity"] = measured_porosity(a, region="disk")
     a.info["coordination"] = a.coordination()
     return a
-
-
-def disk_round_steps(diameter: float) -> int:
-    """Steps of each equilibrium round of a 2D disk's genesis: 125 per mm of ``diameter`` [m],
-    at least 3,000 and at most 20,000. A round must outlast the disk's settling, which grows
-    with its size: with 3,000-step rounds an 80 mm disk stayed far below the isotropic stress
-    (docs/design_notes.md)."""
-    return int(min(20_000, max(3_000, 125 * diameter * 1e3)))
 
 
 def specimen_file(directory: str | os.PathLike, dim: int, diameter: float, seed: int,

@@ -1,12 +1,11 @@
 """Material genesis: dense random packings of disks/spheres and bond installation.
 
 :func:`make_assembly` is the procedure PFC users know (Potyondy & Cundall 2004, the thesis'
-"[98]"; MODEL.md §14.1): particles placed without overlap at reduced radii in a box, radii
-expanded to the target porosity (overlaps relaxed geometrically by :func:`pack_box`), cycled
-to equilibrium with the engine against fixed frictionless walls while a small isotropic stress
-is installed by scaling the radii, floaters (particles with fewer than d + 1 contacts) removed
-(or grown until they touch d + 1 neighbours), and parallel bonds installed at every contact
-and within a small gap tolerance.
+"[98]"; MODEL.md §14.1): particles placed at reduced radii in a container, radii expanded to
+the target porosity, brought to frictionless static equilibrium against the fixed walls with
+a small isotropic stress installed by scaling the radii, floaters (particles with fewer than
+d + 1 contacts) grown until they touch d + 1 neighbours, and parallel bonds installed at every
+contact.
 
 :func:`pack_box` is the geometric packer (numpy + scipy k-d tree): particles are placed at random
 at reduced radii in a box, the radii are grown to the target porosity while overlaps are
@@ -24,14 +23,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from jaxdem.common.validation import check_range
-from jaxdem.engine.loop import run
-from jaxdem.engine.scene import build_scene, contact_pairs
-from jaxdem.physics.integrator import critical_time_step
+from jaxdem.engine.scene import contact_pairs
 from jaxdem.physics.materials import Material, contact_stiffness
-from jaxdem.physics.particles import disk_mass, make_particles
-from jaxdem.physics.walls import Wall
 from jaxdem.specimens.assembly import Assembly
-from jaxdem.specimens.assembly import porosity as measured_porosity
 
 
 def particle_count(size: tuple[float, ...], rmin: float, rmax: float, porosity: float) -> int:
@@ -208,225 +202,178 @@ def _gap_to_touch(x: np.ndarray, r: np.ndarray, wall_gaps, which: np.ndarray,
     return grow
 
 
+def _wall_stiffness(mat: Material, r: np.ndarray, dim: int) -> np.ndarray:
+    """K_n [n] of each particle against a rigid wall: as against an equal particle, the
+    engine's wall contact (:mod:`jaxdem.physics.walls`)."""
+    return contact_stiffness(mat, r, r, dim)[0]
+
+
+def _pair_factor(mat: Material, dim: int) -> float:
+    """The pair stiffness in :func:`jaxdem.specimens.relax.relax`'s form: 2D the constant K_n
+    [N/m]; 3D the factor c [N/m²] of K_n = c r_A r_B/(r_A + r_B) (K_n of two spheres of
+    radius 1 m, times 2)."""
+    if dim == 2:
+        return float(contact_stiffness(mat, np.ones(1), np.ones(1), 2)[0][0])
+    if mat.contact_3d != "series":
+        raise ValueError("the genesis needs Material(contact_3d='series') in 3D")
+    return 2.0 * float(contact_stiffness(mat, np.ones(1), np.ones(1), 3)[0][0])
+
+
 def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1.66e-3,
                   porosity: float | None = None, isotropic_stress: float = 0.5e6,
                   seed: int = 0, density: float = 2630.0, bond_tolerance: float = 1e-6,
-                  round_steps: int = 3000, max_rounds: int = 40, tolerance: float = 0.05,
-                  floaters: str = "remove", max_expansions: int = 3,
-                  kinetic_ratio: float | None = None, material=None, progress: bool = False,
-                  container: str = "box"):
-    """A bonded assembly in the box [0, size] made the PFC way (module docstring; MODEL.md
-    §14.1, A15).
+                  container: str = "box", floaters: str = "expand", max_expansions: int = 40,
+                  floater_steps: int = 4000,
+                  ladder: tuple[float, ...] = (100.0, 10.0, 1.0), force_tol: float = 1e-3,
+                  stress_tol: float = 1e-3, max_steps: int = 200_000, material=None,
+                  progress: bool = False) -> Assembly:
+    """A bonded assembly in a container made the PFC way (Potyondy & Cundall 2004, the
+    thesis' [98]; MODEL.md §14.1, A15).
 
-    The packing is cycled ``round_steps`` at a time; after each round the mean wall stress is
-    compared with the target and all radii are scaled by a common factor, found by bracketing
-    the target (the stress is about linear in the factor once the packing carries load),
-    until it is within ``tolerance`` of the target with the kinetic energy below
-    ``kinetic_ratio`` × the strain energy (or ``max_rounds`` rounds). Floaters (fewer than
-    d + 1 contacts, walls included) are then removed and bonds installed. Deterministic for a
-    given ``seed``. Floaters are removed by default, not grown as PFC's floater elimination
-    grows them, because the growth did not bring a large box to equilibrium within
-    ``max_rounds`` (docs/design_notes.md).
+    1. Particles are placed at random at reduced radii (uniform in [rmin, rmax]) in the
+       container and their radii expanded to the target ``porosity`` while overlaps are
+       relaxed (:func:`pack_box`).
+    2. The packing is brought to frictionless static equilibrium against the container's
+       fixed walls, with the isotropic stress installed by scaling all radii by one factor
+       (:func:`jaxdem.specimens.relax.relax`). The stress is approached down a ``ladder``
+       (by default 100, 10 and 1 × the target): a packing this close to jamming (overlaps
+       about 10⁻⁵ R̄ at 0.5 MPa) relaxes slowly from afar, fast from a packing at equilibrium
+       under a larger stress.
+    3. Floater elimination: every particle with fewer than d + 1 contacts (walls included)
+       grows until it touches d + 1 neighbours, and step 2 is repeated at the target stress,
+       until none is left (or ``max_expansions`` times; what floats then is kept and
+       counted). No particle is removed.
+    4. Parallel bonds are installed at every contact (gap at most ``bond_tolerance`` × the
+       mean radius, MODEL.md §4), with no load; the point contacts keep their locked-in
+       forces (the overlaps are kept).
 
     Args:
-        size: the box [m], 2 or 3 components; with ``container='disk'`` size[0] = size[1] is
-            the disk's diameter.
+        size: the container [m], 2 or 3 components: 'box' [0, size]; 'disk' the circle of
+            diameter size[0] = size[1] inscribed in the square (3D: the cylinder along z of
+            height size[2]).
         rmin, rmax: the radius range [m] (uniform in radius).
-        porosity: porosity of the expansion stage (default 0.16 in 2D, 0.37 in 3D: just
-            denser than the packings jam at, so that the isotropic stress is approached from
-            above).
-        isotropic_stress: the stress [Pa] installed on the fixed, frictionless walls (MODEL.md
-            §14.1: about 1 % of the expected UCS).
+        porosity: porosity of the expansion stage (default 0.16 in 2D, 0.37 in 3D).
+        isotropic_stress: the stress [Pa] installed (MODEL.md §14.1: about 1 % of the
+            expected UCS).
         seed: the packing seed.
         density: particle density [kg/m³].
-        bond_tolerance: bonds join every pair whose gap is at most this × the mean radius
-            (MODEL.md §4).
-        round_steps: steps of one equilibrium round.
-        max_rounds: the most rounds.
-        tolerance: relative tolerance on the isotropic stress.
-        floaters: 'remove' (default) removes the floaters; 'expand' instead grows each
-            floater until it touches d + 1 neighbours and cycles again (PFC's floater
-            elimination, up to ``max_expansions`` times), then removes what floats after that.
+        bond_tolerance: bonds join every pair whose gap is at most this × the mean radius.
+        container: 'box' or 'disk'.
+        floaters: 'expand' (PFC's floater elimination) or 'keep' (step 3 skipped).
         max_expansions: the most floater expansions.
-        kinetic_ratio: equilibrium needs the kinetic energy below this × the strain energy
-            (default ``tolerance``).
+        floater_steps: the most minimiser steps of one floater round.
+        ladder: the stresses of step 2 as multiples of ``isotropic_stress``, ending at 1.
+        force_tol: equilibrium needs the mean out-of-balance force below this × the target
+            contact force σ₀ (2R̄)^(d−1) t …
+        stress_tol: … and the mean stress within this relative tolerance of the target.
+        max_steps: the most minimiser steps of one relaxation.
         material: the :class:`~jaxdem.physics.materials.Material` of the contacts (default
-            ``Material()``; friction 0 and ``density`` are imposed).
-        progress: print each round's stress.
-        container: 'box' (walls on the faces of [0, size]) or 'disk': a circular wall of
-            diameter size[0] inscribed in the box (3D: a cylinder along z between the box's z
-            faces), as PFC makes Brazilian disks: the particles pack against the wall, so the
-            disk's rim is smooth (a disk carved from a box has a rim as rough as a particle,
-            and rocks on flat walls).
+            ``Material()``; only its contact stiffness is used: the genesis is frictionless).
+        progress: print each stage.
 
     Returns:
         An :class:`~jaxdem.specimens.assembly.Assembly` whose ``info`` records the procedure
-        and what it measured (porosity, coordination, steps, floaters removed).
+        and what it measured (:func:`jaxdem.specimens.fabric.packing_report`: porosity,
+        coordination, floaters, fabric, overlaps; the stress reached on each wall; steps).
     """
-    import dataclasses as dc
-    import functools
-
-    import jax.numpy as jnp
-
+    from jaxdem.specimens.fabric import packing_report
+    from jaxdem.specimens.relax import relax
 
     dim = len(size)
     if porosity is None:
         porosity = 0.16 if dim == 2 else 0.37
     check_range("isotropic_stress [Pa]", isotropic_stress, 0.0, 1e9, low_open=True)
     check_range("bond_tolerance (× mean radius)", bond_tolerance, 0.0, 0.5)
-    check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
+    check_range("force_tol", force_tol, 0.0, 1.0, low_open=True)
+    check_range("stress_tol", stress_tol, 0.0, 1.0, low_open=True)
     _check_container(container, size)
-    if floaters not in ("expand", "remove"):
-        raise ValueError(f"floaters must be 'expand' or 'remove', got {floaters!r}")
-    mat = dc.replace(material or Material(), friction=0.0, density=density)
-    # 1–2: placement at reduced radii and expansion to the target porosity (overlaps relaxed
-    # geometrically, the last overlaps kept)
-    x, r = pack_box(tuple(size), rmin, rmax, porosity, seed, shrink=False)
+    if floaters not in ("expand", "keep"):
+        raise ValueError(f"floaters must be 'expand' or 'keep', got {floaters!r}")
+    if not ladder or ladder[-1] != 1.0 or any(v <= 0 for v in ladder):
+        raise ValueError(f"ladder must be positive multiples of the stress ending at 1, got "
+                         f"{ladder!r}")
+    mat = material or Material()
+    # 1: placement at reduced radii and expansion to the target porosity
+    x, r = pack_box(tuple(size), rmin, rmax, porosity, seed, shrink=False,
+                    container=container)
     box = np.asarray(size, float)
     wall_gaps = _box_gaps(box) if container == "box" else _disk_gaps(box)
-    if container == "disk":  # the particles inside the circle
-        inside = wall_gaps(x, r)[:, 0] >= 0.0
-        x, r = x[inside], r[inside]
-    rmean = float(r.mean())
-    p = make_particles(x, r, density=density)
-    kn = float(np.max(contact_stiffness(mat, r, r, dim)[0]))
-    contact_overlap = isotropic_stress * (2.0 * rmean) ** (dim - 1) / kn
-    # the step is set for the coordination a dense packing reaches (6 in 2D, 12 in 3D): the
-    # critical step of particles each held by that many of the stiffest contacts
-    mass = np.asarray(p.mass)
-    k_dense = np.full(mass.shape, (6.0 if dim == 2 else 12.0) * kn)
-    dt = 0.8 * critical_time_step(mass, np.asarray(p.inertia), k_dense, np.zeros(mass.shape))
-    walls = []
-    faces = []
-    if container == "box":
-        for ax in range(dim):
-            face = float(np.prod(np.delete(box, ax)))  # 2D: length × t (t = 1 m)
-            for side in (0, 1):
-                point, normal = np.zeros(dim), np.zeros(dim)
-                point[ax] = side * box[ax]
-                normal[ax] = 1.0 - 2.0 * side
-                walls.append(Wall.plane(tuple(point), tuple(normal)))
-                faces.append(face)
-    else:
-        centre = 0.5 * box
-        thick = box[2] if dim == 3 else 1.0
-        walls.append(Wall.cylinder(tuple(centre), 0.5 * box[0], inside=True,
-                                   axis=(0.0, 0.0, 1.0) if dim == 3 else None))
-        faces.append(math.pi * box[0] * thick)
-        if dim == 3:
-            for side in (0, 1):
-                walls.append(Wall.plane((centre[0], centre[1], side * box[2]),
-                                        (0.0, 0.0, 1.0 - 2.0 * side)))
-                faces.append(math.pi * box[0] ** 2 / 4.0)
-    faces = np.asarray(faces)
-    # 3: cycled to equilibrium against fixed frictionless walls; the isotropic stress is
-    # installed as PFC does it, by scaling all radii (the stress is linear in the overlaps)
-    sc = build_scene(p, np.zeros((0, 2)), material=mat, walls=walls, dt=dt, damping=0.7,
-                     records=("wall_load", "kinetic_energy", "strain_energy"),
-                     record_every=200, free_capacity=4 * len(r) * dim)
-    st = sc.state
-    steps = 0
-    reached = False
-    stress = math.nan
-    expansions = 0
-    tol = bond_tolerance * rmean
+    inside = np.all(wall_gaps(x, r) >= -1e-12 * rmax, axis=1)
+    x, r = x[inside], r[inside]
+    unit = 0.5 * (rmin + rmax)
+    kpair = _pair_factor(mat, dim)
 
-    def set_radii(sc, st, re):
-        mass, inertia = disk_mass(re, density, dim)
-        f = functools.partial(jnp.asarray, dtype=st.particles.radius.dtype)
-        st = st.set(particles=st.particles.set(radius=f(re), mass=f(mass), inertia=f(inertia)),
-                    step=jnp.zeros_like(st.step))
-        if dim == 3:
-            kn_s, ks_s = contact_stiffness(mat, re, re, dim)
-            sc = dc.replace(sc, params=sc.params.set(kn_self=f(kn_s), ks_self=f(ks_s)))
-        return sc, st
+    def equilibrium(x, r_base, f, stress, tol, steps=max_steps):
+        return relax(x, r_base, tuple(size), container, stress, kpair,
+                     _wall_stiffness(mat, f * r_base, dim), factor=f, length_unit=unit,
+                     max_steps=steps, force_tol=tol, stress_tol=stress_tol,
+                     progress=progress)
 
-    # the radii are r_base × f; f is found by bracketing the target stress: shrinking by the
-    # mean overlap from above, growing in doubling steps from below, then regula falsi
-    # (the stress is about linear in f once the packing carries load; bisection while the
-    # lower bracket is loose)
-    r_base = np.asarray(st.particles.radius, np.float64)
-    f, lo, hi, grow = 1.0, None, None, contact_overlap / rmean
-    for _ in range(max_rounds):
-        res = run(sc, round_steps, state=st, chunk_records=10, progress=progress)
-        sc, st = res.scene, res.state
-        steps += res.steps
-        load = res.records["wall_load"][-1]
-        stress = float(np.mean(load / faces))
-        if progress:
-            print(f"genesis round: stress {stress:.4g} Pa, expansions {expansions}", flush=True)
-        ke, se = res.records["kinetic_energy"][-1], res.records["strain_energy"][-1]
-        xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
-        re = np.asarray(st.particles.radius, np.float64)
-        if abs(stress - isotropic_stress) < tolerance * isotropic_stress \
-                and ke < (tolerance if kinetic_ratio is None else kinetic_ratio) * se:
-            floating = _contact_count(xe, re, wall_gaps, tol) < dim + 1
-            if floaters == "expand" and floating.any() and expansions < max_expansions:
-                # PFC's floater elimination: a floater grows until it touches d + 1
-                # neighbours, then the packing is cycled to equilibrium again
-                expansions += 1
-                r_base = re + _gap_to_touch(xe, re, wall_gaps, floating, dim + 1, tol)
-                f, lo, hi, grow = 1.0, None, None, contact_overlap / rmean
-                sc, st = set_radii(sc, st, r_base)
-                continue
-            reached = True
-            break
-        if stress > isotropic_stress:
-            hi = (f, stress)
-        else:
-            lo = (f, stress)
-        if hi is not None and lo is not None and hi[0] - lo[0] < 1e-6:
-            # the stress once measured at the upper end was a transient (the packing is
-            # loose right below it): drop that bracket and grow again
-            hi, grow = None, contact_overlap / rmean
-        if hi is not None and lo is not None:
-            width = hi[0] - lo[0]
-            if lo[1] < 0.2 * isotropic_stress:
-                # a loose packing's stress says nothing about the distance to jamming: bisect
-                f = lo[0] + 0.5 * width
-            else:
-                f_new = lo[0] + (isotropic_stress - lo[1]) / (hi[1] - lo[1]) * width
-                f = float(np.clip(f_new, lo[0] + 0.05 * width, hi[0] - 0.05 * width))
-        elif hi is not None:
-            pairs = contact_pairs(xe, re, 0.0)
-            over = re[pairs[:, 0]] + re[pairs[:, 1]] - np.linalg.norm(
-                xe[pairs[:, 1]] - xe[pairs[:, 0]], axis=1) if len(pairs) else np.zeros(1)
-            f *= 1.0 - 0.5 * float(np.mean(over)) * (1.0 - isotropic_stress / stress) / rmean
-        else:
-            f += grow
-            grow *= 2.0
-        sc, st = set_radii(sc, st, r_base * f)
-    xe = np.asarray(st.particles.ref + st.particles.disp, np.float64)
-    re = np.asarray(st.particles.radius, np.float64)
-    # 4: floaters left (fewer than d + 1 contacts, walls included) removed, repeatedly
-    keep = np.ones(len(re), bool)
-    n_floaters = 0
+    # 2: static equilibrium, the isotropic stress installed by radius scaling (the stages
+    # before the last to 10 × force_tol: they only bring the packing close; a floater round
+    # relaxes for at most ``floater_steps``, enough to tell the floaters; the last
+    # equilibrium, to the full tolerance, is checked for floaters again)
+    coarse = min(10.0 * force_tol, 0.1)
+    r_base, f, steps, stages = r, 1.0, 0, []
+    for m in ladder:
+        eq = equilibrium(x, r_base, f, m * isotropic_stress, coarse)
+        x, f, steps = eq.position, eq.factor, steps + eq.steps
+        stages.append(eq.converged)
+    # 3: floater elimination by growth
+    tol = bond_tolerance * float(np.mean(eq.radius))
+    expansions, floating = 0, np.zeros(len(r), bool)
+    first_floaters, final = None, False
     while True:
-        idx = np.nonzero(keep)[0]
-        float_now = _contact_count(xe[idx], re[idx], wall_gaps, tol) < dim + 1
-        if not float_now.any():
-            break
-        n_floaters += int(float_now.sum())
-        keep[idx[float_now]] = False
-        if keep.sum() < 0.5 * len(keep):
-            raise RuntimeError(f"genesis failed: {n_floaters} of {len(keep)} particles float "
-                               f"(stress reached {stress:.3g} Pa of {isotropic_stress:.3g}); "
-                               "raise max_rounds or lower the porosity")
-    idx = np.nonzero(keep)[0]
-    # 5: bonds at every contact and within the gap tolerance
-    bonds = contact_pairs(xe[idx], re[idx], tol)
-    info = dict(procedure="pfc: placement, expansion, equilibrium against frictionless walls "
-                          "with the isotropic stress installed by radius scaling, floater "
-                          "removal, bonds", seed=seed, rmin_m=rmin, rmax_m=rmax,
-                expansion_porosity=porosity, isotropic_stress_pa=isotropic_stress,
-                isotropic_stress_reached_pa=stress, bond_tolerance_rel=bond_tolerance,
-                equilibrium_steps=steps, equilibrium_reached=reached,
-                floaters=floaters, floater_expansions=expansions,
-                floaters_removed=n_floaters)
-    a = Assembly(xe[idx], re[idx], bonds, density, info)
-    info["container"] = container
-    info["box_lo_m"] = [0.0] * dim
-    info["box_hi_m"] = [float(v) for v in box]
-    info["porosity"] = measured_porosity(a, region=container)
-    info["coordination"] = a.coordination()
+        re = f * r_base
+        floating = _contact_count(x, re, wall_gaps, tol) < dim + 1
+        if first_floaters is None:
+            first_floaters = int(floating.sum())
+        if progress:
+            print(f"genesis: {int(floating.sum())} floaters after {expansions} expansions",
+                  flush=True)
+        if floaters == "keep" or not floating.any() or expansions >= max_expansions:
+            if final:
+                break
+            # the last equilibrium to the full tolerance; floaters it makes are grown again
+            eq = equilibrium(x, r_base, f, isotropic_stress, force_tol)
+            x, f, steps, final = eq.position, eq.factor, steps + eq.steps, True
+            stages.append(eq.converged)
+            continue
+        expansions += 1
+        # grow to touch the (d + 1)-th neighbour, overlapping it by the mean overlap
+        over = _mean_overlap(x, re)
+        grow = _gap_to_touch(x, re, wall_gaps, floating, dim + 1, over)
+        r_base = (re + grow) / f
+        eq = equilibrium(x, r_base, f, isotropic_stress, coarse, floater_steps)
+        x, f, steps, final = eq.position, eq.factor, steps + eq.steps, False
+    re = f * r_base
+    # 4: bonds at every contact
+    bonds = contact_pairs(x, re, tol)
+    a = Assembly(x, re, bonds, density, {})
+    region = "box" if container == "box" else "disk"
+    report = packing_report(a, region=region, tolerance=tol)
+    a.info.update(
+        procedure="pfc: placement at reduced radii, expansion, frictionless static equilibrium "
+                  "against fixed walls with the isotropic stress installed by radius scaling "
+                  "(FIRE minimisation down a stress ladder), floaters grown to d + 1 contacts, "
+                  "bonds at every contact",
+        seed=seed, rmin_m=rmin, rmax_m=rmax, expansion_porosity=porosity,
+        isotropic_stress_pa=isotropic_stress, isotropic_stress_reached_pa=eq.stress,
+        wall_stress_pa=[float(v) for v in eq.wall_stress], bond_tolerance_rel=bond_tolerance,
+        equilibrium_steps=steps, equilibrium_reached=bool(all(stages)),
+        residual_force_max_rel=eq.max_force, radius_factor=f, floaters=floaters,
+        floater_expansions=expansions, floaters_before=first_floaters,
+        floaters_left=int(floating.sum()), floaters_removed=0, container=container,
+        box_lo_m=[0.0] * dim, box_hi_m=[float(v) for v in box],
+        contact_3d=mat.contact_3d if dim == 3 else "-",
+        **{k: v for k, v in report.items()})
     return a
+
+
+def _mean_overlap(x: np.ndarray, r: np.ndarray) -> float:
+    """Mean overlap [m] of the touching pairs."""
+    pairs = contact_pairs(x, r, 0.0)
+    if not len(pairs):
+        return 0.0
+    d = np.linalg.norm(x[pairs[:, 1]] - x[pairs[:, 0]], axis=1)
+    return float(np.mean(np.maximum(r[pairs[:, 0]] + r[pairs[:, 1]] - d, 0.0)))

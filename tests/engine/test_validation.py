@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import KN_BAR, R, bond_area, bonded_pair, scan
+from helpers import KN_BAR, R, bond_area, bond_inertia, bonded_pair, scan
 
 from jaxdem.engine.loop import SimulationUnstable, run
 from jaxdem.engine.scene import build_scene
@@ -17,7 +17,7 @@ from jaxdem.physics.particles import make_particles
 from jaxdem.physics.walls import Wall
 
 NEVER_BREAKS = Strength.gaussian(1e300, 0.0)  # [Pa] survives any stretch a blow-up reaches
-KN_C = {2: 5.0e10, 3: 2.46e8}  # [N/m] point-contact K_n (2D: E_c t, 'series'; 3D: §13)
+KN_C = {2: 5.0e10, 3: 1.23e8}  # [N/m] point-contact K_n, 'series' (2D: E_c t; 3D: 2E_c R)
 
 
 def two(dim=2):
@@ -85,13 +85,22 @@ def test_other_scene_parameters(kw, name):
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_critical_time_step_and_refused_dt(dim):
-    """Δt_crit = √(m/Σk) (PFC estimate) with Σk = K_n + k̄_n A for a bonded pair (MODEL.md
-    §14.1; translation governs here); the default step is 0.8 Δt_crit; a Δt above Δt_crit is
-    refused, naming ``dt``."""
+    """Δt_crit = min(√(m/Σk), √(I/Σk_r)) (PFC estimate) with Σk = K_n + k̄_n A and Σk_r =
+    k̄_n I + k̄_s J + (K_s + k̄_s A) R² for a bonded pair (MODEL.md §14.1; translation governs
+    in 2D, rotation in 3D); the default step is 0.8 Δt_crit; a Δt above Δt_crit is refused,
+    naming ``dt``."""
     scene = bonded_pair(dim)
     m = float(scene.state.particles.mass[1])
+    inertia = float(scene.state.particles.inertia[1])
     k = KN_C[dim] + KN_BAR * bond_area(dim)
-    assert scene.dt_crit == pytest.approx(math.sqrt(m / k), rel=1e-12)
+    ks_bar = KN_BAR / 4.0
+    polar = 0.0 if dim == 2 else 2.0 * bond_inertia(dim)
+    k_rot = KN_BAR * bond_inertia(dim) + ks_bar * polar \
+        + (KN_C[dim] / 4.0 + ks_bar * bond_area(dim)) * R**2
+    expected = min(math.sqrt(m / k), math.sqrt(inertia / k_rot))
+    assert math.sqrt(m / k) < math.sqrt(inertia / k_rot) if dim == 2 else \
+        math.sqrt(m / k) > math.sqrt(inertia / k_rot)
+    assert scene.dt_crit == pytest.approx(expected, rel=1e-12)
     assert float(scene.params.dt) == pytest.approx(0.8 * scene.dt_crit, rel=1e-12)
     p = scene.state.particles
     with pytest.raises(ValueError, match="dt"):

@@ -14,8 +14,9 @@ from jaxdem.physics.materials import Material
 from jaxdem.physics.particles import make_particles, prescribe
 from jaxdem.physics.walls import Wall
 
-KN_13 = {2: 5.0e10, 3: 2.46e8}  # [N/m] K_n (2D: E_c t, the default 'series'
-# convention; 3D: 2E_c(R_A+R_B), MODEL.md §13)
+KN_13 = {2: 5.0e10, 3: 1.23e8}  # [N/m] K_n of the default 'series' convention (2D: E_c t;
+# 3D: 4E_c R_A R_B/(R_A + R_B) = 2E_c R); Eq. 1 as printed, 2E_c(R_A+R_B), is 2.46e8
+KN_LITERAL = 2.46e8
 N_FREE = 4000  # scan length of the free-contact scenes
 OVERLAP = 1e-6  # [m] initial overlap of the free pairs (one neighbor box, one compile per d)
 
@@ -109,18 +110,18 @@ def test_particle_particle_coulomb_sliding(dim, carried):
 
 
 @pytest.mark.parametrize("dim,convention", [(2, "series"), (2, "v4"), (3, "series"),
-                                            (2, "literal")])
+                                            (2, "literal"), (3, "literal")])
 def test_normal_stiffness_and_no_tension(dim, convention):
-    """K_n = E_c t (2D 'series'), 2E_c t (2D 'v4', MODEL.md §13: 1.0e11 N/m) or
-    2E_c(R_A + R_B) (3D; 2D 'literal' Eq. 1: 2.46e8 N/m). F_n = K_n × overlap, and nothing
-    once the gap opens."""
+    """K_n = E_c t (2D 'series'), 2E_c t (2D 'v4', MODEL.md §13: 1.0e11 N/m),
+    4E_c R_A R_B/(R_A + R_B) (3D 'series': 1.23e8 N/m) or 2E_c(R_A + R_B) ('literal', Eq. 1:
+    2.46e8 N/m). F_n = K_n × overlap, and nothing once the gap opens."""
     overlap = OVERLAP
     speed = 4 * overlap / (N_FREE * 1e-7)
-    mat = Material(contact_2d=convention)
+    mat = Material(contact_2d=convention) if dim == 2 else Material(contact_3d=convention)
     v = np.zeros(dim)
     v[0] = speed
     scene = free_pair(dim, overlap, v, material=mat, dt=1e-7)
-    kn = {"series": KN_13[dim], "v4": 1.0e11, "literal": KN_13[3]}[convention]
+    kn = {"series": KN_13[dim], "v4": 1.0e11, "literal": KN_LITERAL}[convention]
     _, tr = scan(scene, N_FREE)
     gap = tr["gap"]
     f = tr["force1"][:, 0]

@@ -18,7 +18,7 @@ from jaxdem.engine.step import make_step
 from jaxdem.physics.materials import Material
 from jaxdem.physics.particles import make_particles, prescribe
 
-KN_C = {2: 5.0e10, 3: 2.46e8}  # [N/m] point-contact K_n (2D: E_c t, 'series'; 3D: §13)
+KN_C = {2: 5.0e10, 3: 1.23e8}  # [N/m] point-contact K_n, 'series' (2D: E_c t; 3D: 2E_c R)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
