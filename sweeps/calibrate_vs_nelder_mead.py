@@ -9,7 +9,7 @@ import sys
 import time
 
 from jaxdem.specimens import assembly, shipped
-from jaxdem.studies.calibrate import KEYS, Runner, Micro, Targets, calibrate
+from jaxdem.studies.calibrate import KEYS, Micro, Runner, Targets, calibrate
 from jaxdem.studies.calibrate_baseline import nelder_mead
 
 out = sys.argv[1]

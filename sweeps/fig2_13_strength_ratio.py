@@ -33,7 +33,7 @@ def main() -> None:
     from jaxdem.specimens.assembly import load
     from jaxdem.studies.beta_sweep import beta_sweep
 
-    a = load(ROOT / "data" / "rect2d_60x120mm_seed0.nc")
+    a = load(ROOT / "data" / "specimens" / "rect2d_60x120mm_seed0.nc")
     summary, _ = beta_sweep(a, BETAS, seeds=list(range(args.seeds)), progress=True)
     write_netcdf(summary, args.out)
     ratio = summary.strength_ratio.mean("seed")

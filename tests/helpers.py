@@ -121,7 +121,7 @@ def scan(scene: Scene, n_steps: int, state=None, spin=None):
 # the shipped specimens the lab-test tests use
 DISKS = str(shipped_dir() / "disks")  # 2D 40 mm (seeds 0, 1), 80 mm (seed 0); a 3D slice
 D40 = 0.04  # [m] diameter of the shipped 40 mm disks
-SMALL_2D = shipped_path("rect2d_25x50mm_seed0.nc")  # 198 disks, 349 bonds
+SMALL_2D = shipped_path("rect2d_25x50mm_seed0.nc")  # 212 disks, 377 bonds
 
 
 def shipped_disk(seed: int):

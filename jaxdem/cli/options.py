@@ -261,7 +261,8 @@ def _state_flags(q: argparse.ArgumentParser) -> None:
 
 def _specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False,
                     stop_fraction: float = 0.7, max_steps: int = 400_000) -> None:
-    flag(q, "--dim", "2: a W x H rectangle; 3: a D x H cylinder carved from a prism", 2,
+    flag(q, "--dim", "2: a W x H rectangle; 3: a D x H cylinder (each made in its own "
+                         "container by the genesis)", 2,
          type=int, choices=(2, 3))
     flag(q, "--width-mm", "2D rectangle width", 60.0, rng=SIDE)
     flag(q, "--height-mm", "specimen height", None, rng=SIDE,

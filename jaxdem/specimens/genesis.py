@@ -261,6 +261,8 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         container: 'box' or 'disk'.
         floaters: 'expand' (PFC's floater elimination) or 'keep' (step 3 skipped).
         max_expansions: the most floater expansions.
+        floater_steps: the most minimiser steps of one floater round (× √(n/2000) above
+            2,000 particles: relaxation takes longer across a larger packing).
         floater_steps: the most minimiser steps of one floater round.
         ladder: the stresses of step 2 as multiples of ``isotropic_stress``, ending at 1.
         force_tol: equilibrium needs the mean out-of-balance force below this × the target
@@ -311,9 +313,9 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
 
     # 2: static equilibrium, the isotropic stress installed by radius scaling (the stages
     # before the last to 10 × force_tol: they only bring the packing close; a floater round
-    # relaxes for at most ``floater_steps``, enough to tell the floaters; the last
-    # equilibrium, to the full tolerance, is checked for floaters again)
-    coarse = min(10.0 * force_tol, 0.1)
+    # to √10 × force_tol, for at most ``floater_steps`` × √(n/2000): enough to tell the
+    # floaters; the last equilibrium, to the full tolerance, is checked for floaters again)
+    coarse, medium = min(10.0 * force_tol, 0.1), min(math.sqrt(10.0) * force_tol, 0.1)
     r_base, f, steps, stages = r, 1.0, 0, []
     for m in ladder:
         eq = equilibrium(x, r_base, f, m * isotropic_stress, coarse)
@@ -323,9 +325,13 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
     tol = bond_tolerance * float(np.mean(eq.radius))
     expansions, floating = 0, np.zeros(len(r), bool)
     first_floaters, final = None, False
+    rounds = int(floater_steps * max(1.0, math.sqrt(len(r) / 2000.0)))
     while True:
         re = f * r_base
-        floating = _contact_count(x, re, wall_gaps, tol) < dim + 1
+        # a round's packing is not fully relaxed: a contact open by less than twice the mean
+        # overlap is counted there; the final equilibrium's count uses the bond tolerance
+        detect = tol if final else max(tol, 2.0 * _mean_overlap(x, re))
+        floating = _contact_count(x, re, wall_gaps, detect) < dim + 1
         if first_floaters is None:
             first_floaters = int(floating.sum())
         if progress:
@@ -344,7 +350,7 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         over = _mean_overlap(x, re)
         grow = _gap_to_touch(x, re, wall_gaps, floating, dim + 1, over)
         r_base = (re + grow) / f
-        eq = equilibrium(x, r_base, f, isotropic_stress, coarse, floater_steps)
+        eq = equilibrium(x, r_base, f, isotropic_stress, medium, rounds)
         x, f, steps, final = eq.position, eq.factor, steps + eq.steps, False
     re = f * r_base
     # 4: bonds at every contact

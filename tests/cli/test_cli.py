@@ -23,7 +23,7 @@ def test_uniaxial_writes_a_result_file_and_plot_draws_it(tmp_path):
                     "n_bonds", "steps", "wall_time_s", "jaxdem_version",
                     "material_contact_modulus"):
             assert key in ds.attrs
-        assert ds.attrs["n_particles"] == 198 and ds.attrs["steps"] == 4000
+        assert ds.attrs["n_particles"] == 212 and ds.attrs["steps"] == 4000
         assert ds.attrs["mode"] == "tension" and ds.axial_stress.min() < 0  # tension < 0
         # the file says how to make it again: the command line, conventions, commit
         assert ds.attrs["history"].endswith("jaxdem uniaxial --assembly "

@@ -20,8 +20,8 @@ def test_export_vtk_of_an_assembly_writes_its_particles_and_bonds(tmp_path, caps
     assert rc == 0
     parts = meshio.read(tmp_path / "vtk" / "rect2d_25x50mm_seed0_particles.vtu")
     bonds = meshio.read(tmp_path / "vtk" / "rect2d_25x50mm_seed0_bonds.vtu")
-    assert parts.points.shape == (198, 3) and abs(parts.points[:, 2]).max() == 0.0
-    assert sum(len(c.data) for c in bonds.cells) == 349
+    assert parts.points.shape == (212, 3) and abs(parts.points[:, 2]).max() == 0.0
+    assert sum(len(c.data) for c in bonds.cells) == 377
     assert "wrote" in capsys.readouterr().out
 
 

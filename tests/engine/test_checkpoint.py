@@ -2,7 +2,7 @@
 records of the uninterrupted run bit for bit, also after its free-contact list grew; a
 checkpoint of another scene and a file that is not a checkpoint are refused in one line.
 
-The scene is the shipped 198-disk 2D specimen (25 × 50 mm, 349 bonds, free contacts through a
+The scene is the shipped 212-disk 2D specimen (25 × 50 mm, 377 bonds, free contacts through a
 jax-md list) between the two platens of a uniaxial compression, β = 0.1 (softening branch).
 """
 
@@ -86,7 +86,7 @@ def test_continued_run_gives_the_uninterrupted_records(scene, tmp_path):
     # the file: one variable per leaf, bool leaves as int8, scalars 0-d, the attributes
     with xr.open_dataset(path, decode_cf=False) as ds:
         assert ds.attrs["jaxdem_checkpoint"] == 1
-        assert ds.attrs["n_particles"] == 198 and ds.attrs["n_bonds"] == 349
+        assert ds.attrs["n_particles"] == 212 and ds.attrs["n_bonds"] == 377
         assert ds.attrs["dim"] == 2 and ds.attrs["step"] == N and ds.attrs["bad_step"] == -1
         assert ds.attrs["stage"] == "loading" and "jaxdem_commit" in ds.attrs
         assert "NeighborList" in ds.attrs["tree_structure"]
@@ -124,7 +124,7 @@ def test_continued_run_after_the_free_list_grew(scene, tmp_path):
                                       chunk_records=CHUNK))
     assert checkpoint_scene(path, half.scene) is half.scene
     # the scene of the start is refused, naming the settings and the way out
-    with pytest.raises(ValueError, match=r"grown free-contact list \(capacity 64, extra 0; "
+    with pytest.raises(ValueError, match=r"grown free-contact list \(capacity \d+, extra 0; "
                        r"this scene: 32, 0\).*RunResult\.scene.*checkpoint_scene") as e:
         load_state(path, small)
     assert str(path) in str(e.value) and "\n" not in str(e.value)
@@ -158,8 +158,8 @@ def test_checkpoint_of_another_scene_is_refused(scene, tmp_path):
         load_state(path, other)
     msg = str(e.value)
     assert msg.startswith(f"{path} does not fit this scene: leaf particles_ref (.particles.ref) "
-                          "expected (150, 2) float64, found (198, 2) float64")
-    assert "the file: 198 particles, 349 bonds" in msg and "\n" not in msg
+                          "expected (150, 2) float64, found (212, 2) float64")
+    assert "the file: 212 particles, 377 bonds" in msg and "\n" not in msg
     # another neighbor search (another specimen's box) is refused by checkpoint_scene too
     with pytest.raises(ValueError, match="neighbor search expected"):
         checkpoint_scene(path, dataclasses.replace(other, config=dataclasses.replace(

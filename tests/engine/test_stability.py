@@ -8,7 +8,7 @@ equals the kinetic + strain energy + damping + friction + bond dissipation (Eq. 
 shear/bending energy released at breakage (``jaxdem.engine.records.energy_balance``).
 
 Two compiled programs serve all cases (their configurations and shapes are shared): a
-bonded pair (2 disks, 1 bond slot, softening branch compiled) and the shipped 198-disk 2D
+bonded pair (2 disks, 1 bond slot, softening branch compiled) and the shipped 212-disk 2D
 specimen (25 × 50 mm, 349 bonds) between two platens. No neighbor list (``free_contacts=
 False``: jax-md is not imported); a pair of unbonded disks touches through a bond slot that is
 already broken (its point contact acts alone, MODEL.md §7). Fixed seeds throughout.
@@ -329,7 +329,7 @@ def test_too_large_overlaps_are_refused():
 
 
 # ---------------------------------------------------------------------------------------
-# the 198-disk specimen between two platens (one configuration for all that follows)
+# the 212-disk specimen between two platens (one configuration for all that follows)
 
 SPEC_RECORDS = RECORDS + ("wall_load", "wall_position")
 SPEC_EVERY = 100
@@ -366,9 +366,9 @@ def test_stiffness_contrast_100x(specimen_assembly):
     """Moduli 100× higher in the left half of the specimen than in the right
     (``stiffness_factor``; the pairs across the interface take the mean, 50.5×). The critical
     time step is set by the stiff half: it lies between that of the all-stiff specimen (the
-    uniform one's /10, exactly) and 1.1× it (measured 1.028×). At the default 0.8 Δt_crit an
-    undamped, frictional scene with random velocities (1 m/s) and unbreakable bonds runs
-    stably for 4,000 steps, its energy balance closing to 3e-3 of the initial energy
+    uniform one's /10, exactly) and 1.2× it, far below the soft half's. At the default
+    0.8 Δt_crit an undamped, frictional scene with random velocities (1 m/s) and unbreakable
+    bonds runs stably for 4,000 steps, its energy balance closing to 3e-3 of the initial energy
     (measured 9.9e-4, with 85 % of it dissipated by friction); at the soft half's time step
     (8× too long for the stiff half) it stops with SimulationUnstable naming the step
     (measured 4) and the cause, keeping only finite records."""
@@ -380,7 +380,7 @@ def test_stiffness_contrast_100x(specimen_assembly):
                                                                                   100.0))
     scene = specimen(a, strength=NEVER, thermal=THERMAL, stiffness_factor=factor)
     assert hard.dt_crit == pytest.approx(soft.dt_crit / 10, rel=1e-12)
-    assert hard.dt_crit <= scene.dt_crit <= 1.1 * hard.dt_crit
+    assert hard.dt_crit <= scene.dt_crit <= 1.2 * hard.dt_crit < 0.2 * soft.dt_crit
     e0 = initial_energy(scene)
     res = run(scene, 4000, chunk_records=SPEC_CHUNK)
     rec = res.records

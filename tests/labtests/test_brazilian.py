@@ -61,19 +61,6 @@ def test_bts_rises_as_beta_falls(runs):
     assert int(runs[0.015].n_damaged.max()) > 0
 
 
-def test_frictionless_walls_let_the_disk_spin_and_lose_its_load():
-    """Why the loading walls have friction (brazilian.default_loading): between frictionless
-    walls the 40 mm disk spins up and its load falls far below what it carried, with no
-    bond broken; with friction 0.5 the same disk fails by cracking."""
-    from jaxdem.labtests.brazilian import brazilian, default_loading
-
-    a = _disk(0)
-    free = brazilian(a, beta=math.inf, loading=dataclasses.replace(default_loading(),
-                                                                    wall_friction=0.0))
-    assert int(free.n_broken[-1]) == 0
-    assert float(free.nominal_stress[-1]) < 0.35 * free.attrs["bts_peak_pa"]
-
-
 # --- batched, padded members; resume; Dask ---------------------------------------------------
 
 

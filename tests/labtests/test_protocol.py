@@ -162,7 +162,7 @@ def test_shipped_specimens_are_found_by_name(tmp_path):
     with pytest.raises(FileNotFoundError, match="rect2d_25x50mm_seed0.nc"):
         shipped_path("no_such_specimen.nc")
     disk = cached_disk(tmp_path, 2, 0.08, 0)
-    assert disk.n_particles == 787 and not list(tmp_path.iterdir())
+    assert disk.n_particles == 854 and not list(tmp_path.iterdir())
 
 
 @dataclasses.dataclass(frozen=True)

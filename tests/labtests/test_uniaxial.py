@@ -75,14 +75,26 @@ def test_compression_and_tension_fail_by_their_mechanisms(small_runs):
 
 
 def test_softening_trends_of_figure_2_13(small_runs):
-    """Lowering β (with σ̄_c from Table 2.2) lowers the UTS, raises the UCS and the ratio."""
+    """Lowering β (with σ̄_c from Table 2.2) lowers the UTS and raises the strength ratio.
+    (That it raises the UCS too needs a specimen larger than this 10-particle-wide one:
+    :func:`test_lower_beta_raises_the_ucs`.)"""
     _, summary, _ = small_runs
     ps = summary.peak_stress
     assert ps.sel(mode="tension", beta=0.1).item() < ps.sel(mode="tension", beta=math.inf).item()
-    assert ps.sel(mode="compression", beta=0.1).item() > \
-        ps.sel(mode="compression", beta=math.inf).item()
     assert summary.strength_ratio.sel(beta=0.1).item() > \
         1.5 * summary.strength_ratio.sel(beta=math.inf).item()
+
+
+@pytest.mark.slow
+def test_lower_beta_raises_the_ucs():
+    """Figure 2.13: on the 60 × 120 mm specimen the UCS at β = 0.1 (σ̄_c = 15 MPa) exceeds
+    the brittle bond's (σ̄_c = 50 MPa), as the thesis' 93.53 > 63.05 MPa."""
+    from jaxdem.studies.beta_sweep import beta_sweep
+
+    summary, _ = beta_sweep(load(DATA / "rect2d_60x120mm_seed0.nc"), [0.1, math.inf],
+                            modes=("compression",))
+    ps = summary.peak_stress.sel(mode="compression")
+    assert ps.sel(beta=0.1).item() > 1.2 * ps.sel(beta=math.inf).item()
 
 
 def test_batched_member_matches_its_single_run(small_runs):

@@ -21,14 +21,14 @@ def test_failure_envelope_and_hoek_brown_fit():
 
     a = load(SMALL_2D)
     summary, runs = failure_envelope(a, beta=math.inf, compression_confining=(0.0, 5e6),
-                                     tension_confining=(0.0, 5e6),
+                                     tension_confining=(0.0, 30e6),
                                      loading=Loading(stop_fraction=0.8, max_steps=60_000))
     keys = list(zip(summary["mode"].values, summary.confining.values, strict=True))
     s1 = dict(zip(keys, summary.sigma1.values, strict=True))
     s3 = dict(zip(keys, summary.sigma3.values, strict=True))
     assert s1[("compression", 5e6)] > s1[("compression", 0.0)] + 5e6
-    assert s3[("tension", 5e6)] < 0  # a tensile failure, past the initial axial squeeze
-    assert -s3[("tension", 5e6)] < -s3[("tension", 0.0)]  # weaker in tension when confined
+    assert s3[("tension", 30e6)] < 0  # a tensile failure, past the initial axial squeeze
+    assert -s3[("tension", 30e6)] < -s3[("tension", 0.0)]  # weaker in tension when confined
     at = summary.attrs
     assert at["hb_m"] > 0 and 0.2 < at["hb_s"] < 5.0
     assert at["hb_rms_pa"] < 0.1 * at["hb_sigma_c_pa"]

@@ -53,9 +53,11 @@ def test_batch_sharded_over_two_cpu_devices_matches_one_device():
 
 
 def test_padded_batch_matches_single_runs():
-    """Two packings of different particle and bond counts, padded into one batch, step as
-    each alone (same time step) to rounding: compared over the first 300 steps, before the
-    contact dynamics amplify rounding differences (summation order) past 1e-7."""
+    """Two packings of different particle and bond counts (the second shipped 40 mm disk
+    less its last particle: the genesis makes every seed of one size with as many
+    particles), padded into one batch, step as each alone (same time step) to rounding:
+    compared over the first 300 steps, before the contact dynamics amplify rounding
+    differences (summation order) past 1e-7."""
     import jax.numpy as jnp
 
     from jaxdem.engine.loop import run, run_batch
@@ -64,7 +66,8 @@ def test_padded_batch_matches_single_runs():
     from jaxdem.labtests.runner import stage_scene
     from jaxdem.specimens.disks import pad
 
-    disks = [_disk(0), _disk(1)]
+    second = _disk(1)
+    disks = [_disk(0), second.subset(np.arange(second.n_particles) < second.n_particles - 1)]
     assert disks[0].n_particles != disks[1].n_particles
     n = max(a.n_particles for a in disks) + 2
     m = max(a.n_bonds for a in disks)
@@ -169,8 +172,9 @@ def test_sweep_refuses_bad_members_before_compute():
 
 
 def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
-    """Members of one diameter, two packings (171 and 179 disks) × two β, run one at a time:
-    one neighbor setting and list shape for the bucket, so only the first compiles."""
+    """Members of one diameter, two packings (seeds 0 and 1, different bonds) × two β, run
+    one at a time: one neighbor setting and list shape for the bucket, so only the first
+    compiles."""
     from jaxdem.studies import maps as sw
     adir = tmp_path / "disks"
     shutil.copytree(DISKS, adir)
@@ -178,7 +182,7 @@ def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
     datasets = sw.run_members(members, str(adir), _small_loading(), batch_size=1)
     compiles = [ds.attrs["compile_s"] for ds in datasets]
     assert sum(c > 0 for c in compiles) <= 1
-    assert len({ds.attrs["n_particles"] for ds in datasets}) == 2
+    assert len({ds.attrs["n_bonds"] for ds in datasets}) == 2
 
 
 @pytest.fixture(scope="module")
