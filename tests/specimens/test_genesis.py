@@ -122,3 +122,19 @@ def test_netcdf_round_trip_and_carving(tmp_path, genesis_pair):
     assert np.all(hi - lo <= 0.01 + 2 * a.radius.max())
     with pytest.raises(ValueError, match="does not fit"):
         random_crop(a, (0.05, 0.01), seed=1)
+
+
+def test_genesis_3d_cylinder_series_contacts():
+    """3D inside a cylindrical wall (as the 3D specimens are made): the isotropic stress at
+    equilibrium on the series contacts (K_n = 4E_c R_A R_B/(R_A + R_B)), no floater left, a
+    3D jammed packing's porosity, bonds exactly at the contacts."""
+    a = make_assembly((0.016, 0.016, 0.016), seed=0, container="disk")
+    info = a.info
+    assert info["equilibrium_reached"] and info["contact_3d"] == "series"
+    assert info["isotropic_stress_reached_pa"] == pytest.approx(0.5e6, rel=1e-3)
+    assert info["floaters_left"] == 0
+    # the whole cylinder (walls included) is looser than a jammed interior (about 0.36)
+    assert 0.33 < porosity(a, margin=0.0, region="disk") < 0.45
+    tol = 1e-6 * a.radius.mean()
+    np.testing.assert_array_equal(a.bonds, contact_pairs(a.position, a.radius, tol))
+    assert a.coordination() > 4.5
