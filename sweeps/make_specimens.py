@@ -37,8 +37,11 @@ SPECIMENS = {
     "disks/disk2d_D80mm_seed0.nc": lambda: disk_specimen(80 * MM, seed=0),
     "disks/disk3d_D24mm_t10mm_seed0.nc": lambda: disk_specimen(24 * MM, dim=3, seed=0,
                                                                thickness=10 * MM),
+    # 6,900 spheres at 5 ms per minimiser step here: at most 8 floater rounds of 5,000 steps
+    # (× √(n/2000)), the floaters left after them are counted in its info
     "cyl3d_40x80mm_seed0.nc": lambda: make_assembly((40 * MM, 40 * MM, 80 * MM), seed=0,
-                                                    container="disk"),
+                                                    container="disk", max_expansions=8,
+                                                    floater_steps=5000, progress=True),
 }
 
 KEYS = ("porosity", "coordination", "mechanical_coordination", "bond_coordination",
