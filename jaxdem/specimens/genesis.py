@@ -26,6 +26,7 @@ from jaxdem.common.validation import check_range
 from jaxdem.engine.scene import contact_pairs
 from jaxdem.physics.materials import Material, contact_stiffness
 from jaxdem.specimens.assembly import Assembly
+from jaxdem.specimens.fabric import contact_counts
 
 
 def particle_count(size: tuple[float, ...], rmin: float, rmax: float, porosity: float) -> int:
@@ -179,9 +180,7 @@ def _disk_gaps(box: np.ndarray):
 def _contact_count(x: np.ndarray, r: np.ndarray, wall_gaps, tol: float) -> np.ndarray:
     """Contacts of each particle (gap ≤ ``tol``) with the others and with the container's
     walls (``wall_gaps(x, r)`` [n, w])."""
-    pairs = contact_pairs(x, r, tol)
-    count = np.bincount(pairs.reshape(-1), minlength=len(r)) if len(pairs) else \
-        np.zeros(len(r), int)
+    count = contact_counts(len(r), contact_pairs(x, r, tol))
     return count + np.sum(wall_gaps(x, r) <= tol, axis=1)
 
 
