@@ -30,6 +30,8 @@ SPECIMENS = {
     "rect2d_60x120mm_seed0.nc": lambda: make_assembly((60 * MM, 120 * MM), seed=0),
     "rect2d_60x120mm_seed1.nc": lambda: make_assembly((60 * MM, 120 * MM), seed=1),
     "rect2d_60x120mm_seed2.nc": lambda: make_assembly((60 * MM, 120 * MM), seed=2),
+    # Lac du Bonnet granite's 2D specimen (Table 2.7: W x H = 60 x 150 mm)
+    "rect2d_60x150mm_seed0.nc": lambda: make_assembly((60 * MM, 150 * MM), seed=0),
     "cyl3d_20x25mm_seed0.nc": lambda: make_assembly((20 * MM, 20 * MM, 25 * MM), seed=0,
                                                     container="disk"),
     "disks/disk2d_D40mm_seed0.nc": lambda: disk_specimen(40 * MM, seed=0),
@@ -42,6 +44,10 @@ SPECIMENS = {
     "cyl3d_40x80mm_seed0.nc": lambda: make_assembly((40 * MM, 40 * MM, 80 * MM), seed=0,
                                                     container="disk", max_expansions=8,
                                                     floater_steps=5000, progress=True),
+    # Lac du Bonnet granite's 3D specimen (Table 2.7: D x H = 40 x 100 mm), as the 40 x 80 mm
+    "cyl3d_40x100mm_seed0.nc": lambda: make_assembly((40 * MM, 40 * MM, 100 * MM), seed=0,
+                                                     container="disk", max_expansions=8,
+                                                     floater_steps=5000, progress=True),
 }
 
 KEYS = ("porosity", "coordination", "mechanical_coordination", "bond_coordination",

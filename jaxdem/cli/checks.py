@@ -403,11 +403,12 @@ def check_export_vtk(args: argparse.Namespace) -> None:
 
 
 def check_calibrate(args: argparse.Namespace) -> None:
-    """The four targets given, UTS below UCS; the specimen read; --out writable."""
-    for dest in ("e_gpa", "nu", "ucs_mpa", "uts_mpa"):
+    """The three required targets given (--nu is optional), UTS below UCS; the specimen
+    read; --out writable."""
+    for dest in ("e_gpa", "ucs_mpa", "uts_mpa"):
         if getattr(args, dest) is None:
-            raise Refusal(f"{_flag(dest)} is required: calibrate needs the four targets "
-                          f"--e-gpa, --nu, --ucs-mpa and --uts-mpa", _flag(dest))
+            raise Refusal(f"{_flag(dest)} is required: calibrate needs the targets --e-gpa, "
+                          f"--ucs-mpa and --uts-mpa (and --nu when nu' is one)", _flag(dest))
     if args.uts_mpa >= args.ucs_mpa:
         raise Refusal(f"--uts-mpa {number_text(args.uts_mpa)} MPa must be below --ucs-mpa "
                       f"{number_text(args.ucs_mpa)} MPa", "--uts-mpa")

@@ -394,7 +394,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """Calibrate the micro-parameters to the four targets; write the calibration file."""
     from jaxdem.specimens import shipped
     from jaxdem.specimens.assembly import load
-    from jaxdem.studies.calibrate import Targets, calibrate
+    from jaxdem.studies.calibrate import Micro, Targets, calibrate
 
     a = args.specimen
     if a is None:
@@ -402,8 +402,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         a = load(shipped.shipped_path(name))
     beta = None if args.beta in (None, "auto") else float(args.beta)
     targets = Targets(args.e_gpa * 1e9, args.nu, args.ucs_mpa * 1e6, args.uts_mpa * 1e6)
+    sigma = 2.0 * targets.uts
+    start = Micro(ratio=args.stiffness_ratio, sigma_c=sigma, tau_c=args.shear_ratio * sigma,
+                  beta=0.1 if beta is None else beta)
     ds = calibrate(a, targets, beta=beta, seeds=args.seeds, tolerance=args.tolerance,
-                   max_simulations=args.max_simulations, progress=True)
+                   max_simulations=args.max_simulations, start=start, progress=True)
     at = ds.attrs
     print(f"{'converged' if at['converged'] else 'NOT converged'} in {at['simulations']} "
           f"simulations, {at['wall_time_s']:.0f} s: E_c = Ebar_c = {at['e_c_pa'] / 1e9:.2f} "
@@ -411,9 +414,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
           f"tau_c = {at['tau_c_pa'] / 1e6:.2f} MPa, beta = {at['beta']:g}")
     for key, scale, unit in (("young_modulus", 1e9, "GPa"), ("poisson_ratio", 1.0, ""),
                              ("ucs", 1e6, "MPa"), ("uts", 1e6, "MPa")):
+        target = (f"target {at['target_' + key] / scale:.4g}, "
+                  f"{100 * at[key + '_error']:+.1f} %" if "target_" + key in at
+                  else "not a target")
         print(f"  {key}: {at[key + '_mean'] / scale:.4g} +- {at[key + '_std'] / scale:.2g} "
-              f"{unit} (target {at['target_' + key] / scale:.4g}, "
-              f"{100 * at[key + '_error']:+.1f} %)")
+              f"{unit} ({target})")
     _write(ds, args.out)
     return 0 if at["converged"] else 1
 

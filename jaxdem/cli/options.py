@@ -44,6 +44,8 @@ NU = Range(0.0, 1.0, low_open=True, high_open=True)  # calibrate.Targets
 STRENGTH_MPA = Range(0.0, 10_000.0, "MPa", low_open=True)  # calibrate.Targets, (0, 1e10] Pa
 TOLERANCE = Range(0.0, 1.0, "relative", low_open=True, high_open=True)  # calibrate()
 MAX_SIMS = Range(8, 100_000, "simulations", integer=True)  # calibrate(): a round and a check
+STIFF_RATIO = Range(0.2, 50.0)  # calibrate.ElasticFit clips kn/ks to [0.2, 50]
+SHEAR_RATIO = Range(1.0, 1000.0)  # calibrate(): tau_c / sigma_c of the start
 BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations")  # bench.throughput.PARTS
 
 
@@ -451,7 +453,12 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
          default_text="auto")
     flag(c, "--e-gpa", "target Young's modulus E'", None, rng=E_GPA,
          default_text="required")
-    flag(c, "--nu", "target Poisson's ratio nu'", None, rng=NU, default_text="required")
+    flag(c, "--nu", "target Poisson's ratio nu' (absent: not a target, kn/ks kept at "
+                    "--stiffness-ratio)", None, rng=NU, default_text="not a target")
+    flag(c, "--stiffness-ratio", "kn/ks = kbar_n/kbar_s: the start of the fit, kept when "
+                                 "there is no --nu", 4.0, rng=STIFF_RATIO)
+    flag(c, "--shear-ratio", "tau_c / sigma_c of the start; kept when --beta is auto",
+         10.0, rng=SHEAR_RATIO)
     flag(c, "--ucs-mpa", "target unconfined compressive strength", None, rng=STRENGTH_MPA,
          default_text="required")
     flag(c, "--uts-mpa", "target direct tensile strength (below --ucs-mpa)", None,

@@ -41,26 +41,32 @@ UNITS = {"young_modulus": "Pa", "poisson_ratio": "1", "ucs": "Pa", "uts": "Pa"}
 
 @dataclasses.dataclass(frozen=True)
 class Targets:
-    """Macro-property targets: ``young_modulus`` E′ [Pa], ``poisson_ratio`` ν′ [-], ``ucs``
-    and ``uts`` [Pa] (magnitudes)."""
+    """Macro-property targets: ``young_modulus`` E′ [Pa], ``poisson_ratio`` ν′ [-] (None: not
+    a target, k_n/k_s is kept at the start's), ``ucs`` and ``uts`` [Pa] (magnitudes)."""
 
     young_modulus: float
-    poisson_ratio: float
+    poisson_ratio: float | None
     ucs: float
     uts: float
 
     def __post_init__(self) -> None:
         check_range("young_modulus [Pa]", self.young_modulus, 1e6, 1e13, low_open=True)
-        check_range("poisson_ratio", self.poisson_ratio, 0.0, 1.0, low_open=True,
-                    high_open=True)
+        if self.poisson_ratio is not None:
+            check_range("poisson_ratio", self.poisson_ratio, 0.0, 1.0, low_open=True,
+                        high_open=True)
         check_range("ucs [Pa]", self.ucs, 0.0, 1e10, low_open=True)
         check_range("uts [Pa]", self.uts, 0.0, 1e10, low_open=True)
         if self.uts >= self.ucs:
             raise ValueError(f"uts must be below ucs, got {self.uts:g} Pa >= {self.ucs:g} Pa")
 
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The read-outs that are targets."""
+        return tuple(k for k in KEYS if getattr(self, k) is not None)
+
     def errors(self, macro: dict) -> dict:
-        """Relative error of each read-out against its target."""
-        return {k: macro[k] / getattr(self, k) - 1.0 for k in KEYS}
+        """Relative error of each targeted read-out against its target."""
+        return {k: macro[k] / getattr(self, k) - 1.0 for k in self.keys}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -201,7 +207,7 @@ class ElasticFit:
     def fit(self, e_c: float, ratio: float, steps: int = 60, lr: float = 0.08
             ) -> tuple[float, float]:
         """Adam on θ = (log E_c, log r) of the squared relative errors of the corrected
-        static prediction.
+        static prediction; without a ν′ target r is kept and E_c is scaled (E′ ∝ E_c).
 
         Returns:
             (E_c [Pa], r).
@@ -214,6 +220,13 @@ class ElasticFit:
 
         tg = self.targets
         e_scale = tg.young_modulus
+
+        if tg.poisson_ratio is None:
+            # r is kept; E′ ∝ E_c at a fixed r (the static solve is linear): one solve
+            e, _ = self.predict(e_c, ratio)
+            self.history.append(dict(steps=1, loss=0.0, e_factor=self.e_factor,
+                                     nu_shift=self.nu_shift, wall_time=0.0))
+            return e_c * tg.young_modulus / (self.e_factor * e), ratio
 
         def loss(theta):
             e, nu = tangent_moduli(self.model, self.active, e_scale * jnp.exp(theta[0]),
@@ -268,7 +281,7 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
 
     Args:
         a: the specimen (2D or 3D).
-        targets: E′ [Pa], ν′, UCS [Pa], UTS [Pa].
+        targets: E′ [Pa], ν′ (or None), UCS [Pa], UTS [Pa].
         beta: the softening coefficient β (> 0, inf); None: found from UCS/UTS with
             τ̄_c = 10 σ̄_c (tensile bond failure, as the thesis' calibrations).
         seeds: bond-strength seeds of the final check (mean and spread).
@@ -398,10 +411,10 @@ def _dataset(a, targets, final, seeds, stats, errors, converged, runner, fit, ro
                  rounds=rounds, static_solves=fit.solves, static_build_s=fit.build_s,
                  static_e_factor=fit.e_factor, static_nu_shift=fit.nu_shift,
                  wall_time_s=wall, n_particles=a.n_particles, n_bonds=a.n_bonds, dim=a.dim,
-                 **{f"target_{k}": getattr(targets, k) for k in KEYS},
+                 **{f"target_{k}": getattr(targets, k) for k in targets.keys},
                  **{f"{k}_mean": float(np.mean(v)) for k, v in stats.items()},
                  **{f"{k}_std": float(np.std(v)) for k, v in stats.items()},
-                 **{f"{k}_error": float(errors[k]) for k in KEYS},
+                 **{f"{k}_error": float(errors[k]) for k in targets.keys},
                  **provenance(f"jaxdem.studies.calibrate.calibrate(targets={targets!r}, "
                               f"seeds={seeds})"))
     return xr.Dataset(data, coords={"seed": seeds}, attrs=attrs)

@@ -20,7 +20,7 @@ from jaxdem.labtests.setup import Setup
 from jaxdem.labtests.uniaxial import Uniaxial, default_loading
 from jaxdem.physics.materials import Material, Strength
 from jaxdem.specimens.assembly import load
-from jaxdem.studies.calibrate import Micro, Runner, Targets, calibrate
+from jaxdem.studies.calibrate import ElasticFit, Micro, Runner, Targets, calibrate
 
 UNBREAKABLE = Strength.gaussian(1e15, 0.0)
 
@@ -113,6 +113,24 @@ def test_calibration_recovers_known_micro_parameters(tmp_path):
     with xr.open_dataset(tmp_path / "cal.nc", engine="netcdf4") as back:
         assert back.attrs["sigma_c_pa"] == at["sigma_c_pa"]
         assert "jaxdem_commit" in back.attrs
+
+
+def test_without_a_poisson_target_the_ratio_is_kept_and_e_is_met(small):
+    """Tables 2.5–2.6 give no ν′: the fit then moves E_c alone, k_n/k_s stays at the start's,
+    and ν′ is reported but is no target."""
+    a, _ = small
+    targets = Targets(30e9, None, 100e6, 10e6)
+    assert targets.keys == ("young_modulus", "ucs", "uts")
+    assert set(targets.errors(dict(young_modulus=33e9, poisson_ratio=0.9, ucs=1e8,
+                                   uts=1e7))) == {"young_modulus", "ucs", "uts"}
+    fit = ElasticFit(a, targets, Micro(ratio=2.5))
+    e_c, ratio = fit.fit(50e9, 2.5)
+    assert ratio == pytest.approx(2.5, rel=1e-12)
+    e, _ = fit.predict(e_c, ratio)
+    assert e == pytest.approx(30e9, rel=1e-9)
+    # E′ ∝ E_c at a fixed ratio: the fitted E_c is the proportional one
+    e50, _ = fit.predict(50e9, 2.5)
+    assert e_c == pytest.approx(50e9 * 30e9 / e50, rel=1e-9)
 
 
 def test_bad_targets_are_refused():
