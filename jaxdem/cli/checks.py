@@ -14,9 +14,8 @@ import math
 import os
 
 from jaxdem.cli.options import THICKNESS
+from jaxdem.common.kinds import ASSEMBLY_VARIABLES, CURVE_VARIABLES, describe_kind, file_kind
 from jaxdem.common.refusal import Refusal, check_input, check_output, number_text, open_netcdf
-
-ASSEMBLY_VARIABLES = ("position", "radius", "bonds")
 
 
 def given(args: argparse.Namespace, dest: str) -> bool:
@@ -28,21 +27,6 @@ def _flag(dest: str) -> str:
     return "--" + dest.replace("_", "-")
 
 
-def _kind(ds) -> str:
-    """What a netCDF file that is not an assembly looks like it is."""
-    if "beta" in ds.dims and "diameter" in ds.dims:
-        return "a map file (jaxdem sweep)"
-    if ds.attrs.get("test"):
-        return f"a result file of a {ds.attrs['test']} test"
-    if "hb_m" in ds.attrs:
-        return "an envelope file (jaxdem envelope)"
-    if "mode" in ds.dims and "beta" in ds.dims:
-        return "a beta-sweep file (jaxdem beta-sweep)"
-    if all(v in ds.variables for v in ASSEMBLY_VARIABLES):
-        return "an assembly (jaxdem genesis)"
-    return "variables: " + (", ".join(sorted(map(str, ds.data_vars))) or "none")
-
-
 def read_assembly(path: str, name: str = "--assembly"):
     """The assembly in ``path``, or :class:`Refusal` for a missing, unreadable or truncated
     file, a file that is not an assembly (a result or map file) and a failed genesis."""
@@ -52,7 +36,7 @@ def read_assembly(path: str, name: str = "--assembly"):
     missing = [v for v in ASSEMBLY_VARIABLES if v not in ds.variables]
     if missing or "density_kg_m3" not in ds.attrs:
         what = ", ".join(missing) if missing else "density_kg_m3 attribute"
-        raise Refusal(f"{name} {path} is not an assembly: it has no {what} ({_kind(ds)}); "
+        raise Refusal(f"{name} {path} is not an assembly: it has no {what} ({describe_kind(ds)}); "
                       f"give a file written by jaxdem genesis", name)
     pos, rad, bonds = (ds[v] for v in ASSEMBLY_VARIABLES)
     if pos.ndim != 2 or pos.shape[1] not in (2, 3) or rad.shape != pos.shape[:1] \
@@ -198,7 +182,7 @@ def _states(args: argparse.Namespace) -> list[tuple[str, str | None]]:
         ds = open_netcdf(args.from_state, "--from-state", "checkpoint")
         if "jaxdem_checkpoint" not in ds.attrs:
             raise Refusal(f"--from-state {args.from_state} is not a checkpoint (written by "
-                          f"--save-state): it is {_kind(ds)}", "--from-state")
+                          f"--save-state): it is {describe_kind(ds)}", "--from-state")
     return [("--save-state", getattr(args, "save_state", None))]
 
 
@@ -337,7 +321,7 @@ def check_merge(args: argparse.Namespace) -> None:
         ds = open_netcdf(path, "MAP", "map file")
         if not ("beta" in ds.dims and "diameter" in ds.dims):
             raise Refusal(f"MAP {path} is not a map file: it has no beta and diameter "
-                          f"dimensions ({_kind(ds)})", "MAP")
+                          f"dimensions ({describe_kind(ds)})", "MAP")
         args.map_datasets.append(ds)
     _outputs(args, [("--out", args.out)], inputs=tuple(args.maps))
 
@@ -348,23 +332,12 @@ PLOT_SUFFIXES = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif",
 
 def check_plot(args: argparse.Namespace) -> None:
     ds = open_netcdf(args.file, "FILE", "result file")
-    names = set(ds.variables)
-    if {"position", "radius", "bonds"} <= names:
-        kind = "assembly"
-    elif "beta" in ds.dims and "diameter" in ds.dims:
-        kind = "map"
-    elif "peak_stress" in names and {"mode", "beta", "seed"} <= set(ds["peak_stress"].dims):
-        kind = "beta-sweep"
-    elif {"sigma3", "sigma1"} <= names and {"hb_m", "hb_s", "hb_sigma_c_pa"} <= set(ds.attrs):
-        kind = "envelope"
-    else:
-        kind = "result"
-        need = ({"displacement", "nominal_stress"} if ds.attrs.get("test") == "brazilian"
-                else {"axial_strain", "axial_stress"})
-        if not need <= names:
-            raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
-                          f"uniaxial, triaxial or brazilian, a map of sweep, an assembly, a "
-                          f"beta-sweep summary or an envelope): it is {_kind(ds)}", "FILE")
+    kind = file_kind(ds)
+    curves = CURVE_VARIABLES["brazilian" if ds.attrs.get("test") == "brazilian" else "uniaxial"]
+    if kind == "other" or (kind == "result" and not set(curves) <= set(ds.variables)):
+        raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
+                      f"uniaxial, triaxial or brazilian, a map of sweep, an assembly, a "
+                      f"beta-sweep summary or an envelope): it is {describe_kind(ds)}", "FILE")
     args.plot_kind = kind
     args.dataset = ds
     if args.out is None:
@@ -383,13 +356,10 @@ def check_export_vtk(args: argparse.Namespace) -> None:
     from jaxdem.plots.vtk import vtk_paths
 
     ds = open_netcdf(args.file, "FILE", "assembly or result file")
-    if {"position", "radius", "bonds"} <= set(ds.variables):
-        kind = "assembly"
-    elif ds.attrs.get("test") and "crack_position" in ds.variables and "beta" not in ds.dims:
-        kind = "result"
-    else:
+    kind = file_kind(ds)
+    if not (kind == "assembly" or (kind == "result" and "crack_position" in ds.variables)):
         raise Refusal(f"FILE {args.file} is neither an assembly nor a test's result file: it "
-                      f"is {_kind(ds)}", "FILE")
+                      f"is {describe_kind(ds)}", "FILE")
     if args.out_dir is not None and os.path.isfile(args.out_dir):
         raise Refusal(f"--out-dir {args.out_dir} is a file, not a folder", "--out-dir")
     if args.out_dir is not None and not os.path.isdir(args.out_dir):

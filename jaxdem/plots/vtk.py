@@ -28,10 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
+from jaxdem.common.kinds import ASSEMBLY_VARIABLES as ASSEMBLY_VARS
+from jaxdem.common.kinds import CRACK_VARIABLES as CRACK_VARS
+from jaxdem.common.kinds import file_kind
+
 MESHIO_MISSING = "export_vtk needs meshio: pip install 'jaxdem[vtk]'"
-ASSEMBLY_VARS = ("position", "radius", "bonds")
-CRACK_VARS = ("crack_position", "crack_normal", "crack_step", "crack_mode", "crack_rbar",
-              "crack_damage", "crack_energy")
 CRACK_CELLS = ("shape", "vertex")
 
 
@@ -155,11 +156,13 @@ def _open(path: Path):
 
 
 def _kind(ds, path: Path) -> str:
-    """'assembly' or 'result' from the variables the file holds; ValueError otherwise."""
-    if all(v in ds.variables for v in ASSEMBLY_VARS):
-        return "assembly"
+    """'assembly' or 'result' (:func:`jaxdem.common.kinds.file_kind`) for a file export_vtk
+    writes; ValueError otherwise."""
+    kind = file_kind(ds)
+    if kind == "assembly":
+        return kind
     if all(v in ds.variables for v in CRACK_VARS):
-        if ds["crack_position"].dims != ("crack", "axis"):
+        if kind != "result" or ds["crack_position"].dims != ("crack", "axis"):
             raise ValueError(f"{path}: crack catalog over {ds['crack_position'].dims} (a sweep "
                              "map?); export_vtk takes one test's result file")
         return "result"
