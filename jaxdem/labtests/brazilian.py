@@ -5,8 +5,9 @@ front and back walls, plane strain as Section 3.4) is compressed along y by two 
 whose velocities are ramped to ±V/2 (friction 0.5 by default, not MODEL.md A16's
 frictionless walls: :func:`default_loading` says why). Read-outs: the wall load P (mean of
 the two walls), the walls' approach, N_d and N_b over ``record``; the nominal strength Eq. 13,
-σ_BTS = 2P/(πDt); the crack-initiation stress (:func:`jaxdem.analysis.mechanisms.crack_initiation`)
-and the failure scenario (:func:`jaxdem.analysis.mechanisms.classify_scenario`).
+σ_BTS = 2P/(πDt); Section 3.6.1's three stresses, crack initiation (D_3), nominal peak (A_3)
+and apparent peak (:func:`jaxdem.analysis.mechanisms.brazilian_stages`); and the failure
+scenario (:func:`jaxdem.analysis.mechanisms.classify_scenario`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.analysis.mechanisms import classify_scenario, crack_initiation
+from jaxdem.analysis.mechanisms import brazilian_stages, classify_scenario
 from jaxdem.common.validation import check_range
 from jaxdem.engine.scene import Scene
 from jaxdem.labtests.loading import Loading
@@ -211,11 +212,14 @@ class Brazilian:
 
     def readouts(self, c: dict, rec: dict, catalog: dict, geo: DiskGeometry,
                  setup: Setup) -> dict:
-        """BTS at the peak load, the crack-initiation stress (Section 3.6.1,
-        :func:`jaxdem.analysis.mechanisms.crack_initiation`) and the failure scenario
+        """Section 3.6.1's three stresses (:func:`jaxdem.analysis.mechanisms.brazilian_stages`):
+        BTS at the peak load (``bts_peak_pa``, the apparent peak), the nominal peak
+        (``bts_nominal_pa``, A_3: the end of the crack-growth segment of N_b/N_d, N_b at β =
+        ∞; the peak unless a shallower column segment follows) and the crack-initiation
+        stress (``bts_initiation_pa``, D_3 / B_2 / C_1); and the failure scenario
         (:func:`jaxdem.analysis.mechanisms.classify_scenario`)."""
         counts = rec["bond_counts"]
-        ini = crack_initiation(rec["step"], counts[:, 2], counts[:, 1], c["nominal_stress"])
+        st = brazilian_stages(rec["step"], counts[:, 2], counts[:, 1], c["nominal_stress"])
         scen = classify_scenario(catalog["position"], catalog["step"], geo.centre,
                                  geo.diameter, LOAD_AXIS)
         k = int(np.argmax(c["load"]))
@@ -224,9 +228,11 @@ class Brazilian:
             centre_m=[float(v) for v in geo.centre],
             bts_peak_pa=float(c["nominal_stress"][k]), peak_index=k,
             displacement_at_peak_m=float(c["displacement"][k]),
-            bts_initiation_pa=ini["stress"], initiation_step=ini["step"],
-            initiation_index=ini["index"], initiation_quantity=ini["quantity"],
-            initiation_segments=ini["segments"], scenario=scen["scenario"],
+            bts_initiation_pa=st["initiation_pa"], initiation_step=st["initiation_step"],
+            initiation_index=st["initiation_index"], initiation_quantity=st["quantity"],
+            initiation_segments=st["segments"], bts_nominal_pa=st["nominal_pa"],
+            nominal_step=st["nominal_step"], nominal_index=st["nominal_index"],
+            nominal_knee=int(st["nominal_knee"]), scenario=scen["scenario"],
             scenario_f_centre=scen["f_centre"], scenario_f_wall=scen["f_wall"],
             scenario_cracks_used=scen["n_used"])
 
@@ -289,7 +295,8 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
     Returns:
         The result Dataset: ``displacement`` (walls' approach, m), ``force`` P (N; 2D per
         metre), ``nominal_stress`` 2P/(πDt) (Pa, Eq. 13), the bond counts and ``nb_over_nd``
-        over ``record``; attributes ``bts_peak_pa``, ``bts_initiation_pa``, ``scenario`` ('I',
+        over ``record``; attributes ``bts_peak_pa`` (apparent peak), ``bts_nominal_pa`` (nominal
+        peak A_3), ``bts_initiation_pa`` (crack initiation), ``scenario`` ('I',
         'II', 'transition' or 'undetermined') and the rest of
         :func:`jaxdem.labtests.result.result_dataset`.
     """
