@@ -453,13 +453,31 @@ SCALARS = {"bts_peak_pa": ("bts_peak", "Pa", "nominal strength 2P/(pi D t) at th
            "n_broken_at_peak": ("n_broken_at_peak", "1", "N_b at the peak"),
            "steps": ("steps", "1", "steps run"),
            "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch")}
+# read-outs a member file may lack (written before they were read): combine recomputes them
+# from the member's histories (:func:`_stages_of`) or leaves NaN
+STAGES = {"bts_nominal_pa": ("bts_nominal", "Pa", "nominal peak (A_3, Section 3.6.1): the "
+                                                  "largest nominal stress up to the end of "
+                                                  "the crack-growth segment of N_b/N_d "
+                                                  "(N_b at beta = inf)")}
+# the three strengths a size-effect figure can draw, and the one the thesis' Figures
+# 3.14-3.16 can be (docs/brazilian.md): the BTS at the peak load, Eq. 13
+STRENGTHS = ("bts_initiation", "bts_nominal", "bts_peak")
+THESIS_SIZE_EFFECT = "bts_peak"
 HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken", "time")
 CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
 
 
 def combine(datasets: list, members: list[Member]):
     """One Dataset for the map: dimensions ``beta``, ``diameter``, ``seed`` (and ``record``
-    for the histories, ``crack`` for the crack catalogs, padded with NaN / −1)."""
+    for the histories, ``crack`` for the crack catalogs, padded with NaN / −1).
+
+    Section 3.6.1's three strengths are ``bts_initiation``, ``bts_nominal`` (A_3) and
+    ``bts_peak`` over (β, D, seed), with ``mean_particle_diameter`` for D/d_p: what a
+    size-effect figure per strength reads (the attribute ``size_effect_strengths`` names
+    them, ``thesis_size_effect_strength`` the one the thesis' Figures 3.14–3.16 can be,
+    docs/brazilian.md). A member file written before the nominal peak was read has its
+    initiation and nominal peak recomputed from its histories (``stages_recomputed`` counts
+    them)."""
     import xarray as xr
 
     betas = sorted({m.beta for m in members})
@@ -473,11 +491,27 @@ def combine(datasets: list, members: list[Member]):
     n_crack = max(max(ds.sizes.get("crack", 0) for ds in datasets), 1)
     dim = members[0].dim
     data = {}
-    for attr, (name, units, long) in SCALARS.items():
+    recomputed = 0
+    at = []
+    for ds in datasets:
+        a = dict(ds.attrs)
+        if "bts_nominal_pa" not in a:  # written before the nominal peak was read
+            a.update(_stages_of(ds["step"].values, ds["n_broken"].values,
+                                ds["n_damaged"].values, ds["nominal_stress"].values))
+            recomputed += 1
+        at.append(a)
+    for attr, (name, units, long) in {**SCALARS, **STAGES}.items():
         v = np.full(shape, np.nan)
-        for m, ds in zip(members, datasets, strict=True):
-            v[ix[m]] = ds.attrs[attr]
+        for m, a in zip(members, at, strict=True):
+            v[ix[m]] = a.get(attr, np.nan)
         data[name] = (dims, v, {"units": units, "long_name": long})
+    dp = np.full(shape, np.nan)
+    for m, a in zip(members, at, strict=True):
+        dp[ix[m]] = _mean_particle_diameter(a)
+    data["mean_particle_diameter"] = (dims, dp, {
+        "units": "m", "long_name": "mean particle diameter of the radius law, "
+                                   "(r_min + r_max) x the genesis' radius factor (D/d_p of "
+                                   "Section 3.3.4)"})
     scen = np.full(shape, "", dtype=object)
     stopped = np.full(shape, "", dtype=object)
     for m, ds in zip(members, datasets, strict=True):
@@ -509,11 +543,87 @@ def combine(datasets: list, members: list[Member]):
         data[c] = (dims + ("crack",) + extra, v, dict(datasets[0][c].attrs))
     first = datasets[0].attrs
     attrs = {k: first[k] for k in MERGE_KEYS + ("dt_s", "max_steps") if k in first}
-    attrs.update(provenance(), n_members=len(members))
+    attrs.update(provenance(), n_members=len(members), stages_recomputed=recomputed,
+                 size_effect_strengths=" ".join(STRENGTHS),
+                 thesis_size_effect_strength=THESIS_SIZE_EFFECT)
     coords = {"beta": ("beta", np.array(betas), {"long_name": "softening coefficient"}),
               "diameter": ("diameter", np.array(diams), {"units": "m"}),
               "seed": ("seed", np.array(seeds)), "axis": list("xyz"[:dim])}
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _stages_of(step, n_broken, n_damaged, stress) -> dict:
+    """Section 3.6.1's initiation and nominal peak of one member's histories (padding, step
+    −1 or NaN stress, dropped), as the result attributes name them."""
+    from jaxdem.analysis.mechanisms import brazilian_stages
+
+    step = np.asarray(step, float)
+    stress = np.asarray(stress, float)
+    ok = (step >= 0) & np.isfinite(stress)
+    if ok.sum() < 2:
+        return {"bts_initiation_pa": np.nan, "bts_nominal_pa": np.nan}
+    st = brazilian_stages(step[ok], np.asarray(n_broken, float)[ok],
+                          np.asarray(n_damaged, float)[ok], stress[ok])
+    return {"bts_initiation_pa": st["initiation_pa"], "bts_nominal_pa": st["nominal_pa"]}
+
+
+def _mean_particle_diameter(attrs: dict) -> float:
+    try:
+        return ((float(attrs["assembly_rmin_m"]) + float(attrs["assembly_rmax_m"]))
+                * float(attrs.get("assembly_radius_factor", 1.0)))
+    except (KeyError, TypeError, ValueError):
+        return math.nan
+
+
+def with_stages(ds):
+    """A map as this version writes it, from a map written before the nominal peak was read
+    (no ``bts_nominal``): the initiation and nominal peak of every member recomputed from its
+    histories (:func:`jaxdem.analysis.mechanisms.brazilian_stages`; the old ``bts_initiation``
+    was read by the earlier rule, so it is replaced, for the three strengths to come from one
+    fit), ``mean_particle_diameter`` NaN; ``stages_recomputed`` counts the members. A map that
+    has ``bts_nominal`` is returned as it is. Old maps without a ``step`` variable are read
+    against the record index (times ``record_every``): the fit does not depend on the time
+    origin or unit.
+
+    Args:
+        ds: a map Dataset (:func:`combine`).
+
+    Returns:
+        The map with ``bts_nominal`` (a new Dataset when it was recomputed).
+    """
+    if "bts_nominal" in ds.data_vars:
+        return ds
+    ds = ds.copy()
+    n_rec = ds.sizes["record"]
+    ini = np.full(ds["bts_peak"].shape, np.nan)
+    nom = np.full(ds["bts_peak"].shape, np.nan)
+    n = 0
+    for cell in np.ndindex(ini.shape):
+        if not np.isfinite(ds["bts_peak"].values[cell]):
+            continue  # a cell no member ran
+        step = (ds["step"].values[cell] if "step" in ds.data_vars
+                else np.arange(n_rec) * float(ds.attrs.get("record_every", 1)))
+        st = _stages_of(step, ds["n_broken"].values[cell], ds["n_damaged"].values[cell],
+                        ds["nominal_stress"].values[cell])
+        ini[cell], nom[cell] = st["bts_initiation_pa"], st["bts_nominal_pa"]
+        n += 1
+    dims = ds["bts_peak"].dims
+    ini_attrs = dict(ds["bts_initiation"].attrs) if "bts_initiation" in ds else {
+        "units": "Pa", "long_name": SCALARS["bts_initiation_pa"][2]}
+    ds["bts_initiation"] = (dims, ini, ini_attrs)
+    name, units, long = STAGES["bts_nominal_pa"]
+    ds[name] = (dims, nom, {"units": units, "long_name": long})
+    if "mean_particle_diameter" not in ds:
+        ds["mean_particle_diameter"] = (dims, np.full(ini.shape, np.nan), {"units": "m"})
+    ds.attrs.update(stages_recomputed=n, size_effect_strengths=" ".join(STRENGTHS),
+                    thesis_size_effect_strength=THESIS_SIZE_EFFECT)
+    return ds
+
+
+def open_map(path: str):
+    """A map file, loaded, with Section 3.6.1's three strengths (:func:`with_stages` for a
+    file written before the nominal peak was read)."""
+    return with_stages(_load(path))
 
 
 # attributes that must agree for maps to be merged: they define the test, not the run
@@ -532,6 +642,7 @@ def merge_maps(maps: list):
 
     if not maps:
         raise ValueError("maps: give at least one map to merge")
+    maps = [with_stages(m) for m in maps]  # maps written before the nominal peak was read
     first = maps[0].attrs
     for k in MERGE_KEYS:
         vals = {str(m.attrs.get(k)) for m in maps}
@@ -568,6 +679,8 @@ def merge_maps(maps: list):
     if "axis" in maps[0].coords:
         coords["axis"] = maps[0]["axis"].values
     attrs = {k: first[k] for k in MERGE_KEYS if k in first}
+    attrs.update(size_effect_strengths=" ".join(STRENGTHS),
+                 thesis_size_effect_strength=THESIS_SIZE_EFFECT)
     attrs.update(provenance(), n_members=int(held.sum()),
                  wall_time_s=float(sum(m.attrs.get("wall_time_s", 0.0) for m in maps)),
                  merged_from=len(maps))
