@@ -61,6 +61,29 @@ def test_bts_rises_as_beta_falls(runs):
     assert int(runs[0.015].n_damaged.max()) > 0
 
 
+def test_three_stresses_in_order_and_written(runs, tmp_path):
+    """Section 3.6.1: crack initiation (D_3) ≤ nominal peak (A_3) ≤ apparent peak, on the
+    40 mm disk at β = 0.015 (and at β = ∞ when its disk cracked over enough records before
+    the peak to read segments); the three are attributes of the written result file."""
+    import xarray as xr
+
+    from jaxdem.common.netcdf import write_netcdf
+
+    for beta, ds in runs.items():
+        at = ds.attrs
+        if beta == math.inf and at["nominal_index"] < 0:
+            # fewer than 8 records from the first crack to the peak: no segments to read
+            assert math.isnan(at["bts_nominal_pa"]) and math.isnan(at["bts_initiation_pa"])
+            continue
+        assert at["bts_initiation_pa"] <= at["bts_nominal_pa"] <= at["bts_peak_pa"]
+        assert at["initiation_index"] <= at["nominal_index"] <= at["peak_index"]
+        print(beta, at["bts_initiation_pa"], at["bts_nominal_pa"], at["bts_peak_pa"])
+    write_netcdf(runs[0.015], str(tmp_path / "disk.nc"))
+    with xr.open_dataset(tmp_path / "disk.nc", engine="netcdf4") as ds:
+        for k in ("bts_initiation_pa", "bts_nominal_pa", "bts_peak_pa"):
+            assert ds.attrs[k] == pytest.approx(runs[0.015].attrs[k])
+
+
 # --- batched, padded members; resume; Dask ---------------------------------------------------
 
 
@@ -94,6 +117,7 @@ def test_cli_brazilian_writes_the_attributes_users_read(tmp_path):
     with xr.open_dataset(out, engine="netcdf4") as ds:
         assert ds.attrs["scenario"] in SCENARIOS
         assert ds.attrs["bts_peak_pa"] > 0 and "bts_initiation_pa" in ds.attrs
+        assert "bts_nominal_pa" in ds.attrs
         assert {"displacement", "force", "nominal_stress", "n_damaged", "n_broken"} <= set(ds)
     with pytest.raises(SystemExit):
         main(["sweep", "brazilian", "--beta", "0.1,x", "--out", str(tmp_path / "m.nc")])
