@@ -318,7 +318,7 @@ class Uniaxial:
         out = dict(mode=self.mode, confining_stress_pa=self.confining, peak_stress_pa=top,
                    peak_index=k, strain_at_peak=float(sign * curves["axial_strain"][k]),
                    height_m=geo.height, width_m=geo.width, area_m2=geo.area,
-                   thickness_2d_m=1.0)
+                   centre_m=[float(v) for v in geo.centre], thickness_2d_m=1.0)
         try:
             el = elastic_constants(sign * curves["axial_strain"], curves["lateral_strain"],
                                    load_s, mode=self.mode)
