@@ -338,6 +338,9 @@ def check_plot(args: argparse.Namespace) -> None:
         raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
                       f"uniaxial, triaxial or brazilian, a map of sweep, an assembly, a "
                       f"beta-sweep summary or an envelope): it is {describe_kind(ds)}", "FILE")
+    if kind != "map" and given(args, "mean_diameter_mm"):
+        raise Refusal(f"--mean-diameter-mm applies only to a map file (jaxdem sweep): FILE "
+                      f"{args.file} is {describe_kind(ds)}", "--mean-diameter-mm")
     args.plot_kind = kind
     args.dataset = ds
     if args.out is None:

@@ -271,14 +271,15 @@ def cmd_merge(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    """Draw what FILE holds: a test result (stress-strain or load-displacement and the
-    micro-crack map in mm, tension and shear told apart, with the specimen outline where the
-    file has its geometry); a map (``jaxdem sweep``: BTS against D, normalised and in MPa, and
-    the failure-mechanism map); an assembly (particles and bonds); a beta-sweep summary (UCS,
-    UTS and UCS/UTS against beta); an envelope (sigma1 against sigma3 and its Hoek-Brown
-    curve)."""
+    """Draw what FILE holds: a test result (stress-strain or load-displacement; for a
+    compression or tension test the axial, lateral and volumetric strain curve; the
+    micro-crack map in mm, tension and shear cracks coloured apart, with the specimen outline
+    where the file places it); a map (``jaxdem sweep``: BTS against D, in MPa and
+    normalised, the size effect on log-log axes against D/d (``--mean-diameter-mm``) with
+    Bazant's law fitted per beta, and the failure-mechanism map); an assembly (particles and
+    bonds); a beta-sweep summary (UCS, UTS and UCS/UTS against beta); an envelope (sigma1
+    against sigma3 and its Hoek-Brown curve)."""
     import matplotlib
-    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -287,25 +288,34 @@ def cmd_plot(args: argparse.Namespace) -> int:
         assembly_figure,
         beta_sweep_figure,
         bts_size_effect,
-        crack_map,
         envelope_figure,
         failure_map,
+        result_crack_map,
         save_figure,
         stress_strain,
+        volumetric_figure,
     )
 
     ds = args.dataset  # read by the checks
     out = args.out  # FILE's stem + .png unless given (the checks)
     kind = getattr(args, "plot_kind", "result")  # set by the checks
     if kind == "map":  # jaxdem sweep
-        fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+        fig, ax = plt.subplots(2, 2, figsize=(13, 9.5))
+        ax = ax.ravel()
         bts_size_effect(ds, ax=ax[0], normalise=False)
         ax[0].set_title("peak BTS (seed mean and range)")
         bts_size_effect(ds, ax=ax[1])
         ax[1].set_title("size effect (Figures 3.14-3.17)")
-        failure_map(ds, ax=ax[2])
-        ax[2].set_title("failure mechanisms (Figure 3.3)")
+        mm = getattr(args, "mean_diameter_mm", None)
+        _, fits = bts_size_effect(ds, ax=ax[2], normalise=False, log=True, fit=True,
+                                  d_mean=None if mm is None else mm * 1e-3)
+        ax[2].set_title("size effect, log-log, Bazant's law per beta")
+        failure_map(ds, ax=ax[3])
+        ax[3].set_title("failure mechanisms (Figure 3.3)")
         fig.tight_layout()
+        for b, f in fits.items():
+            print(f"beta = {b:g}: Bazant B f_t = {f['bft_pa'] / 1e6:.4g} MPa, "
+                  f"D_0 = {f['d0_m'] * 1e3:.4g} mm")
     elif kind == "assembly":
         fig, ax = plt.subplots(figsize=(7, 7))
         assembly_figure(ds, ax=ax)
@@ -319,31 +329,25 @@ def cmd_plot(args: argparse.Namespace) -> int:
         envelope_figure(ds, ax=ax)
         fig.tight_layout()
     else:
-        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
         brazilian = ds.attrs.get("test") == "brazilian"
         if brazilian:
+            fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
             ax1.plot(ds.displacement * 1e3, ds.nominal_stress / 1e6,
                      label=f"beta = {ds.attrs.get('beta')}, scenario {ds.attrs.get('scenario')}")
             ax1.set_xlabel("wall approach [mm]")
             ax1.set_ylabel("2P/(pi D t) [MPa]")
+            ax1.legend(loc="best", framealpha=0.8, fontsize="small")
         else:
+            fig, (ax1, axv, ax2) = plt.subplots(1, 3, figsize=(17, 5))
             stress_strain(ds, ax=ax1, label=f"beta = {ds.attrs.get('beta')}")
-        ax1.legend(loc="best")
-        dim = int(ds.attrs.get("dim", ds.sizes.get("axis", 2)))
+            volumetric_figure(ds, ax=axv)
+            axv.set_title("volumetric strain")
         if ds.sizes.get("crack", 0):
-            disk = None
-            if brazilian and "diameter_m" in ds.attrs and "centre_m" in ds.attrs:
-                c = np.ravel(ds.attrs["centre_m"]).astype(float)
-                disk = (c[0], c[1], 0.5 * float(ds.attrs["diameter_m"]))
             # the 3D Brazilian slice lies along z: its crack map is drawn in the disk's x-y
-            # plane; a 3D uniaxial cylinder (axis z) on x-z. A uniaxial result holds its
-            # height and width but not where the specimen was, so no outline is drawn.
-            plane = (0, 1) if brazilian else None
-            crack_map(ds.crack_position.values, ds.crack_normal.values, ds.crack_rbar.values,
-                      ds.crack_step.values, ax=ax2, dim=dim, plane=plane, units="mm",
-                      mode=ds.crack_mode.values if "crack_mode" in ds.variables else None,
-                      disk=disk)
-        ax2.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
+            # plane; a 3D uniaxial cylinder (axis z) on x-z
+            result_crack_map(ds, ax=ax2)
+        else:
+            ax2.set_title("0 micro-cracks")
         fig.tight_layout()
         if ax2.get_legend() is not None:  # the crack modes' legend, under the crack map
             fig.subplots_adjust(bottom=max(fig.subplotpars.bottom, 0.2),

@@ -46,6 +46,7 @@ TOLERANCE = Range(0.0, 1.0, "relative", low_open=True, high_open=True)  # calibr
 MAX_SIMS = Range(8, 100_000, "simulations", integer=True)  # calibrate(): a round and a check
 STIFF_RATIO = Range(0.2, 50.0)  # calibrate.ElasticFit clips kn/ks to [0.2, 50]
 SHEAR_RATIO = Range(1.0, 1000.0)  # calibrate(): tau_c / sigma_c of the start
+GRAIN_MM = Range(0.0, 1000.0, "mm", low_open=True)  # plots.figures.bts_size_effect d_mean
 BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations")  # bench.throughput.PARTS
 
 
@@ -430,6 +431,10 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
                                "effect and failure map of a map file", commands["plot"])
     pl.add_argument("file", help="a result file (uniaxial, triaxial, brazilian) or a map "
                                  "file (sweep) (required)")
+    flag(pl, "--mean-diameter-mm", "mean particle diameter d of a map's disks: its size "
+                                   "effect is drawn on log-log axes against D/d (only for a "
+                                   "map file)", default_text="D in mm when the map does not "
+                                   "record it", rng=GRAIN_MM)
     _out(pl, "figure file; its suffix picks the format",
          default_text="FILE with its suffix replaced by .png")
 

@@ -8,6 +8,7 @@ yet (a backend set by the user, ``MPLBACKEND`` or a notebook is left alone).
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from collections.abc import Mapping
@@ -51,7 +52,70 @@ def stress_strain(ds_or_dict: Any, ax: Axes | None = None, label: str | None = N
     ax.set_xlabel("strain [%] (lateral < 0 < axial)")
     ax.set_ylabel("axial stress [MPa]")
     if label is not None:
-        ax.legend()
+        ax.legend(loc="best", framealpha=0.8, fontsize="small")
+    return ax
+
+
+def volumetric_strain(axial_strain: np.ndarray, lateral_strain: np.ndarray,
+                      dim: int) -> np.ndarray:
+    """Volumetric strain, compaction positive: ε_v = ε_a + 2ε_l (3D) or ε_a + ε_l (2D) with
+    ε_l = −``lateral_strain`` (the lateral strain in the compression-positive convention).
+
+    Args:
+        axial_strain: [record] axial strain, compression positive [1].
+        lateral_strain: [record] lateral strain, expansion positive (as a result file
+            holds it) [1].
+        dim: 2 (disks: one lateral direction) or 3 (spheres: two).
+
+    Returns:
+        [record] ε_v [1]; negative once the specimen dilates past its initial volume.
+    """
+    if dim not in (2, 3):
+        raise ValueError(f"dim: must be 2 or 3, got {dim!r}")
+    ea = np.asarray(axial_strain, dtype=float)
+    el = np.asarray(lateral_strain, dtype=float)
+    if ea.shape != el.shape:
+        raise ValueError(f"axial_strain {ea.shape} and lateral_strain {el.shape} differ")
+    return ea - (dim - 1) * el
+
+
+def volumetric_figure(ds: Any, ax: Axes | None = None, dim: int | None = None) -> Axes:
+    """Axial stress [MPa] against axial, lateral and volumetric strain [%] as rock-mechanics
+    papers draw them: ε_a (solid) and ε_v (:func:`volumetric_strain`, dash-dot) to the right,
+    the lateral strain ε_l = −``lateral_strain`` (dashed) to the left, and the stress where
+    ε_v is largest (the crack-damage threshold σ_cd, where dilatancy takes over) marked.
+
+    Args:
+        ds: an xarray Dataset or mapping with ``axial_strain``, ``lateral_strain`` [1]
+            ([record], expansion positive) and ``axial_stress`` [Pa] (compression positive);
+            a uniaxial or triaxial result.
+        ax: the Axes to draw on (a new figure when None).
+        dim: 2 or 3; default ``ds.attrs['dim']``, else the size of ``axis``, else 2.
+
+    Returns:
+        The Axes; its legend at loc="best" with a translucent frame.
+    """
+    attrs = getattr(ds, "attrs", {})
+    if dim is None:
+        sizes = getattr(ds, "sizes", {})
+        dim = int(attrs.get("dim", sizes.get("axis", 2)))
+    ea = np.asarray(ds["axial_strain"], dtype=float)
+    el = np.asarray(ds["lateral_strain"], dtype=float)
+    sig = np.asarray(ds["axial_stress"], dtype=float) / 1e6
+    ev = volumetric_strain(ea, el, dim)
+    ax = _new_axes() if ax is None else ax
+    ax.plot(100.0 * ea, sig, "-", color="tab:blue", label="axial ε_a")
+    ax.plot(-100.0 * el, sig, "--", color="tab:orange", label="lateral ε_l")
+    form = "ε_a + 2ε_l" if dim == 3 else "ε_a + ε_l"
+    ax.plot(100.0 * ev, sig, "-.", color="tab:green", label=f"volumetric ε_v = {form}")
+    if ev.size and np.isfinite(ev).any():
+        k = int(np.nanargmax(ev))
+        ax.plot(100.0 * ev[k], sig[k], "o", color="tab:green", mfc="none",
+                label=f"max ε_v at {sig[k]:.3g} MPa (σ_cd)")
+    ax.axvline(0.0, color="0.7", lw=0.6)
+    ax.set_xlabel("strain [%] (compression positive)")
+    ax.set_ylabel("axial stress [MPa]")
+    ax.legend(loc="best", framealpha=0.8, fontsize="small")
     return ax
 
 
@@ -81,6 +145,7 @@ def crack_segments(positions: np.ndarray, normals: np.ndarray,
 
 _UNITS = {"m": 1.0, "mm": 1e3}
 CRACK_STYLES = {1: ("tension", "-", 1.2), 2: ("shear", ":", 2.0)}
+CRACK_COLOURS = {1: "tab:blue", 2: "tab:red"}
 
 
 def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | float,
@@ -89,7 +154,8 @@ def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | flo
               outline: tuple[float, float, float, float] | None = None,
               plane: tuple[int, int] | None = None, units: str = "m",
               mode: np.ndarray | None = None,
-              disk: tuple[float, float, float] | None = None) -> Axes:
+              disk: tuple[float, float, float] | None = None,
+              color_by: str = "time") -> Axes:
     """Micro-crack map (MODEL.md §14.1): each broken bond a segment of length 2·R̄ centred at
     its position and perpendicular to its normal (see :func:`crack_segments`), coloured by the
     normalised time of breaking (break_step − min)/(max − min) in a LineCollection, with a
@@ -98,12 +164,17 @@ def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | flo
     ``outline = (xmin, xmax, ymin, ymax)`` [m] draws the specimen rectangle, ``disk = (cx, cy,
     r)`` [m] the specimen circle. ``units``: 'm' or 'mm' for the axes. ``mode`` (1 tension,
     2 shear, per crack): tension cracks solid, shear cracks dotted, one LineCollection each,
-    with a legend. Equal aspect. Returns the Axes."""
+    with a legend under the axes. ``color_by = 'mode'`` (needs ``mode``) colours them by mode
+    instead (:data:`CRACK_COLOURS`: tension blue, shear red) with no colorbar. Equal aspect.
+    Returns the Axes."""
     p = np.asarray(positions, dtype=float)
     if dim not in (2, 3) or (p.ndim == 2 and p.shape[1] != dim):
         raise ValueError(f"dim: {dim} does not match positions of shape {p.shape}")
     if units not in _UNITS:
         raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
+    if color_by not in ("time", "mode") or (color_by == "mode" and mode is None):
+        raise ValueError(f"color_by: 'time', or 'mode' with a mode per crack; got "
+                         f"{color_by!r}" + (" without mode" if color_by == "mode" else ""))
     k = _UNITS[units]
     step = np.asarray(break_step, dtype=float).ravel()
     if step.size != p.shape[0]:
@@ -126,12 +197,18 @@ def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | flo
         lc, handles = None, []
         for code, (name, ls, lw) in CRACK_STYLES.items():
             sel = m == code
-            c = LineCollection(seg[sel], cmap=cmap, norm=norm, linestyles=ls, linewidths=lw,
-                               label=f"{name} ({int(sel.sum())})")
-            c.set_array(t[sel])
+            if color_by == "mode":
+                colour = CRACK_COLOURS[code]
+                c = LineCollection(seg[sel], colors=colour, linestyles=ls, linewidths=lw,
+                                   label=f"{name} ({int(sel.sum())})")
+            else:
+                colour = "k"
+                c = LineCollection(seg[sel], cmap=cmap, norm=norm, linestyles=ls,
+                                   linewidths=lw, label=f"{name} ({int(sel.sum())})")
+                c.set_array(t[sel])
             ax.add_collection(c)
             lc = lc or c
-            handles.append(Line2D([], [], color="k", ls=ls, lw=lw,
+            handles.append(Line2D([], [], color=colour, ls=ls, lw=lw,
                                   label=f"{name} cracks ({int(sel.sum())})"))
         # outside, under the x label: a crack map has data everywhere inside the specimen
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
@@ -150,7 +227,65 @@ def crack_map(positions: np.ndarray, normals: np.ndarray, rbar: np.ndarray | flo
     ij = (0, 1) if dim == 2 else ((0, 2) if plane is None else plane)
     ax.set_xlabel(f"{names[ij[0]]} [{units}]")
     ax.set_ylabel(f"{names[ij[1]]} [{units}]")
-    ax.figure.colorbar(lc, ax=ax, label="normalised time of breaking")
+    if color_by == "time":
+        ax.figure.colorbar(lc, ax=ax, label="normalised time of breaking")
+    return ax
+
+
+def specimen_outline(attrs: Mapping) -> tuple[str, tuple[float, ...]] | None:
+    """The specimen's outline in its crack map's plane, from a result's attributes.
+
+    Args:
+        attrs: a result file's attributes: a Brazilian disk's ``diameter_m`` and
+            ``centre_m``; a uniaxial or triaxial specimen's ``width_m`` (2D width, 3D
+            diameter), ``height_m`` and ``centre_m`` (written since issue 17).
+
+    Returns:
+        ``('disk', (cx, cy, r))`` or ``('rectangle', (xmin, xmax, ymin, ymax))`` [m] (a 3D
+        cylinder's x–z projection), or None when the attributes do not place the specimen.
+    """
+    if "centre_m" not in attrs:
+        return None
+    c = np.ravel(np.asarray(attrs["centre_m"], dtype=float))
+    if attrs.get("test") == "brazilian":
+        if "diameter_m" not in attrs:
+            return None
+        return "disk", (float(c[0]), float(c[1]), 0.5 * float(attrs["diameter_m"]))
+    if "width_m" not in attrs or "height_m" not in attrs or c.size not in (2, 3):
+        return None
+    w, h = 0.5 * float(attrs["width_m"]), 0.5 * float(attrs["height_m"])
+    return "rectangle", (c[0] - w, c[0] + w, c[-1] - h, c[-1] + h)
+
+
+def result_crack_map(ds: Any, ax: Axes | None = None, color_by: str = "mode") -> Axes:
+    """The crack map of one test's result file, for papers: in mm, tension and shear cracks
+    told apart (``color_by='mode'``: colour, line style and a legend under the axes; 'time':
+    coloured by the time of breaking) and the specimen's outline (:func:`specimen_outline`).
+    A 3D Brazilian slice is drawn in its disk's x–y plane, a 3D cylinder in x–z.
+
+    Args:
+        ds: a result Dataset with the crack catalog (``crack_position`` [crack, axis] [m],
+            ``crack_normal``, ``crack_rbar`` [m], ``crack_step``, optionally ``crack_mode``).
+        ax: the Axes to draw on (a new figure when None).
+        color_by: 'mode' (falls back to 'time' when the file has no ``crack_mode``) or
+            'time'.
+
+    Returns:
+        The Axes, titled with the number of micro-cracks.
+    """
+    attrs = getattr(ds, "attrs", {})
+    dim = int(attrs.get("dim", ds.sizes.get("axis", 2)))
+    mode = ds["crack_mode"].values if "crack_mode" in ds.variables else None
+    outline = specimen_outline(attrs)
+    brazilian = attrs.get("test") == "brazilian"
+    ax = _new_axes() if ax is None else ax
+    crack_map(ds["crack_position"].values.reshape(-1, dim),
+              ds["crack_normal"].values.reshape(-1, dim), ds["crack_rbar"].values,
+              ds["crack_step"].values, ax=ax, dim=dim, plane=(0, 1) if brazilian else None,
+              units="mm", mode=mode, color_by=color_by if mode is not None else "time",
+              outline=outline[1] if outline and outline[0] == "rectangle" else None,
+              disk=outline[1] if outline and outline[0] == "disk" else None)
+    ax.set_title(f"{ds.sizes.get('crack', 0)} micro-cracks")
     return ax
 
 
@@ -319,24 +454,166 @@ SCENARIO_MARKERS = {"I": ("o", "tab:blue"), "II": ("s", "tab:red"),
                     "transition": ("^", "tab:purple"), "undetermined": ("x", "0.5")}
 
 
-def bts_size_effect(ds, ax=None, normalise: bool = True):
-    """BTS against D for each β of a map (Figures 3.14–3.17): the seed mean with its range,
-    normalised by the value at the largest D (the asymptote's estimate) when ``normalise``."""
+def _legend_outside(ax: Axes, **kw):
+    """The legend right of the axes (upper left corner at the axes' top right): it never
+    covers data."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                     fontsize="small", **kw)
+
+
+def bazant_size_effect(diameter: np.ndarray | float, bft: float, d0: float) -> np.ndarray:
+    """Bažant's size-effect law σ_N = B f_t / sqrt(1 + D/D_0).
+
+    Args:
+        diameter: D [m], any shape.
+        bft: B f_t, the strength of a vanishing specimen [Pa].
+        d0: D_0, the transitional size [m] (inf: no size effect).
+
+    Returns:
+        σ_N [Pa], the shape of ``diameter``.
+    """
+    return bft / np.sqrt(1.0 + np.asarray(diameter, dtype=float) / d0)
+
+
+def fit_bazant(diameter: np.ndarray, strength: np.ndarray) -> tuple[float, float]:
+    """Least-squares fit of :func:`bazant_size_effect` (scipy.optimize.curve_fit, started
+    from the straight line 1/σ_N² = 1/(B f_t)² + D/((B f_t)² D_0)).
+
+    Args:
+        diameter: D [m], one per strength (any shape, flattened).
+        strength: σ_N [Pa], the shape of ``diameter``; NaN entries (members not run) are
+            left out.
+
+    Returns:
+        (B f_t [Pa], D_0 [m]); D_0 = inf and B f_t the mean strength when σ_N does not fall
+        with D (nothing for the law to fit).
+
+    Raises:
+        ValueError: fewer than two distinct diameters with a finite, positive strength, or a
+            strength falling as fast as D^-1/2 or faster (B f_t → ∞, D_0 → 0).
+    """
+    from scipy.optimize import curve_fit
+
+    d = np.asarray(diameter, dtype=float).ravel()
+    s = np.asarray(strength, dtype=float).ravel()
+    if d.shape != s.shape:
+        raise ValueError(f"diameter {d.shape} and strength {s.shape} differ")
+    ok = np.isfinite(d) & np.isfinite(s) & (s > 0) & (d > 0)
+    d, s = d[ok], s[ok]
+    if np.unique(d).size < 2:
+        raise ValueError(f"fit_bazant: needs finite strengths at two diameters or more, got "
+                         f"{np.unique(d).size}")
+    c0, c1 = np.linalg.lstsq(np.stack([np.ones_like(d), d], 1), s**-2.0, rcond=None)[0]
+    if c1 * float(np.max(d)) <= 1e-9 * abs(c0):  # flat (to rounding) or rising
+        return float(np.mean(s)), math.inf
+    start = c0 > 0.0
+    if not start:  # falls as fast as D^-1/2 or faster: start near the LEFM limit
+        c0 = 1e-3 * float(np.min(s**-2.0))
+    ds_, ss = float(np.max(d)), float(np.max(s))  # scaled to order one for the optimiser
+
+    def law(x, bft, d0):
+        return bft / np.sqrt(1.0 + x / d0)
+
+    p0 = (1.0 / math.sqrt(c0) / ss, c0 / c1 / ds_)
+    try:
+        p, _ = curve_fit(law, d / ds_, s / ss, p0=p0, bounds=(0.0, np.inf), method="trf",
+                         xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2_000)
+    except RuntimeError:  # the optimiser ran out of evaluations
+        if not start:
+            raise ValueError("fit_bazant: the strength falls as fast as D^-1/2 or faster: "
+                             "the law has no finite B f_t, D_0 for it") from None
+        p = p0  # the straight line's values
+    return float(p[0] * ss), float(p[1] * ds_)
+
+
+def mean_particle_diameter(ds: Any) -> float | None:
+    """The mean particle diameter d̄ [m] a file records (its ``mean_particle_diameter_m``
+    attribute), or None: a map of ``jaxdem sweep`` does not record it, so give it to
+    :func:`bts_size_effect` (``d_mean``) or ``jaxdem plot --mean-diameter-mm``."""
+    v = getattr(ds, "attrs", {}).get("mean_particle_diameter_m")
+    return None if v is None else float(v)
+
+
+def bts_size_effect(ds, ax=None, normalise: bool = True, log: bool = False,
+                    fit: bool = False, d_mean: float | np.ndarray | None = None,
+                    quantity: str = "bts_peak"):
+    """BTS against size for each β of a map (Figures 3.14–3.17): the seed mean with its
+    range, optionally on log–log axes against D/d̄ with Bažant's size-effect law fitted.
+
+    Args:
+        ds: a map Dataset (``jaxdem sweep``): ``quantity`` [Pa] over ``beta`` × ``diameter``
+            × ``seed``, coordinate ``diameter`` [m].
+        ax: the Axes (default: the current one).
+        normalise: divide by the seed mean at the largest D run (the asymptote's estimate).
+        log: log–log axes.
+        fit: fit :func:`bazant_size_effect` per β to every member's value
+            (:func:`fit_bazant`) and draw it as a line of the β's colour; β with fewer than
+            two diameters run are skipped.
+        d_mean: the mean particle diameter d̄ [m] (a scalar or one per ``diameter``); x is
+            then D/d̄. Default :func:`mean_particle_diameter` of ``ds``; None there: x is
+            D [mm].
+        quantity: ``'bts_peak'`` or ``'bts_initiation'``.
+
+    Returns:
+        The Axes; with ``fit``, ``(Axes, fits)``, ``fits[β] = {'bft_pa': B f_t [Pa],
+        'd0_m': D_0 [m], 'd0_over_dmean': D_0/d̄ (NaN without one scalar d̄)}``. The legend
+        sits right of the axes.
+    """
     import matplotlib.pyplot as plt
 
+    if quantity not in ("bts_peak", "bts_initiation"):
+        raise ValueError(f"quantity: 'bts_peak' or 'bts_initiation', got {quantity!r}")
     ax = ax or plt.gca()
-    d_mm = ds.diameter.values * 1e3
+    diam = np.asarray(ds.diameter.values, dtype=float)
+    dm = mean_particle_diameter(ds) if d_mean is None else d_mean
+    if dm is not None:
+        dm = np.broadcast_to(np.asarray(dm, dtype=float), diam.shape)
+        x = diam / dm
+        single = float(dm[0]) if np.allclose(dm, dm[0]) else None
+        xlabel = "D / d̄" + (f" (d̄ = {1e3 * single:.3g} mm)" if single else "")
+    else:
+        x, single, xlabel = diam * 1e3, None, "D [mm]"
+    fits = {}
     for b in ds.beta.values:
-        v = ds.bts_peak.sel(beta=b).values / 1e6  # [diameter, seed]
-        mean = np.nanmean(v, axis=1)
-        ref = mean[-1] if normalise else 1.0
-        ax.errorbar(d_mm, mean / ref, yerr=[(mean - np.nanmin(v, 1)) / ref,
-                                            (np.nanmax(v, 1) - mean) / ref],
-                    marker="o", capsize=3, label=f"β = {b:g}")
-    ax.set_xlabel("D [mm]")
-    ax.set_ylabel("BTS / BTS(largest D)" if normalise else "BTS [MPa]")
-    ax.legend()
-    return ax
+        v = np.asarray(ds[quantity].sel(beta=b).transpose("diameter", "seed").values,
+                       dtype=float)  # [diameter, seed] [Pa]
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: not run
+            mean = np.nanmean(v, axis=1)
+        run = np.flatnonzero(np.isfinite(mean))
+        ref = mean[run[-1]] if normalise and run.size else 1.0
+        eb = _mean_range(ax, x, v / ref / (1.0 if normalise else 1e6), marker="o",
+                         ls="none" if fit else "-", label=f"β = {b:g}")
+        if not fit:
+            continue
+        try:
+            bft, d0 = fit_bazant(np.broadcast_to(diam[:, None], v.shape), v)
+        except ValueError:
+            continue
+        fits[float(b)] = {"bft_pa": bft, "d0_m": d0,
+                          "d0_over_dmean": d0 / single if single else math.nan}
+        grid = np.geomspace(diam[run].min(), diam[run].max(), 200)
+        gx = grid / single if single else (np.interp(grid, diam, x) if dm is not None
+                                           else grid * 1e3)
+        d0_text = "∞" if math.isinf(d0) else (f"{d0 / single:.3g} d̄" if single
+                                              else f"{d0 * 1e3:.3g} mm")
+        ax.plot(gx, bazant_size_effect(grid, bft, d0) / ref / (1.0 if normalise else 1e6),
+                "-", color=eb.lines[0].get_color(),
+                label=f"Bažant: Bf_t = {bft / 1e6:.3g} MPa, D_0 = {d0_text}")
+    ax.set_xlabel(xlabel)
+    name = "BTS" if quantity == "bts_peak" else "BTS at initiation"
+    ax.set_ylabel(f"{name} / {name}(largest D)" if normalise else f"{name} [MPa]")
+    if log:
+        from matplotlib.ticker import FuncFormatter
+
+        plain = FuncFormatter(lambda v, _: f"{v:g}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):  # 20, 30, 50 rather than 2×10¹, 3×10¹, 5×10¹
+            axis.set_major_formatter(plain)
+            axis.set_minor_formatter(plain)
+    _legend_outside(ax)
+    return (ax, fits) if fit else ax
 
 
 def failure_map(ds, ax=None):
@@ -360,7 +637,7 @@ def failure_map(ds, ax=None):
     ax.set_xscale("log")
     ax.set_xlabel("D [mm]")
     ax.set_ylabel("β")
-    ax.legend(loc="upper left", fontsize="small")
+    _legend_outside(ax)
     return ax
 
 
@@ -383,5 +660,5 @@ def bts_over_uts(ds, uts: dict, ax=None):
     ax.set_xlabel("β (∞ drawn at 10³)")
     ax.set_ylabel("BTS / UTS")
     ax.axhline(1.0, color="0.6", lw=0.8)
-    ax.legend(fontsize="small")
+    _legend_outside(ax)
     return ax
