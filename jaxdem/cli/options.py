@@ -433,8 +433,9 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
                                  "file (sweep) (required)")
     flag(pl, "--mean-diameter-mm", "mean particle diameter d of a map's disks: its size "
                                    "effect is drawn on log-log axes against D/d (only for a "
-                                   "map file)", default_text="D in mm when the map does not "
-                                   "record it", rng=GRAIN_MM)
+                                   "map file)",
+         default_text="the map's own mean_particle_diameter; D in mm where it has none",
+         rng=GRAIN_MM)
     _out(pl, "figure file; its suffix picks the format",
          default_text="FILE with its suffix replaced by .png")
 

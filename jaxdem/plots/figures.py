@@ -527,9 +527,14 @@ def fit_bazant(diameter: np.ndarray, strength: np.ndarray) -> tuple[float, float
 
 
 def mean_particle_diameter(ds: Any) -> float | None:
-    """The mean particle diameter d̄ [m] a file records (its ``mean_particle_diameter_m``
-    attribute), or None: a map of ``jaxdem sweep`` does not record it, so give it to
-    :func:`bts_size_effect` (``d_mean``) or ``jaxdem plot --mean-diameter-mm``."""
+    """The mean particle diameter d̄ [m] a file records: a map's ``mean_particle_diameter``
+    (over β, D, seed: their finite mean), else a ``mean_particle_diameter_m`` attribute; None
+    where neither is there (a map written before it was recorded: give it to
+    :func:`bts_size_effect` as ``d_mean`` or to ``jaxdem plot --mean-diameter-mm``)."""
+    if "mean_particle_diameter" in getattr(ds, "data_vars", {}):
+        v = np.asarray(ds["mean_particle_diameter"].values, float)
+        if np.isfinite(v).any():
+            return float(np.nanmean(v))
     v = getattr(ds, "attrs", {}).get("mean_particle_diameter_m")
     return None if v is None else float(v)
 

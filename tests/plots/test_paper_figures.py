@@ -99,6 +99,20 @@ def test_size_effect_log_log_against_d_over_dbar_with_the_fit():
     plt.close(ax.figure)
 
 
+def test_a_map_gives_its_own_mean_particle_diameter():
+    """A map of this version records d̄ per member (NaN where a member did not run): the
+    size-effect axis reads it without ``d_mean``."""
+    ds = size_map()
+    assert figures.mean_particle_diameter(ds) is None
+    dp = np.full(ds.bts_peak.shape, DBAR)
+    dp[0, -1, 1] = np.nan
+    ds["mean_particle_diameter"] = (("beta", "diameter", "seed"), dp)
+    assert figures.mean_particle_diameter(ds) == pytest.approx(DBAR, rel=1e-12)
+    ax = figures.bts_size_effect(ds, ax=plt.figure().gca(), normalise=False, log=True)
+    assert ax.get_xlabel() == "D / d̄ (d̄ = 2.4 mm)"
+    plt.close(ax.figure)
+
+
 def test_size_effect_old_call_returns_the_axes():
     ax = figures.bts_size_effect(size_map(), ax=plt.figure().gca())
     assert ax.get_xlabel() == "D [mm]" and ax.get_xscale() == "linear"
