@@ -8,7 +8,10 @@ Two studies per model and dimension:
   bond-strength seeds, against the thesis' macro-properties;
 * ``calibrate``: jaxdem.studies.calibrate to the laboratory values of Tables 2.5 and 2.6. The
   tables give no Poisson's ratio, so ν′ is no target and k_n/k_s stays at Table 2.1's 4; β is
-  found from UCS/UTS (τ̄_c = 10 σ̄_c), as the thesis found it for the granite.
+  found from UCS/UTS, as the thesis found it for the granite, with τ̄_c = 25 σ̄_c held (the
+  thesis' calibrated models keep τ̄_c = 320 MPa, 21–25 σ̄_c, so that the bonds break in
+  tension; at calibrate's default 10 σ̄_c the granite's UCS/UTS stayed at 16.3–16.8 for
+  β = 0.014–0.05, short of its 26.2: bond shear failure caps the UCS).
 
     taskset -c 1 python sweeps/rock_models.py --model ldb --dim 2 --study thesis \\
         --out results/ldb_2d_thesis.nc
@@ -48,6 +51,7 @@ LAB = {"ldb": dict(E=(60, 70), UCS=(136, 250), UTS=(6, 12), ratio=(20, 30)),
 # the laboratory Hoek-Brown sigma_c and sigma_t of Table 2.8 (ratio 26.22, as Section 2.4.1
 # states); the sandstone's UCS Table 2.6's value and UTS the middle of its range
 LAB_TARGET = {"ldb": (65.0, 229.45, 8.75), "berea": (16.0, 79.0, 6.1)}
+SHEAR_RATIO = 25.0  # tau_c / sigma_c held while beta is found (see the docstring)
 
 
 def _summary(values: dict) -> dict:
@@ -93,8 +97,9 @@ def main() -> None:
         e, ucs, uts = LAB_TARGET[args.model]
         targets = Targets(e * GPA, None, ucs * MPA, uts * MPA)
         ds = calibrate(a, targets, beta=None, seeds=seeds, max_simulations=args.max_simulations,
-                       start=Micro(ratio=4.0, sigma_c=2 * targets.uts, tau_c=20 * targets.uts,
-                                   beta=0.1), progress=True)
+                       start=Micro(ratio=4.0, sigma_c=2 * targets.uts,
+                                   tau_c=SHEAR_RATIO * 2 * targets.uts, beta=0.1),
+                       progress=True)
         vals = {k: ds[k].values for k in ("young_modulus", "poisson_ratio", "ucs", "uts")}
     ref = (dict(zip(("E_gpa", "ucs_mpa", "uts_mpa"), THESIS_MACRO[key], strict=True))
            if key in THESIS_MACRO else {})

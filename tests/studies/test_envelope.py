@@ -34,3 +34,9 @@ def test_failure_envelope_and_hoek_brown_fit():
     assert at["hb_rms_pa"] < 0.1 * at["hb_sigma_c_pa"]
     assert 20.0 < at["friction_angle_deg"] < 70.0
     assert at["strength_ratio"] == pytest.approx(at["hb_sigma_c_pa"] / at["sigma_t_pa"])
+    # Tables 2.8/2.10's fit (s = 1, sigma_c free): close to the points, its sigma_t implied
+    assert at["hb1_rms_pa"] < 0.1 * at["hb_sigma_c_pa"]
+    m1, c1 = at["hb1_m"], at["hb1_sigma_c_pa"]
+    assert at["hb1_sigma_t_pa"] == pytest.approx(c1 * (math.sqrt(m1 ** 2 + 4) - m1) / 2)
+    assert at["hb1_strength_ratio"] == pytest.approx(c1 / at["hb1_sigma_t_pa"])
+    assert 0.5 * at["hb_sigma_c_pa"] < c1 < 2.0 * at["hb_sigma_c_pa"]
