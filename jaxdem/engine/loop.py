@@ -61,7 +61,7 @@ class SimulationUnstable(RuntimeError):
 
 def _cause(code: int) -> str:
     what = CAUSES.get(int(code), f"cause code {int(code)}")
-    if int(code) > 1:
+    if int(code) in (2, 3):  # the overlap causes
         what += (" (particles interpenetrate: an impact or a wall faster than the particles "
                  "can follow, or too large a time step)")
     return what

@@ -13,7 +13,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from jaxdem.common.validation import check_finite, check_range
-from jaxdem.engine.state import Config, Params, State, init_state
+from jaxdem.engine.state import FLOOR_SPEED, Config, Params, State, init_state
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import MAX_OVERLAP
@@ -413,4 +413,17 @@ def _assembled(inp: _Inputs, spr: _Springs, config: Config, material: Material, 
     p = particles.set(mass=f(mass), inertia=f(inertia))
     state = init_state(p, bondlaw.init_bond_state(len(inp.pairs), config.dim, inp.dtype), free,
                        wall_state, ledger=config.ledger)
+    if config.ledger:
+        params = params.set(energy_allowance=f(_energy_allowance(config, params, state)))
     return params, state
+
+
+def _energy_allowance(config: Config, params: Params, state: State) -> float:
+    """The initial kinetic and strain energy of ``state`` plus the floor (the whole inertial
+    mass at ``FLOOR_SPEED``) [J]: what the energy cause of a ledger scene allows beyond the
+    loading's work (:data:`jaxdem.engine.state.ENERGY_FACTOR`)."""
+    from jaxdem.engine.records import kinetic_energy, strain_energy
+
+    floor = 0.5 * float(jnp.sum(state.particles.mass)) * FLOOR_SPEED**2
+    return (float(kinetic_energy(params, state)) + float(strain_energy(config, params, state))
+            + floor)

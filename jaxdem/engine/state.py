@@ -28,13 +28,33 @@ LEDGER_RECORDS = ("wall_work", "driver_work", "damping_work", "friction_work",
 # radius (for a bond slot: of the bond radius R̄ = λ̄ min(R_A, R_B), the same for λ̄ = 1) gives
 # its contact the largest float as force (contacts.flag_deep), so that the velocities
 # overflow; in that step only, the pair forces and the wall forces are tested for it. (A
-# particle whose every velocity component is prescribed is not tested.)
-CAUSE_NONFINITE, CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP = 1, 2, 3
+# particle whose every velocity component is prescribed is not tested.) A scene that keeps the
+# energy ledger is also stopped when its kinetic energy exceeds ENERGY_FACTOR times what the
+# loading supplied (:func:`jaxdem.engine.step.make_step`): a bounded blow-up, caught before it
+# breaks every bond.
+CAUSE_NONFINITE, CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP, CAUSE_ENERGY = 1, 2, 3, 4
 CAUSES = {
     CAUSE_NONFINITE: "non-finite particle velocities",
     CAUSE_PAIR_OVERLAP: "two particles overlap by more than half the smaller radius",
     CAUSE_WALL_OVERLAP: "a particle overlaps a wall by more than half its radius",
+    CAUSE_ENERGY: "kinetic energy above what the loading supplied (more than 100 times the "
+                  "work of the walls and drivers plus the initial stored energy and a floor)",
 }
+
+# The energy cause: the (half-step) kinetic energy K > ENERGY_FACTOR × (W_walls + W_drivers +
+# E_0 + floor). Energy conservation bounds the kinetic energy by the work supplied W plus the
+# initial energy E_0 (the rest is stored or dissipated, never negative), so only a numerical
+# blow-up crosses it by much. The factor is 100, not 10: the half-step K of a stable
+# oscillation exceeds the conserved energy by 1/(1 − (ωΔt/2)²), about 1.45 at the default
+# steps (Δt ≤ Δt_crit, itself below 2/ω by 1.8–2.5 in tests/engine/test_stability.py) but 25
+# at 0.98 × 2/ω, a step that test forces and that stays stable; and a blow-up grows K
+# geometrically, so the tenfold margin costs a few steps (measured: a spring at
+# 1.00001 × 2/ω is stopped by this cause at step 5; without the ledger the overlap cause
+# stops it at step 784, its kinetic energy then 1e10 times the launch's). The floor is the
+# kinetic energy of the scene's whole (inertial) mass at FLOOR_SPEED, so that a scene the
+# loading has not yet worked on is not stopped for rounding noise.
+ENERGY_FACTOR = 100.0
+FLOOR_SPEED = 1e-3  # [m/s]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,7 +92,9 @@ class Params:
     with its twin (a pair's stiffness is their mean); ``bond_ref`` [d, m] bond vectors x_j − x_i
     at installation; ``bond_keys`` sorted bonded-pair keys; ``walls`` wall parameters;
     ``probes`` [g, n, d] weights of linear read-outs Σ_i w_gi · u_i of the particle
-    displacements or forces (lateral strain, grip reactions; see :mod:`jaxdem.engine.records`).
+    displacements or forces (lateral strain, grip reactions; see :mod:`jaxdem.engine.records`);
+    ``energy_allowance`` [J] the initial stored (kinetic + strain) energy plus the floor of
+    the energy cause (:data:`ENERGY_FACTOR`; None: no energy check, a scene without ledger).
     """
 
     dt: Array
@@ -89,6 +111,7 @@ class Params:
     bond_keys: Array
     walls: WallParams | None
     probes: Array | None = None
+    energy_allowance: Array | None = None
 
 
 @pytree

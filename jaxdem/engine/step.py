@@ -15,10 +15,12 @@ from jax import Array
 
 from jaxdem.common.struct import materialize
 from jaxdem.engine.state import (
+    CAUSE_ENERGY,
     CAUSE_NONFINITE,
     CAUSE_PAIR_OVERLAP,
     CAUSE_WALL_OVERLAP,
     CAUSES,
+    ENERGY_FACTOR,
     LEDGER_RECORDS,
     Config,
     Ledger,
@@ -38,7 +40,8 @@ from jaxdem.physics.walls import move_walls, wall_forces, wall_work
 # The state names are defined in jaxdem.engine.state and re-exported here, so that
 # ``from jaxdem.engine.step import Config, Params, State`` keeps working.
 __all__ = [
-    "CAUSES", "CAUSE_NONFINITE", "CAUSE_PAIR_OVERLAP", "CAUSE_WALL_OVERLAP", "LEDGER_RECORDS",
+    "CAUSES", "CAUSE_ENERGY", "CAUSE_NONFINITE", "CAUSE_PAIR_OVERLAP", "CAUSE_WALL_OVERLAP",
+    "ENERGY_FACTOR", "LEDGER_RECORDS",
     "Config", "Ledger", "Params", "State", "bonded_forces", "empty_ledger", "free_forces",
     "init_state", "make_rebuild", "make_step", "ramp_factor", "rebuild_due", "simulate",
 ]
@@ -204,12 +207,27 @@ def _bad_cause(pair_loads: tuple[Array, Array], wall_loads: tuple[Array, Array])
                                CAUSE_NONFINITE)).astype(jnp.int32)
 
 
+def _kinetic(p) -> Array:
+    """Half-step kinetic energy [J] of particles ``p`` (½Σ m v₊² + ½Σ I ω₊², inertial masses,
+    as :func:`jaxdem.engine.records.kinetic_energy`). Not the energy the central differences
+    balance (:func:`jaxdem.engine.records.kinetic_energy_step`): that one, with the strain
+    energy, is conserved identically by a linear spring even past the stability limit, where
+    it turns negative while the motion grows, so it cannot see a blow-up."""
+    w2 = p.angvel**2 if p.angvel.ndim == 1 else jnp.sum(p.angvel**2, -1)
+    return 0.5 * jnp.sum(p.mass * jnp.sum(p.vel**2, -1)) + 0.5 * jnp.sum(p.inertia * w2)
+
+
 def make_step(cfg: Config, rebuild: bool = True):
     """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``.
 
     With ``rebuild=False`` the step makes no neighbor-list rebuild test; the caller rebuilds
     with :func:`make_rebuild` when :func:`rebuild_due` says so (see
     :func:`jaxdem.engine.chunks.chunk_fn`).
+
+    A scene with the energy ledger (and ``params.energy_allowance``) also goes bad, with
+    :data:`CAUSE_ENERGY`, at the first step whose kinetic energy exceeds
+    :data:`ENERGY_FACTOR` × (wall work + driver work + allowance); a scene without it compiles
+    no such test.
     """
 
     def step_fn(prm: Params, st: State) -> State:
@@ -266,6 +284,11 @@ def make_step(cfg: Config, rebuild: bool = True):
                             damping_work=ledger.damping_work + damp,
                             friction_work=ledger.friction_work + lost,
                             break_energy=ledger.break_energy + release)
+            if prm.energy_allowance is not None:
+                supplied = ledger.wall_work + ledger.driver_work + prm.energy_allowance
+                burst = (bad < 0) & finite & (_kinetic(p) > ENERGY_FACTOR * supplied)
+                bad = jnp.where(burst, st.step, bad)
+                bad_cause = jnp.where(burst, CAUSE_ENERGY, bad_cause).astype(bad_cause.dtype)
         return State(particles=p, bonds=bs, free=free, walls=walls, step=st.step + 1,
                      bad_step=bad, bad_cause=bad_cause, ledger=ledger)
 

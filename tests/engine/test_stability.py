@@ -29,7 +29,14 @@ from helpers import KN_BAR, R, bond_area
 from jaxdem.engine.loop import SimulationUnstable, load_below, run
 from jaxdem.engine.records import BALANCE_RECORDS, energy_balance, kinetic_energy, strain_energy
 from jaxdem.engine.scene import Scene, build_scene
-from jaxdem.engine.state import CAUSE_PAIR_OVERLAP, CAUSE_WALL_OVERLAP, CAUSES, State
+from jaxdem.engine.state import (
+    CAUSE_ENERGY,
+    CAUSE_PAIR_OVERLAP,
+    CAUSE_WALL_OVERLAP,
+    CAUSES,
+    ENERGY_FACTOR,
+    State,
+)
 from jaxdem.labtests.uniaxial import specimen_geometry
 from jaxdem.physics.bonds import triangle_energy
 from jaxdem.physics.contacts import MAX_OVERLAP
@@ -160,6 +167,48 @@ def test_time_step_at_and_above_the_critical_one():
     with pytest.raises(ValueError, match=r"dt = .* above the critical time step"):
         build_scene(p, np.array([[0, 1]]), material=mat, free_contacts=False,
                     dt=1.0001 * scene.dt_crit)
+
+
+def test_a_bounded_blow_up_stops_on_its_kinetic_energy():
+    """The spring of the test above, recorded every step, at Δt = 1.00001 × 2/ω (forced past
+    the input check): the oscillation grows a few per cent a step, and the velocities stay
+    finite and the disks apart (by less than half a radius) for some 780 steps. The scene
+    keeps the energy ledger, so the step stops it once its kinetic energy exceeds
+    ENERGY_FACTOR × (work supplied + initial energy + floor): with that cause, within a few
+    steps (measured: step 5), the records before it kept (finite, below the bound). The same
+    scene without the ledger compiles no energy test and runs on until the overlap stops it.
+    A normal run of the ledger scene (at its own time step) is not stopped."""
+    mat = Material(friction=0.0, contact_modulus=1e3)
+    v = 0.01
+    records = ("step", "kinetic_energy", "wall_work", "driver_work")
+
+    def spring(records):
+        pos = np.array([[0.0, 0.0], [2 * R, 0.0]])
+        p = make_particles(pos, [R, R], velocity=np.array([[0.0, 0.0], [v, 0.0]]))
+        p = prescribe(p, np.array([False, True]), (np.nan, 0.0), hold_rotation=True)
+        p = prescribe(p, np.array([True, False]), (0.0, 0.0), hold_rotation=True)
+        return build_scene(p, np.array([[0, 1]]), material=mat, normal_strength=NEVER,
+                           shear_strength=NEVER, damping=0.0, free_contacts=False,
+                           records=records, record_every=1, safety=1.0)
+
+    scene = spring(records)
+    m = float(scene.state.particles.mass[1])
+    limit = 2.0 / math.sqrt((K_BOND + 1e3) / m)
+    allowance = float(scene.params.energy_allowance)
+    assert allowance == pytest.approx(0.5 * m * v**2 + 0.5 * 2 * m * 1e-3**2, rel=1e-6)
+    ok = run(scene, 2000, chunk_records=CHUNK)
+    assert int(ok.state.bad_step) == -1
+    err = _stops_unstable(with_dt(scene, 1.00001 * limit), 5000, (CAUSE_ENERGY,), 100,
+                          chunk_records=CHUNK, check_dt=False)
+    assert err.cause == CAUSES[CAUSE_ENERGY]
+    rec = err.records
+    assert len(rec["step"]) == err.step > 0 and _finite(rec)
+    assert rec["kinetic_energy"].max() <= ENERGY_FACTOR * allowance
+    bare = spring(("step", "kinetic_energy"))
+    assert bare.params.energy_allowance is None and bare.state.ledger is None
+    late = _stops_unstable(with_dt(bare, 1.00001 * limit), 5000, (CAUSE_PAIR_OVERLAP,), 5000,
+                           chunk_records=CHUNK, check_dt=False)
+    assert late.step > 100 * err.step
 
 
 # ---------------------------------------------------------------------------------------
