@@ -32,7 +32,7 @@ from jaxdem.physics import neighbors as nbl
 
 # The chunk builders live in jaxdem.engine.chunks and are re-exported here.
 __all__ = [
-    "MAX_REGROW", "RunResult", "SimulationUnstable", "batched_chunk_fn", "chunk_fn",
+    "MAX_REGROW", "ChunkEnd", "RunResult", "SimulationUnstable", "batched_chunk_fn", "chunk_fn",
     "compiled_chunk", "exact_batched_chunk_fn", "load_below", "restarted", "run", "run_batch",
     "share_neighbors", "stack_members", "union_spec",
 ]
@@ -85,6 +85,27 @@ class RunResult:
 
 
 MAX_REGROW = 12
+
+
+@dataclasses.dataclass(frozen=True)
+class ChunkEnd:
+    """What :func:`run`'s ``on_chunk`` hook sees at the end of each chunk it keeps.
+
+    ``scene`` the scene (with the neighbor settings the chunk ran with), ``state`` the state at
+    the chunk's end, ``records`` this chunk's records (numpy, leading record axis), ``steps``
+    the steps run so far and ``max_steps`` the most this run may run, ``seconds`` the stepping
+    time so far [s] (compilation excluded), ``chunk_steps`` and ``chunk_seconds`` [s] this
+    chunk's, ``index`` the chunk's number (0: the first)."""
+
+    scene: Scene
+    state: State
+    records: dict[str, np.ndarray]
+    steps: int
+    max_steps: int
+    seconds: float
+    chunk_steps: int
+    chunk_seconds: float
+    index: int
 
 
 class _Keeper:
@@ -205,15 +226,28 @@ def check_time_step(scene: Scene) -> None:
                          f"{scene.dt_crit!r}] s")
 
 
+def _chunk_length(k: int, step: int, every: int, ends_every: int | None) -> int:
+    """Records of the next chunk: ``k``, cut short to end at the next multiple of
+    ``ends_every`` steps of the step counter (None: not cut)."""
+    if not ends_every:
+        return k
+    return max(1, min(k, -(-(ends_every - step % ends_every) // every)))
+
+
 def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool] | None = None,
         chunk_records: int = 50, state: State | None = None, progress: bool = False,
-        check_dt: bool = True) -> RunResult:
+        check_dt: bool = True, on_chunk: Callable[[ChunkEnd], str | None] | None = None,
+        chunk_ends_every: int | None = None) -> RunResult:
     """Run up to ``n_steps`` steps in chunks of ``chunk_records × record_every`` steps.
 
     ``stop(records)`` is called on the host after every chunk with all records so far and ends
     the run when it returns True. ``check_dt`` refuses a time step above the scene's critical
     one before any compute (:func:`check_time_step`; the stability tests turn it off to
-    drive a scene unstable on purpose).
+    drive a scene unstable on purpose). ``on_chunk(ChunkEnd)`` is called after every chunk
+    kept, before the stop rule (checkpoints, time limits); a string it returns ends the run,
+    as ``stopped_by``. ``chunk_ends_every`` [steps] also ends a chunk at every multiple of it
+    of the step counter, so that ``on_chunk`` sees the state there (a length other than
+    ``chunk_records`` compiles once more; the records do not change, bit for bit).
     """
     if check_dt:
         check_time_step(scene)
@@ -228,8 +262,10 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     stopped = "steps"
     regrowth = _Regrowth()
     bar = _Progress(progress, n_records_total * every)
+    chunks = 0
     while done < n_records_total:
-        k = min(chunk_records, n_records_total - done)
+        k = _chunk_length(min(chunk_records, n_records_total - done), int(st.step), every,
+                          chunk_ends_every)
         fn, c_s = compiled_chunk(scene.config, k, scene.params, st)
         compile_s += c_s
         new, rec, dt = _timed(fn, scene.params, st)
@@ -248,6 +284,14 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
         st = new
         done += k
         bar.update(k * every)
+        if on_chunk is not None:
+            why = on_chunk(ChunkEnd(scene=scene, state=st, records=rec, steps=done * every,
+                                    max_steps=n_records_total * every, seconds=t_run,
+                                    chunk_steps=k * every, chunk_seconds=dt, index=chunks))
+            if why:
+                stopped = str(why)
+                break
+        chunks += 1
         if keeper.check_stop(stop):
             stopped = "stop condition"
             break
@@ -403,7 +447,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
               stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
               chunk_records: int = 50, states: list[State] | None = None,
               progress: bool = False, compact: bool = True,
-              devices: int = 1, check_dt: bool = True) -> list[RunResult]:
+              devices: int = 1, check_dt: bool = True, on_chunk=None,
+              chunk_ends_every: int | None = None) -> list[RunResult]:
     """Run scenes that share one configuration and array shapes as one batched (``vmap``)
     program: members differing in β, bond strengths, seed or packing (of equal particle and
     bond counts; pad otherwise) compile once together.
@@ -418,14 +463,19 @@ def run_batch(scenes: list[Scene], n_steps: int,
     raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
     which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
     many local devices (:func:`_place`) whenever they divide the members stacked.
+    ``on_chunk`` and ``chunk_ends_every`` (:func:`run`) apply to a batch of one only.
     """
     if check_dt:
         for sc in scenes:
             check_time_step(sc)
+    if (on_chunk is not None or chunk_ends_every) and len(scenes) != 1:
+        raise ValueError(f"run_batch: on_chunk and chunk_ends_every apply to a batch of one "
+                         f"member, not {len(scenes)}")
     if len(scenes) == 1:
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
                     chunk_records=chunk_records, state=None if states is None else states[0],
-                    progress=progress, check_dt=False)]
+                    progress=progress, check_dt=False, on_chunk=on_chunk,
+                    chunk_ends_every=chunk_ends_every)]
     scenes, sts, cfg = _batch_members(scenes, states)
     stops = stops or [None] * len(scenes)
     every = cfg.record_every

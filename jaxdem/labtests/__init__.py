@@ -11,6 +11,7 @@ from jaxdem.labtests.protocol import LabTest, Stage
 from jaxdem.labtests.runner import run_test, run_tests
 from jaxdem.labtests.setup import Setup, thesis_strengths
 from jaxdem.labtests.uniaxial import Uniaxial, triaxial, uniaxial
+from jaxdem.labtests.watch import Watch
 
-__all__ = ["Brazilian", "LabTest", "Loading", "Setup", "Stage", "Uniaxial", "brazilian",
-           "run_test", "run_tests", "thesis_strengths", "triaxial", "uniaxial"]
+__all__ = ["Brazilian", "LabTest", "Loading", "Setup", "Stage", "Uniaxial", "Watch",
+           "brazilian", "run_test", "run_tests", "thesis_strengths", "triaxial", "uniaxial"]

@@ -196,6 +196,10 @@ class Brazilian:
         return stop_condition(geo, loading.stop_fraction,
                               setup.specimen.n_bonds - setup.padded_bonds)
 
+    def peak_curve(self, c: dict) -> np.ndarray:
+        """The load P [N; 2D N/m], whose largest record is the peak (``peak_index``)."""
+        return c["load"]
+
     def curves(self, rec: dict, geo: DiskGeometry) -> dict[str, np.ndarray]:
         return curves(rec, geo)
 
@@ -274,7 +278,7 @@ def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int 
 def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None,
               seed: int = 0, loading=None, dt: float | None = None, dtype=jnp.float64,
               progress: bool = False, softening: bool | None = None,
-              save_state=None, from_state=None):
+              save_state=None, from_state=None, watch=None):
     """The Brazilian test of disk ``a`` (:func:`jaxdem.specimens.disks.disk_specimen`):
     ``run_test(Brazilian(), Setup(a, ...))``.
 
@@ -291,6 +295,8 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
         softening: compile the softening branch even for β = ∞.
         save_state: write the final state to this checkpoint file (:func:`run_test`).
         from_state: continue the loading stage from this checkpoint (:func:`run_test`).
+        watch: checkpoints during the loading, run-time estimate and time limit
+            (:class:`jaxdem.labtests.watch.Watch`, :func:`run_test`).
 
     Returns:
         The result Dataset: ``displacement`` (walls' approach, m), ``force`` P (N; 2D per
@@ -305,4 +311,4 @@ def brazilian(a: Assembly, beta: float = math.inf, material=None, strengths=None
     setup = Setup(a, beta=beta, strengths=strengths, seed=seed, loading=loading,
                   dtype=str(jnp.dtype(dtype)), dt=dt, softening=softening, **kw)
     return run_test(Brazilian(), setup, progress=progress, save_state=save_state,
-                    from_state=from_state)
+                    from_state=from_state, watch=watch)

@@ -83,6 +83,11 @@ class LabTest(Protocol):
     def curves(self, rec: dict[str, np.ndarray], geo: Any) -> dict[str, np.ndarray]:
         """The test's read-outs over the records (SI)."""
 
+    def peak_curve(self, curves: dict[str, np.ndarray]) -> np.ndarray:
+        """The load in the loading sense, whose largest record is the test's peak
+        (``peak_index``); optional: a test without it has no peak checkpoint
+        (:mod:`jaxdem.labtests.watch`)."""
+
     def variables(self, curves: dict[str, np.ndarray], geo: Any) -> dict[str, tuple]:
         """The result Dataset's test variables over ``record``: name → (values, attrs)."""
 

@@ -61,7 +61,8 @@ def result_dataset(test: LabTest, setup: Setup, res: RunResult, geo,
         An xarray Dataset: the test's variables, ``n_softening``, ``n_damaged`` (N_d),
         ``n_broken`` (N_b), ``kinetic_energy`` over ``record`` (coordinates ``step``,
         ``time`` [s]); the crack catalog over ``crack``; the test's read-outs and every
-        set-up, loading and provenance attribute.
+        set-up, loading and provenance attribute (``incomplete`` 1 for a run cut short: gone
+        unstable, or stopped by a time limit).
     """
     import xarray as xr
 
@@ -93,6 +94,7 @@ def result_dataset(test: LabTest, setup: Setup, res: RunResult, geo,
         steps=res.steps, **_stage_attrs(stages),
         wall_time_s=wall_time, stepping_time_s=res.wall_time_s, compile_s=res.compile_s,
         stopped_by=res.stopped_by, unstable=int(res.stopped_by.startswith("unstable")),
+        incomplete=int(res.stopped_by.startswith(("unstable", "time limit"))),
         dt_s=dt, dt_crit_s=res.scene.dt_crit,
         damping=float(res.scene.params.damping),
         **{test.velocity_attr: loading.velocity}, **loading.attrs(),

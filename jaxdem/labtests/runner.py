@@ -27,6 +27,7 @@ from jaxdem.engine.scene import Scene, build_scene
 from jaxdem.labtests.protocol import LabTest, Stage, loading_of
 from jaxdem.labtests.result import result_dataset
 from jaxdem.labtests.setup import Setup
+from jaxdem.labtests.watch import Watch, check_watch, watcher
 from jaxdem.physics.neighbors import NeighborSpec
 from jaxdem.physics.particles import make_particles, prescribe
 
@@ -127,7 +128,8 @@ def _carry(scene: Scene, res: RunResult) -> Scene:
 
 def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
                neighbors: NeighborSpec | None = None, batch_size: int | None = None,
-               on_batch=None) -> list[tuple[RunResult, object, dict[str, RunResult]]]:
+               on_batch=None, on_load=None, chunk_ends_every: int | None = None
+               ) -> list[tuple[RunResult, object, dict[str, RunResult]]]:
     """Run every stage of ``test`` for the members ``setups``, in batches of ``batch_size``
     (one batched program per stage and batch).
 
@@ -142,6 +144,10 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
             compiled program; None: :func:`jaxdem.engine.loop.run_batch` decides.
         batch_size: members per batched call (default: all).
         on_batch: ``on_batch(first_index, results)`` called as each batch finishes.
+        on_load: ``on_load(geometry) -> on_chunk``: the loading stage's chunk hook
+            (:func:`jaxdem.engine.loop.run`) made from the geometry after the first stages;
+            one member only.
+        chunk_ends_every: the loading's chunks also end at every multiple of this [steps].
 
     Returns:
         Per member: (loading-stage RunResult, geometry after the first stages, the first
@@ -168,7 +174,8 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
     for lo in range(0, len(setups), size):
         part = slice(lo, lo + size)
         res = _stages(test, names, setups[part], geos[part], loads[part], firsts[part],
-                      None if states is None else states[part], progress, devices)
+                      None if states is None else states[part], progress, devices,
+                      on_load, chunk_ends_every)
         if on_batch is not None:
             on_batch(lo, res)
         out += res
@@ -176,7 +183,8 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
 
 
 def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: list,
-            loads: list[Scene], firsts: list[Scene], states, progress: bool, devices: int
+            loads: list[Scene], firsts: list[Scene], states, progress: bool, devices: int,
+            on_load=None, chunk_ends_every: int | None = None
             ) -> list[tuple[RunResult, object, dict[str, RunResult]]]:
     """The stages of one batch: each first stage to its servo-settled stop, its state
     restarted into the next stage with the neighbor setting it grew to, then the loading."""
@@ -192,10 +200,12 @@ def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: li
             scenes = firsts if k == 0 else [build_stage(test, s, g, name, s.dt)[0]
                                             for s, g in zip(setups, geos, strict=True)]
             stops = [servo_settled(sc.params.walls, *stage.settle) for sc in scenes]
+        hook = on_load(geos[0]) if last and on_load is not None else None
         try:
             results = run_batch(scenes, loading.max_steps if last else loading.confine_steps,
                                 stops=stops, chunk_records=stage.chunk_records, states=states,
-                                progress=progress, devices=devices)
+                                progress=progress, devices=devices, on_chunk=hook,
+                                chunk_ends_every=chunk_ends_every if last else None)
         except SimulationUnstable as e:
             b = 0 if e.member is None else e.member
             n = len(next(iter(e.records.values()), []))
@@ -229,7 +239,7 @@ def _call(test: LabTest, setup: Setup) -> str:
 
 def run_test(test: LabTest, setup: Setup, progress: bool = False,
              save_state: str | os.PathLike | None = None,
-             from_state: str | os.PathLike | None = None):
+             from_state: str | os.PathLike | None = None, watch: Watch | None = None):
     """Run one laboratory test.
 
     Args:
@@ -243,17 +253,36 @@ def run_test(test: LabTest, setup: Setup, progress: bool = False,
             same test and set-up): the first stages are not run again, the step counter goes
             on, and the run ends at ``max_steps`` more steps or at the stop rule, which sees
             the continued run's records only.
+        watch: checkpoints during the loading (every N steps, at the peak: named from
+            ``save_state``), the run-time estimate and a time limit
+            (:class:`jaxdem.labtests.watch.Watch`).
 
     Returns:
         The result Dataset (:func:`jaxdem.labtests.result.result_dataset`); a continued run's
         records are those after the checkpoint (attribute ``from_state``: the file's name).
+        A run stopped by the time limit keeps its records so far (``stopped_by`` 'time
+        limit: ...', ``incomplete`` 1); its final state is saved to ``save_state`` as usual.
+
+    Raises:
+        ValueError: a watch that cannot run (:func:`jaxdem.labtests.watch.check_watch`),
+            before any compute.
     """
     t0 = time.perf_counter()
+    on_load, ends = None, None
+    if watch is not None:
+        check_watch(watch, save_state, loading_of(test, setup).record_every, test)
+
+        def on_load(geo):
+            attrs = dict(test_name=test.name, stage="load", geometry_json=_geometry_json(geo))
+            return watcher(watch, test, geo, save_state, attrs)
+
+        ends = watch.save_every
     try:
         if from_state is None:
-            ((res, geo, steps),) = run_staged(test, [setup], progress=progress)
+            ((res, geo, steps),) = run_staged(test, [setup], progress=progress,
+                                              on_load=on_load, chunk_ends_every=ends)
         else:
-            res, geo, steps = _continued_run(test, setup, from_state, progress)
+            res, geo, steps = _continued_run(test, setup, from_state, progress, on_load, ends)
     except SimulationUnstable as e:
         _attach_partial(test, e, time.perf_counter() - t0)
         raise
@@ -281,7 +310,8 @@ def _geometry_from(geo, text: str):
         for k, v in saved.items() if hasattr(geo, k)})
 
 
-def _continued_run(test: LabTest, setup: Setup, path, progress: bool):
+def _continued_run(test: LabTest, setup: Setup, path, progress: bool, on_load=None,
+                   chunk_ends_every: int | None = None):
     """The loading stage of ``test`` continued from the checkpoint ``path``."""
     import xarray as xr
 
@@ -306,7 +336,9 @@ def _continued_run(test: LabTest, setup: Setup, path, progress: bool):
     state = load_state(path, scene)
     loading = loading_of(test, setup)
     (res,) = run_batch([scene], loading.max_steps, stops=[test.stop(setup, geo)],
-                       chunk_records=stage.chunk_records, states=[state], progress=progress)
+                       chunk_records=stage.chunk_records, states=[state], progress=progress,
+                       on_chunk=None if on_load is None else on_load(geo),
+                       chunk_ends_every=chunk_ends_every)
     return res, geo, {}
 
 

@@ -272,6 +272,11 @@ class Uniaxial:
 
         return cond
 
+    def peak_curve(self, curves: dict) -> np.ndarray:
+        """The stress in the loading sense (tension positive in a tension test) [Pa], whose
+        largest record is the peak (``peak_index``)."""
+        return (1.0 if self.mode == "compression" else -1.0) * curves["axial_stress"]
+
     def curves(self, rec: dict, geo: Specimen) -> dict[str, np.ndarray]:
         """Axial stress and strains (compression positive; lateral expansion positive) and
         the lateral stress measured on the confining walls."""
@@ -335,7 +340,7 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
              seed: int = 0, loading: Loading | None = None, confining: float = 0.0,
              dt: float | None = None, dtype=jnp.float64, progress: bool = False,
              softening: bool | None = None, save_state=None,
-             from_state=None):
+             from_state=None, watch=None):
     """Unconfined or confined compression/tension test of a specimen:
     ``run_test(Uniaxial(mode, confining), Setup(a, ...))``.
 
@@ -354,6 +359,8 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
         softening: compile the softening branch even for β = ∞.
         save_state: write the final state to this checkpoint file (:func:`run_test`).
         from_state: continue the loading stage from this checkpoint (:func:`run_test`).
+        watch: checkpoints during the loading, run-time estimate and time limit
+            (:class:`jaxdem.labtests.watch.Watch`, :func:`run_test`).
 
     Returns:
         The result Dataset: ``axial_strain``, ``lateral_strain``, ``axial_stress`` [Pa,
@@ -364,7 +371,7 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
     setup = Setup(a, beta=beta, material=material, strengths=strengths, seed=seed,
                   loading=loading, dtype=str(jnp.dtype(dtype)), dt=dt, softening=softening)
     return run_test(Uniaxial(mode, confining), setup, progress=progress, save_state=save_state,
-                    from_state=from_state)
+                    from_state=from_state, watch=watch)
 
 
 def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):
