@@ -177,13 +177,35 @@ def check_demo(args: argparse.Namespace) -> None:
 
 
 def _states(args: argparse.Namespace) -> list[tuple[str, str | None]]:
-    """``--from-state`` read as a checkpoint before any compute; ``--save-state`` an output."""
+    """``--from-state`` read as a checkpoint before any compute; ``--save-state`` an output,
+    with the checkpoints ``--save-state-every`` and ``--save-state-at-peak`` name from it
+    (needing it; the step files refused where one exists, without --force)."""
+    import glob
+
+    from jaxdem.labtests.watch import peak_path, step_path
+
     if getattr(args, "from_state", None) is not None:
         ds = open_netcdf(args.from_state, "--from-state", "checkpoint")
         if "jaxdem_checkpoint" not in ds.attrs:
             raise Refusal(f"--from-state {args.from_state} is not a checkpoint (written by "
                           f"--save-state): it is {describe_kind(ds)}", "--from-state")
-    return [("--save-state", getattr(args, "save_state", None))]
+    save = getattr(args, "save_state", None)
+    for dest in ("save_state_every", "save_state_at_peak"):
+        if getattr(args, dest, None) and save is None:
+            raise Refusal(f"{_flag(dest)} needs --save-state FILE (its checkpoints are named "
+                          f"from FILE's stem)", _flag(dest))
+    outs = [("--save-state", save)]
+    if getattr(args, "save_state_every", None):
+        _multiple(args, "save_state_every", args.record_every, "--record-every")
+        old = sorted(glob.glob(glob.escape(step_path(save, 0)).replace(".step0.nc",
+                                                                      ".step*.nc")))
+        if old and not getattr(args, "force", False):
+            raise Refusal(f"--save-state-every: {old[0]} exists (a checkpoint of an earlier "
+                          f"run); give --force to overwrite, or another --save-state",
+                          "--save-state-every")
+    if getattr(args, "save_state_at_peak", False):
+        outs.append(("--save-state-at-peak", peak_path(save)))
+    return outs
 
 
 def check_uniaxial(args: argparse.Namespace) -> None:

@@ -114,6 +114,32 @@ def _write(ds, path: str | None) -> None:
         print(f"wrote {path}")
 
 
+def _watch(args: argparse.Namespace):
+    """The loading's checkpoints, estimate line and time limit
+    (:class:`jaxdem.labtests.watch.Watch`) from --save-state-every, --save-state-at-peak and
+    --max-minutes; the estimate is printed."""
+    from jaxdem.labtests.watch import Watch
+
+    minutes = getattr(args, "max_minutes", None)
+    return Watch(save_every=getattr(args, "save_state_every", None),
+                 save_at_peak=bool(getattr(args, "save_state_at_peak", False)),
+                 time_limit_s=None if minutes is None else 60.0 * minutes,
+                 say=lambda line: print(f"{args.jx_prog}: {line}", flush=True))
+
+
+def _finished(args: argparse.Namespace, ds) -> int:
+    """Exit status of a single run written to --out: 1, with one line on stderr, for a run
+    the time limit stopped (its records kept, ``incomplete = 1``), else 0."""
+    why = str(ds.attrs.get("stopped_by", ""))
+    if not why.startswith("time limit"):
+        return 0
+    where = f"what it recorded is in {args.out} (incomplete = 1)" if args.out else \
+        "give --out to keep what it recorded"
+    print(f"{args.jx_prog}: stopped by --max-minutes {args.max_minutes:g}: "
+          f"{why.removeprefix('time limit: ')}; {where}", file=sys.stderr, flush=True)
+    return 1
+
+
 def _report(ds, path: str | None) -> None:
     a = ds.attrs
     print(f"{a['test']} beta={a['beta']} seed={a['seed']}: peak {a['peak_stress_pa'] / 1e6:.2f} "
@@ -129,9 +155,10 @@ def cmd_uniaxial(args: argparse.Namespace) -> int:
 
     ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
                   loading=_loading(args, args.mode), confining=args.confining_mpa * 1e6,
-                  progress=True, save_state=args.save_state, from_state=args.from_state)
+                  progress=True, save_state=args.save_state, from_state=args.from_state,
+                  watch=_watch(args))
     _report(ds, args.out)
-    return 0
+    return _finished(args, ds)
 
 
 def cmd_genesis(args: argparse.Namespace) -> int:
@@ -210,14 +237,14 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
         args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed, args.packing,
         thickness=args.thickness_mm * 1e-3)
     ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True,
-                   save_state=args.save_state, from_state=args.from_state)
+                   save_state=args.save_state, from_state=args.from_state, watch=_watch(args))
     at = ds.attrs
     print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "
           f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "
           f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, "
           f"{at['n_particles']} particles, {at['steps']} steps, {at['wall_time_s']:.1f} s")
     _write(ds, args.out)
-    return 0
+    return _finished(args, ds)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

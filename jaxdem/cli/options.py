@@ -29,6 +29,8 @@ SPEED = Range(0.0, 50.0, "m/s", low_open=True)  # Loading.velocity
 RAMP = Range(0, 10**8, "steps", integer=True)  # Loading.ramp_steps
 STOP = Range(0.0, 1.0, "of the peak", high_open=True)  # Loading.stop_fraction
 MAX_STEPS = Range(1, 10**10, "steps", integer=True)  # Loading.max_steps
+SAVE_EVERY = Range(1, 10**10, "steps", integer=True)  # labtests.watch.Watch.save_every
+MINUTES = Range(0.0, 10**6, "min", low_open=True)  # labtests.watch.Watch.time_limit_s / 60
 RECORD = Range(1, 10**6, "steps", integer=True)  # Loading.record_every
 SEATING = Range(0.0, 100.0, "MPa")  # Loading.seating_stress, 1e8 Pa
 SEAT_STEPS = Range(1, 10**10, "steps", integer=True)  # Loading.confine_steps
@@ -260,6 +262,16 @@ def _state_flags(q: argparse.ArgumentParser) -> None:
                             "--save-state of the same test and specimen): --max-steps more "
                             "steps, or to the stop rule over the new records",
          default_text="none: start from the specimen at rest")
+    flag(q, "--save-state-every", "also write the state every this many steps of the loading "
+                                  "(a multiple of --record-every) to <stem>.step<k>.nc beside "
+                                  "--save-state <stem>.nc, k the step; needs --save-state",
+         default_text="none", rng=SAVE_EVERY)
+    switch(q, "--save-state-at-peak", "also keep <stem>.peak.nc: the state at the end of the "
+                                      "chunk holding the peak record, rewritten as the peak "
+                                      "rises; needs --save-state")
+    flag(q, "--max-minutes", "stop the loading, keeping its records (incomplete = 1), when "
+                             "the time expected for --max-steps, measured on its first chunk, "
+                             "exceeds this", default_text="no limit", rng=MINUTES)
 
 
 def _specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False,
