@@ -11,7 +11,10 @@ Two studies per model and dimension:
   found from UCS/UTS, as the thesis found it for the granite, with τ̄_c = 25 σ̄_c held (the
   thesis' calibrated models keep τ̄_c = 320 MPa, 21–25 σ̄_c, so that the bonds break in
   tension; at calibrate's default 10 σ̄_c the granite's UCS/UTS stayed at 16.3–16.8 for
-  β = 0.014–0.05, short of its 26.2: bond shear failure caps the UCS).
+  β = 0.014–0.05, short of its 26.2: bond shear failure caps the UCS);
+* ``envelope``: the failure envelope (confined compression at σ_3 = 0, 10, 20, 40, 60 MPa,
+  confined tension at σ_1 = 0, 10, 30, 60 MPa) with the thesis' micro-parameters, bond-strength
+  seed 0, and its Hoek–Brown fits, against Tables 2.8 and 2.10 (s = 1 fixed, σ_c fitted).
 
     taskset -c 1 python sweeps/rock_models.py --model ldb --dim 2 --study thesis \\
         --out results/ldb_2d_thesis.nc
@@ -44,6 +47,11 @@ THESIS_MICRO = {("ldb", 2): (67.59 * GPA, 13 * MPA, 320 * MPA, 0.03),
 # and the macro-properties they gave: E' [GPa], UCS, UTS [MPa]
 THESIS_MACRO = {("ldb", 2): (67.52, 218.6, 9.05), ("ldb", 3): (69.08, 230.0, 11.3),
                 ("berea", 3): (17.98, 108.35, 6.80)}
+# the thesis' Hoek-Brown fits of its models (Tables 2.8, 2.10; s = 1): m, sigma_c [MPa], phi [deg],
+# sigma_t [MPa]
+THESIS_HB = {("ldb", 2): dict(m=24.25, sigma_c_mpa=229.28, phi_deg=51.41, sigma_t_mpa=9.44),
+             ("ldb", 3): dict(m=18.14, sigma_c_mpa=211.9, phi_deg=50.83, sigma_t_mpa=11.65),
+             ("berea", 3): dict(m=10.56, sigma_c_mpa=97.67, phi_deg=37.36, sigma_t_mpa=9.17)}
 # laboratory ranges (Tables 2.5, 2.6): E' [GPa], UCS, UTS [MPa], UCS/UTS
 LAB = {"ldb": dict(E=(60, 70), UCS=(136, 250), UTS=(6, 12), ratio=(20, 30)),
        "berea": dict(E=(8, 24), UCS=(79, 79), UTS=(4.9, 7.3), ratio=(10, 16))}
@@ -64,13 +72,13 @@ def main() -> None:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", choices=("ldb", "berea"), required=True)
     ap.add_argument("--dim", type=int, choices=(2, 3), required=True)
-    ap.add_argument("--study", choices=("thesis", "calibrate"), required=True)
+    ap.add_argument("--study", choices=("thesis", "calibrate", "envelope"), required=True)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--max-simulations", type=int, default=30)
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     key = (args.model, args.dim)
-    if args.study == "thesis" and key not in THESIS_MICRO:
+    if args.study in ("thesis", "envelope") and key not in THESIS_MICRO:
         ap.error(f"--study thesis: the thesis has no {args.dim}D {args.model} model")
 
     import xarray as xr
@@ -84,6 +92,32 @@ def main() -> None:
     seeds = list(range(args.seeds))
     t0 = time.perf_counter()
     lab = LAB[args.model]
+    if args.study == "envelope":
+        from jaxdem.studies.envelope import failure_envelope
+
+        e_c, sigma, tau, beta = THESIS_MICRO[key]
+        micro = Micro(e_c=e_c, ratio=4.0, sigma_c=sigma, tau_c=tau, beta=beta)
+        ds, _ = failure_envelope(a, beta=beta, material=micro.material(),
+                                 strengths=micro.strengths())
+        at = ds.attrs
+        row = dict(table_2_4_fit=dict(m=at["hb_m"], s=at["hb_s"],
+                                      sigma_c_mpa=at["hb_sigma_c_pa"] / MPA,
+                                      phi_deg=at["friction_angle_deg"]),
+                   s1_fit=dict(m=at["hb1_m"], sigma_c_mpa=at["hb1_sigma_c_pa"] / MPA,
+                               phi_deg=at["hb1_friction_angle_deg"],
+                               sigma_t_mpa=at["hb1_sigma_t_pa"] / MPA,
+                               ratio=at["hb1_strength_ratio"]),
+                   ucs_mpa=at["hb_sigma_c_pa"] / MPA, uts_mpa=at["sigma_t_pa"] / MPA,
+                   thesis=THESIS_HB[key],
+                   points_mpa=[(float(a3) / MPA, float(a1) / MPA) for a3, a1 in
+                               zip(ds.sigma3.values, ds.sigma1.values, strict=True)])
+        ds.attrs["wall_time_s"] = time.perf_counter() - t0
+        ds.attrs["summary_json"] = json.dumps(row, default=float)
+        write_netcdf(ds, args.out)
+        print(json.dumps(dict(model=args.model, dim=args.dim, study=args.study,
+                              wall_time_s=round(time.perf_counter() - t0, 1), **row),
+                         default=float), flush=True)
+        return
     if args.study == "thesis":
         e_c, sigma, tau, beta = THESIS_MICRO[key]
         micro = Micro(e_c=e_c, ratio=4.0, sigma_c=sigma, tau_c=tau, beta=beta)
