@@ -70,6 +70,7 @@ def test_relax_square_lattice_closed_form():
     np.testing.assert_allclose(res.wall_stress, sigma, rtol=1e-4)
 
 
+@pytest.mark.slow
 def test_one_material_at_every_size(genesis_pair):
     """The interior of a 30 mm and a 60 mm box: porosity, coordination and the overlap
     histogram at contact agree (the wall layers excluded); the fast 'round' disk, which bonds
@@ -124,6 +125,7 @@ def test_netcdf_round_trip_and_carving(tmp_path, genesis_pair):
         random_crop(a, (0.05, 0.01), seed=1)
 
 
+@pytest.mark.slow
 def test_genesis_3d_cylinder_series_contacts():
     """3D inside a cylindrical wall (as the 3D specimens are made): the isotropic stress at
     equilibrium on the series contacts (K_n = 4E_c R_A R_B/(R_A + R_B)), no floater left, a
