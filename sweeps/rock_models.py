@@ -75,6 +75,9 @@ def main() -> None:
     ap.add_argument("--study", choices=("thesis", "calibrate", "envelope"), required=True)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--max-simulations", type=int, default=30)
+    ap.add_argument("--contact-3d", choices=("series", "literal"), default="series",
+                    help="the 3D point-contact stiffness: 'series' 4E_c R_A R_B/(R_A + R_B) "
+                         "(jaxdem's default), 'literal' Eq. 1's 2E_c(R_A + R_B) (PFC3D's)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     key = (args.model, args.dim)
@@ -84,6 +87,7 @@ def main() -> None:
     import xarray as xr
 
     from jaxdem.common.netcdf import write_netcdf
+    from jaxdem.physics.materials import Material
     from jaxdem.specimens.assembly import load
     from jaxdem.specimens.shipped import shipped_path
     from jaxdem.studies.calibrate import Micro, Runner, Targets, calibrate
@@ -121,12 +125,14 @@ def main() -> None:
     if args.study == "thesis":
         e_c, sigma, tau, beta = THESIS_MICRO[key]
         micro = Micro(e_c=e_c, ratio=4.0, sigma_c=sigma, tau_c=tau, beta=beta)
-        macros = Runner(a).run([micro], seeds=seeds, stage="thesis")
+        macros = Runner(a, base=Material(contact_3d=args.contact_3d)).run(
+            [micro], seeds=seeds, stage="thesis")
         vals = {k: np.array([m[k] for m in macros]) for k in macros[0]}
         ds = xr.Dataset({k: ("seed", v) for k, v in vals.items()}, coords={"seed": seeds},
                         attrs=dict(model=args.model, dim=args.dim, e_c_pa=e_c,
                                    sigma_c_pa=sigma, tau_c_pa=tau, beta=beta, ratio=4.0,
-                                   n_particles=a.n_particles, specimen=SPECIMEN[key]))
+                                   n_particles=a.n_particles, specimen=SPECIMEN[key],
+                                   contact_3d=args.contact_3d))
     else:
         e, ucs, uts = LAB_TARGET[args.model]
         targets = Targets(e * GPA, None, ucs * MPA, uts * MPA)
