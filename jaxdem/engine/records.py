@@ -34,12 +34,17 @@ from jaxdem.physics.geometry import comps, norm, shear_vector, stack
 from jaxdem.physics.walls import wall_geometry
 
 
-def kinetic_energy(prm: Params, st: State) -> Array:
-    """Translational + rotational kinetic energy [J] (inertial masses)."""
-    p = st.particles
+def particle_kinetic_energy(p) -> Array:
+    """Translational + rotational kinetic energy [J] of particles ``p``: ½Σ m v² + ½Σ I ω²
+    (inertial masses, the half-step velocities the state holds)."""
     e = 0.5 * jnp.sum(p.mass * jnp.sum(p.vel**2, -1))
     w2 = p.angvel**2 if p.angvel.ndim == 1 else jnp.sum(p.angvel**2, -1)
     return e + 0.5 * jnp.sum(p.inertia * w2)
+
+
+def kinetic_energy(prm: Params, st: State) -> Array:
+    """Translational + rotational kinetic energy [J] (inertial masses)."""
+    return particle_kinetic_energy(st.particles)
 
 
 def kinetic_energy_step(prm: Params, st: State) -> Array:

@@ -14,6 +14,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from jaxdem.common.struct import materialize
+from jaxdem.engine.records import particle_kinetic_energy
 from jaxdem.engine.state import (
     CAUSE_ENERGY,
     CAUSE_NONFINITE,
@@ -207,16 +208,6 @@ def _bad_cause(pair_loads: tuple[Array, Array], wall_loads: tuple[Array, Array])
                                CAUSE_NONFINITE)).astype(jnp.int32)
 
 
-def _kinetic(p) -> Array:
-    """Half-step kinetic energy [J] of particles ``p`` (½Σ m v₊² + ½Σ I ω₊², inertial masses,
-    as :func:`jaxdem.engine.records.kinetic_energy`). Not the energy the central differences
-    balance (:func:`jaxdem.engine.records.kinetic_energy_step`): that one, with the strain
-    energy, is conserved identically by a linear spring even past the stability limit, where
-    it turns negative while the motion grows, so it cannot see a blow-up."""
-    w2 = p.angvel**2 if p.angvel.ndim == 1 else jnp.sum(p.angvel**2, -1)
-    return 0.5 * jnp.sum(p.mass * jnp.sum(p.vel**2, -1)) + 0.5 * jnp.sum(p.inertia * w2)
-
-
 def make_step(cfg: Config, rebuild: bool = True):
     """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``.
 
@@ -286,7 +277,12 @@ def make_step(cfg: Config, rebuild: bool = True):
                             break_energy=ledger.break_energy + release)
             if prm.energy_allowance is not None:
                 supplied = ledger.wall_work + ledger.driver_work + prm.energy_allowance
-                burst = (bad < 0) & finite & (_kinetic(p) > ENERGY_FACTOR * supplied)
+                # the half-step kinetic energy, not the one the central differences balance
+                # (records.kinetic_energy_step): with the strain energy that one is conserved
+                # by a linear spring even past the stability limit, where it turns negative
+                # while the motion grows, so it cannot see a blow-up
+                burst = (bad < 0) & finite & (particle_kinetic_energy(p)
+                                              > ENERGY_FACTOR * supplied)
                 bad = jnp.where(burst, st.step, bad)
                 bad_cause = jnp.where(burst, CAUSE_ENERGY, bad_cause).astype(bad_cause.dtype)
         return State(particles=p, bonds=bs, free=free, walls=walls, step=st.step + 1,
