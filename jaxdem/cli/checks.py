@@ -208,7 +208,15 @@ def _states(args: argparse.Namespace) -> list[tuple[str, str | None]]:
     return outs
 
 
+def _onset(args: argparse.Namespace) -> None:
+    """--softening-onset edge needs a softening bond (finite --beta)."""
+    if getattr(args, "softening_onset", None) == "edge" and math.isinf(args.beta):
+        raise Refusal("--softening-onset edge does not apply with --beta inf: a brittle bond "
+                      "never softens; give a finite --beta in (0, inf)", "--softening-onset")
+
+
 def check_uniaxial(args: argparse.Namespace) -> None:
+    _onset(args)
     _specimen(args)
     _loading_steps(args)
     states = _states(args) if args.command in ("uniaxial", "triaxial") else []
@@ -291,6 +299,7 @@ def _disk_size(args: argparse.Namespace, diameter_mm: float) -> None:
 
 
 def check_brazilian(args: argparse.Namespace) -> None:
+    _onset(args)
     args.specimen = None
     if args.assembly is not None:
         _not_beside_assembly(args, ("diameter_mm", "thickness_mm", "packing", "assembly_dir"),

@@ -105,6 +105,13 @@ def _loading(args: argparse.Namespace, mode: str | None = None):
     return dataclasses.replace(base, **kw)
 
 
+def _material(args: argparse.Namespace):
+    """Table 2.1's micro-parameters with the bond law's variant of --softening-onset."""
+    from jaxdem.physics.materials import Material
+
+    return Material(softening_onset=args.softening_onset)
+
+
 def _write(ds, path: str | None) -> None:
     """Write a result (atomically) when a path was given, and say so."""
     from jaxdem.common.netcdf import write_netcdf
@@ -154,6 +161,7 @@ def cmd_uniaxial(args: argparse.Namespace) -> int:
     from jaxdem.labtests.uniaxial import uniaxial
 
     ds = uniaxial(_assembly(args), mode=args.mode, beta=args.beta, seed=args.seed,
+                  material=_material(args),
                   loading=_loading(args, args.mode), confining=args.confining_mpa * 1e6,
                   progress=True, save_state=args.save_state, from_state=args.from_state,
                   watch=_watch(args))
@@ -237,6 +245,7 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
         args.assembly_dir, args.dim, args.diameter_mm * 1e-3, args.seed, args.packing,
         thickness=args.thickness_mm * 1e-3)
     ds = brazilian(a, beta=args.beta, seed=args.seed, loading=loading, progress=True,
+                   material=_material(args),
                    save_state=args.save_state, from_state=args.from_state, watch=_watch(args))
     at = ds.attrs
     print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "

@@ -274,6 +274,13 @@ def _state_flags(q: argparse.ArgumentParser) -> None:
                              "exceeds this", default_text="no limit", rng=MINUTES)
 
 
+def _onset_flag(q: argparse.ArgumentParser) -> None:
+    flag(q, "--softening-onset", "the stretch that starts a bond's softening: the centre "
+                                 "stretch (Eq. 5 as printed) or the edge stretch with the "
+                                 "bending term (PFC's stress check; MODEL.md A04)", "centre",
+         choices=("centre", "edge"))
+
+
 def _specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False,
                     stop_fraction: float = 0.7, max_steps: int = 400_000) -> None:
     flag(q, "--dim", "2: a W x H rectangle; 3: a D x H cylinder (each made in its own "
@@ -369,6 +376,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
         else:
             flag(u, "--confining-mpa", "lateral stress held by servo walls", 10.0,
                  rng=TRIAXIAL)
+        _onset_flag(u)
         _state_flags(u)
         _out(u, "netCDF result file")
 
@@ -408,6 +416,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
                            "--thickness-mm, --packing and --assembly-dir do not apply, nor "
                            "--dim unless it is the file's",
          default_text="none: the disk of --diameter-mm")
+    _onset_flag(bz)
     _state_flags(bz)
     _out(bz, "netCDF result file")
 

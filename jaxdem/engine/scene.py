@@ -121,7 +121,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     neighbor_spec, free, fns, keys = _free_contacts(inp, free_contacts, skin, free_capacity,
                                                     rebuild_at)
     config = Config(dim=inp.dim, softening=softening, neighbors=neighbor_spec,
-                    walls=wall_specs, records=tuple(records), record_every=int(record_every))
+                    walls=wall_specs, records=tuple(records), record_every=int(record_every),
+                    edge_onset=softening and material.softening_onset == "edge")
     params, state = _assembled(inp, spr, config, material, beta, dt, damping, ramp_steps, keys,
                                wall_params if wall_list else None,
                                wall_state if wall_list else None, particles, mass, inertia,

@@ -65,7 +65,9 @@ class Config:
     ``neighbors`` settings of the free-contact list (None: no free contacts are searched);
     ``walls`` one :class:`WallSpec` per wall; ``records`` names of the quantities recorded
     every ``record_every`` steps (see :mod:`jaxdem.engine.records`); a scene that records any of
-    :data:`LEDGER_RECORDS` carries the energy :class:`Ledger` (:attr:`ledger`).
+    :data:`LEDGER_RECORDS` carries the energy :class:`Ledger` (:attr:`ledger`);
+    ``edge_onset`` softening starts on the bonds' edge stretch, not the centre stretch
+    (:attr:`jaxdem.physics.materials.Material.softening_onset`).
     """
 
     dim: int
@@ -74,6 +76,7 @@ class Config:
     walls: tuple[WallSpec, ...] = ()
     records: tuple[str, ...] = ()
     record_every: int = 100
+    edge_onset: bool = False
 
     @property
     def ledger(self) -> bool:

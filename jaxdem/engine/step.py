@@ -151,7 +151,8 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     kin = _kinematics(d, (dx, ra, rb, va, vb, wa, wb), prm.dt > 0)
     bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
                                             prm.inv_beta, prm.unload_alpha, prm.friction,
-                                            prm.moment_factor, cfg.softening)
+                                            prm.moment_factor, cfg.softening,
+                                            cfg.edge_onset)
     # R̄ = λ̄ min(R_A, R_B), read by the bond law anyway (cheaper than a min of the radii)
     f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fnorm, kin.gap, bp.rbar), ftan)
     mi = _sub_ang(mi, mb)

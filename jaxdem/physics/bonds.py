@@ -135,7 +135,7 @@ def is_broken(bs: BondState) -> Array:
 
 def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, step: Array,
               position_i: Vec, inv_beta: Array, alpha: Array, mu: Array, moment_factor: Array,
-              softening: bool) -> tuple[BondState, Array, Vec, object]:
+              softening: bool, edge_onset: bool = False) -> tuple[BondState, Array, Vec, object]:
     """Advance every bond one step; return (state, normal force on B along n, tangential
     force on B in the tangent basis, bond moment on B).
 
@@ -144,14 +144,18 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
     contact of the pair (Eqs. 2–3) is included in both force parts. The moment on A is the
     negative of the returned bond moment; the moments of the forces about the particle
     centres are added by the caller.
+
+    ``edge_onset`` (static; MODEL.md A04's variant, PFC's stress check): δ_m follows the edge
+    stretch δ_e = δ̄_n + β̄R̄|θ̄| instead of δ̄_n, so softening starts once δ_e ≥ δ̄_1, and
+    T = T_m − αk̄_nA(δ_m − δ̄_n) from there: the law of the edge fibre, T(δ_e) on the
+    envelope of Eq. 6 less the bending part k̄_nAβ̄R̄|θ̄|, for α = 1. Below δ̄_1 both are
+    Eq. 4; failure (Eq. 7) is the same test.
     """
     intact = bs.break_step < 0
     n = kin.n
     dim = len(n)
     slip = vscale(dt, kin.vt)
     stretch = jnp.where(intact, bs.stretch + kin.vn * dt, bs.stretch)
-    max_stretch = jnp.where(intact, jnp.maximum(bs.max_stretch, stretch), bs.max_stretch)
-    t = traction(stretch, max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
     shear = vsub(turn_shear(bs.shear, n), vscale(bp.ks_a, slip))
     if dim == 2:
         moment = bs.moment - bp.kn_i * kin.dw * dt
@@ -163,7 +167,12 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
         moment = vsub(turn_shear(bs.moment, n), vscale(bp.kn_i * dt, bend))
         twist = bs.twist - bp.ks_j * dwn * dt
         theta = vnorm(moment) / bp.kn_i
-    fail_t = stretch + moment_factor * bp.rbar * theta >= break_stretch(bp.d1, inv_beta, softening)
+    edge = stretch + moment_factor * bp.rbar * theta
+    # δ_m follows the centre stretch (Eq. 5), or the edge stretch with ``edge_onset``
+    driver = edge if edge_onset else stretch
+    max_stretch = jnp.where(intact, jnp.maximum(bs.max_stretch, driver), bs.max_stretch)
+    t = traction(stretch, max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
+    fail_t = edge >= break_stretch(bp.d1, inv_beta, softening)
     fail_s = vdot(shear, shear) >= (bp.tau_c * bp.area) ** 2
     breaking = intact & (fail_t | fail_s)
     alive = intact & ~breaking

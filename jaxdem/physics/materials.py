@@ -87,6 +87,12 @@ class Material:
 
     A modulus of 1e20 Pa or an infinite density would otherwise be accepted and give a
     critical time step of zero or NaN, or break every bond in the first step.
+
+    ``softening_onset`` which stretch starts a bond's softening (MODEL.md A04): ``"centre"``
+    (default) the centre stretch δ̄_n ≥ δ̄_1, Eq. 5 as printed ("the softening criterion is
+    based on the normal bond strength", Section 3.3.2); ``"edge"`` the edge stretch
+    δ̄_n + β̄R̄|θ̄| ≥ δ̄_1, the stress check PFC's parallel bond makes (the variant of
+    :func:`jaxdem.physics.bonds.bond_step`). Breakage uses the edge stretch in both (Eq. 7).
     """
 
     contact_modulus: float = 50e9
@@ -100,6 +106,7 @@ class Material:
     moment_factor: float = 1.0
     contact_2d: str = "series"
     contact_3d: str = "series"
+    softening_onset: str = "centre"
 
     def __post_init__(self) -> None:
         for name, (unit, low, high, low_open) in MATERIAL_RANGES.items():
@@ -110,6 +117,9 @@ class Material:
         if self.contact_3d not in ("series", "literal"):
             raise ValueError(f"contact_3d must be 'series' or 'literal', got "
                              f"{self.contact_3d!r}")
+        if self.softening_onset not in ("centre", "edge"):
+            raise ValueError(f"softening_onset must be 'centre' or 'edge', got "
+                             f"{self.softening_onset!r}")
 
 
 def contact_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int

@@ -253,6 +253,10 @@ CASES = [
                                       "--out", f"{T}/c.nc"], "--assembly", ""),
     ("calibrate-no-out", ["calibrate", *CAL], "--out", ""),
     ("calibrate-out-exists", ["calibrate", *CAL, "--out", f"{T}/exists.nc"], "--force", ""),
+    ("onset-brittle", ["brazilian", "--beta", "inf", "--softening-onset", "edge"],
+     "--softening-onset", ""),
+    ("onset-unknown", ["uniaxial", "--beta", "0.1", "--softening-onset", "middle"],
+     "--softening-onset", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
