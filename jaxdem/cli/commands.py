@@ -232,7 +232,8 @@ def _brazilian_loading(args: argparse.Namespace):
         default_loading(), velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
         stop_fraction=args.stop_fraction, max_steps=args.max_steps,
         record_every=args.record_every, seating_stress=args.seating_stress_mpa * 1e6,
-        confine_steps=args.seating_max_steps, wall_friction=args.wall_friction)
+        confine_steps=args.seating_max_steps, wall_friction=args.wall_friction,
+        rigid_restraint=bool(args.rigid_restraint))
 
 
 def cmd_brazilian(args: argparse.Namespace) -> int:

@@ -343,6 +343,8 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
                                    "--record-every)", 200_000, rng=SEAT_STEPS)
     flag(q, "--wall-friction", "friction coefficient of the loading walls (0: frictionless, "
                                "MODEL.md A16)", 0.5, rng=FRICTION)
+    switch(q, "--rigid-restraint", "remove the disk's rigid sideways drift and rolling after "
+                                   "every step (frictionless walls resist neither)")
 
 
 def build_parser(commands: dict, description: str | None = None) -> Parser:

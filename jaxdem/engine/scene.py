@@ -77,7 +77,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 free_capacity: int | None = None, mass_scaling: bool = False,
                 softening: bool | None = None, probes: np.ndarray | None = None,
                 padded_bonds: int = 0, density_scale: float = 1.0,
-                rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None) -> Scene:
+                rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None,
+                restrain: tuple[tuple[int, ...], bool] = ((), False)) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -99,7 +100,10 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     E_c and Ē_c of each particle (a stiff inclusion or layer): a particle's point contact
     with its twin (and walls) is scaled by its own factor, a pair's point contact is the
     mean of its two particles' (as free contacts are), and a bond's k̄_n by the mean of the
-    two factors; the critical time step follows.
+    two factors; the critical time step follows. ``restrain`` (translation axes, spin about
+    z) is the rigid-body motion removed after every step (a disk between frictionless walls,
+    whose sideways drift and rolling no contact resists;
+    :func:`jaxdem.physics.integrator.remove_rigid_motion`).
 
     Refused before any compute, besides parameters out of range: particles that overlap by
     more than ``contacts.MAX_OVERLAP`` of the smaller radius (a particle overlapping a wall
@@ -122,7 +126,9 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                                                     rebuild_at)
     config = Config(dim=inp.dim, softening=softening, neighbors=neighbor_spec,
                     walls=wall_specs, records=tuple(records), record_every=int(record_every),
-                    edge_onset=softening and material.softening_onset == "edge")
+                    edge_onset=softening and material.softening_onset == "edge",
+                    restrain_axes=tuple(int(a) for a in restrain[0]),
+                    restrain_spin=bool(restrain[1]))
     params, state = _assembled(inp, spr, config, material, beta, dt, damping, ramp_steps, keys,
                                wall_params if wall_list else None,
                                wall_state if wall_list else None, particles, mass, inertia,

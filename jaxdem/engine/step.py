@@ -35,7 +35,7 @@ from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import flag_deep, pair_kinematics, point_contact, slip_loss
 from jaxdem.physics.geometry import normal_cross, shear_vector
-from jaxdem.physics.integrator import integrate, step_work
+from jaxdem.physics.integrator import integrate, remove_rigid_motion, step_work
 from jaxdem.physics.walls import move_walls, wall_forces, wall_work
 
 # The state names are defined in jaxdem.engine.state and re-exported here, so that
@@ -253,6 +253,13 @@ def make_step(cfg: Config, rebuild: bool = True):
                 lost = lost + lost_wall
         p_old = p
         p = integrate(p, force, moment, prm.dt, prm.damping, ramp)
+        restrained = 0.0
+        p_free = p
+        if cfg.restrain_axes or cfg.restrain_spin:
+            p = remove_rigid_motion(p, cfg.restrain_axes, cfg.restrain_spin)
+            if cfg.ledger:  # the kinetic energy the filter removed, booked with damping
+                restrained = (particle_kinetic_energy(p_free) - particle_kinetic_energy(p))
+            p = p.set(disp=p_free.disp + (p.vel - p_free.vel) * prm.dt)
         # Σv² overflows long before v does, so the derived records stay finite as well; so
         # does the velocity a too deep overlap gives (contacts.flag_deep), whose cause is
         # looked up in the step that goes bad only
@@ -269,11 +276,11 @@ def make_step(cfg: Config, rebuild: bool = True):
                                  f"({[r for r in cfg.records if r in LEDGER_RECORDS]}) but "
                                  "the state carries none: make the state with "
                                  "init_state(..., ledger=True)")
-            damp, drive = step_work(p_old, p, prm.dt, prm.damping)
+            damp, drive = step_work(p_old, p_free, prm.dt, prm.damping)
             w = wall_work(cfg.walls, st.walls, walls) if cfg.walls else 0.0
             ledger = Ledger(wall_work=ledger.wall_work + w,
                             driver_work=ledger.driver_work + drive,
-                            damping_work=ledger.damping_work + damp,
+                            damping_work=ledger.damping_work + damp + restrained,
                             friction_work=ledger.friction_work + lost,
                             break_energy=ledger.break_energy + release)
             if prm.energy_allowance is not None:

@@ -158,7 +158,8 @@ class Brazilian:
         seating load, as a laboratory test does: both loading walls are servos on the load of
         ``seating_stress`` (speed at most SEAT_SPEED × V/2, gain half of what one particle
         contact absorbs per step). In 3D frictionless front and back walls hold the slice
-        (plane strain)."""
+        (plane strain). With ``Loading.rigid_restraint`` the disk's rigid motion across the
+        loading axis and its rigid rotation in its plane are removed after every step."""
         loading = loading_of(self, setup)
         d = setup.specimen.dim
         ey = np.zeros(d)
@@ -182,8 +183,10 @@ class Brazilian:
             ez = np.array([0.0, 0.0, 1.0])
             walls += [Wall.plane(tuple(geo.centre - (geo.centre[2] - geo.zlo) * ez), tuple(ez)),
                       Wall.plane(tuple(geo.centre + (geo.zhi - geo.centre[2]) * ez), tuple(-ez))]
+        restrain = ((1 - LOAD_AXIS,), True) if loading.rigid_restraint else ((), False)
         return Stage(name, tuple(walls), RECORDS, tune=_seat_gain if seating else None,
-                     settle=(SEAT_TOLERANCE, SEAT_PERSIST), must_settle=True)
+                     settle=(SEAT_TOLERANCE, SEAT_PERSIST), must_settle=True,
+                     restrain=restrain)
 
     def seated(self, geo: DiskGeometry, state) -> DiskGeometry:
         """The geometry with the seated walls' positions (the approach is measured from

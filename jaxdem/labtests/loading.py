@@ -20,7 +20,9 @@ class Loading:
     ``confine_steps`` the most steps of a first stage (confinement, or a Brazilian disk's
     seating); ``seating_stress`` [Pa] the nominal stress a Brazilian disk is first seated at
     between servo-held walls (0: no seating stage); ``wall_friction`` μ_w of the Brazilian
-    loading walls (the platens of the uniaxial tests are frictionless, A16).
+    loading walls (the platens of the uniaxial tests are frictionless, A16);
+    ``rigid_restraint`` remove the Brazilian disk's rigid sideways drift and rolling after
+    every step (frictionless walls resist neither; off by default).
 
     Accuracy knobs of the time integration and contact search (defaults: none of them
     changes anything; see :mod:`jaxdem.studies.accuracy` for what they cost and save):
@@ -41,6 +43,7 @@ class Loading:
     confine_steps: int = 40_000
     seating_stress: float = 0.0
     wall_friction: float = 0.0
+    rigid_restraint: bool = False
     density_scale: float = 1.0
     skin: float | None = None
     rebuild_at: float = 0.5
@@ -78,6 +81,7 @@ class Loading:
                     max_steps=self.max_steps, record_every=self.record_every,
                     safety=self.safety, first_stage_max_steps=self.confine_steps,
                     seating_stress_pa=self.seating_stress, wall_friction=self.wall_friction,
+                    rigid_restraint=int(self.rigid_restraint),
                     density_scale=self.density_scale,
                     neighbor_skin_radii=0.1 if self.skin is None else self.skin,
                     rebuild_at=self.rebuild_at)

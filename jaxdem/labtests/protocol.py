@@ -36,6 +36,8 @@ class Stage:
         settle: (tolerance, records) of a first stage's servo-settled stop rule.
         chunk_records: records per jitted chunk (the stop rule is checked between chunks).
         must_settle: a first stage that ends unsettled is an error.
+        restrain: (translation axes, spin about z) of the rigid-body motion removed after
+            every step (:func:`jaxdem.physics.integrator.remove_rigid_motion`).
     """
 
     name: str
@@ -49,6 +51,7 @@ class Stage:
     settle: tuple[float, int] = (0.01, 1)
     chunk_records: int = 50
     must_settle: bool = False
+    restrain: tuple[tuple[int, ...], bool] = ((), False)
 
 
 class LabTest(Protocol):

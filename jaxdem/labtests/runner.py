@@ -62,7 +62,7 @@ def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
                      ramp_steps=loading.ramp_steps if stage.ramp else 0, records=stage.records,
                      record_every=loading.record_every, probes=stage.probes,
                      softening=setup.compile_softening, padded_bonds=setup.padded_bonds,
-                     **loading.scene_kwargs(a.radius))
+                     restrain=stage.restrain, **loading.scene_kwargs(a.radius))
     if stage.tune is not None:
         sc = stage.tune(sc)
     return sc, stage

@@ -28,6 +28,47 @@ def integrate(p: Particles, force: Array, moment: Array, dt: Array, damping: Arr
     return p.set(vel=vel, angvel=ang, disp=p.disp + vel * dt, force=force, moment=moment)
 
 
+def remove_rigid_motion(p: Particles, axes: tuple[int, ...], spin: bool) -> Particles:
+    """Remove the assembly's rigid-body velocity along ``axes`` and, with ``spin``, its rigid
+    rotation about z (the plane's normal in 2D), from the mobile particles (no component
+    prescribed): the mass-weighted projection a rigid-motion filter makes,
+    V_a = Σm v_a / Σm, Ω = L_z / I_z about the centre of mass with
+    L_z = Σ m (r × v)_z + Σ I ω_z and I_z = Σ m (r_x² + r_y²) + Σ I; then v_a −= V_a,
+    v −= Ω ẑ × r, ω_z −= Ω. Motion relative to the rigid one (a split disk's halves moving
+    apart) is kept; the kinetic energy can only fall.
+
+    Args:
+        p: particles after :func:`integrate`.
+        axes: translation components removed (static), e.g. ``(0,)``.
+        spin: remove the rigid rotation about z (static).
+
+    Returns:
+        The particles with the filtered velocities and spins.
+    """
+    mobile = ~jnp.any(p.fixed, axis=1)
+    m = jnp.where(mobile, p.mass, 0.0)
+    mtot = jnp.maximum(jnp.sum(m), 1e-300)
+    vel = p.vel
+    for a in axes:
+        va = jnp.sum(m * vel[:, a]) / mtot
+        vel = vel.at[:, a].add(jnp.where(mobile, -va, 0.0))
+    ang = p.angvel
+    if spin:
+        x = p.ref + p.disp
+        c = jnp.sum(m[:, None] * x, axis=0) / mtot
+        rx, ry = x[:, 0] - c[0], x[:, 1] - c[1]
+        inertia = jnp.where(mobile, p.inertia, 0.0)
+        wz = ang if ang.ndim == 1 else ang[:, 2]
+        lz = jnp.sum(m * (rx * vel[:, 1] - ry * vel[:, 0]) + inertia * wz)
+        iz = jnp.maximum(jnp.sum(m * (rx * rx + ry * ry) + inertia), 1e-300)
+        om = lz / iz
+        vel = vel.at[:, 0].add(jnp.where(mobile, om * ry, 0.0))
+        vel = vel.at[:, 1].add(jnp.where(mobile, -om * rx, 0.0))
+        dw = jnp.where(mobile & ~p.fixed_rot, om, 0.0)
+        ang = ang - dw if ang.ndim == 1 else ang.at[:, 2].add(-dw)
+    return p.set(vel=vel, angvel=ang)
+
+
 def node_stiffness(n: int, i: np.ndarray, j: np.ndarray, k_trans: np.ndarray,
                    k_rot_i: np.ndarray, k_rot_j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sum pair stiffnesses onto particles: translational and rotational [n]."""

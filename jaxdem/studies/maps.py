@@ -252,8 +252,10 @@ def _differs(path: str, parts: str, got, want: dict) -> str | None:
     except (TypeError, ValueError):
         return f"{path} records unreadable settings {got!r}; {tail}"
     missing = _NotRecorded()
+    # a loading knob added after the part was saved reads as its default there
+    defaults = {f.name: f.default for f in dataclasses.fields(Loading)}
     for name in [*want, *(k for k in got if k not in want)]:
-        a, b = got.get(name, missing), want.get(name, missing)
+        a, b = got.get(name, defaults.get(name, missing)), want.get(name, missing)
         if a != b:
             return (f"{path} was run with {name}={a!r}, this sweep asks for {name}={b!r}; "
                     f"{tail}")
