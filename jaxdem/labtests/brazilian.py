@@ -255,25 +255,48 @@ def curves(rec: dict, g: DiskGeometry) -> dict[str, np.ndarray]:
             "nb_over_nd": counts[:, 2] / np.maximum(counts[:, 1], 1)}
 
 
-def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int = 3):
+POST_PEAK_WINDOW = 0.1  # the approach a fall must last, as a fraction of the approach at the peak
+
+
+def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int = 3,
+                   window: float = POST_PEAK_WINDOW):
     """Past the peak: the load has stayed below ``fraction`` of its peak for ``persist``
-    records, with at least 1 % of the bonds and 20 broken (enough cracks for
+    records and over a further wall approach of at least ``window`` × the approach at the
+    peak, with at least 1 % of the bonds and 20 broken (enough cracks for
     :func:`jaxdem.analysis.mechanisms.classify_scenario`, and the load's early oscillations while
-    the disk seats do not end a test); or, whatever broke, below half of ``fraction`` (a
-    softening disk whose bonds soften long before they break is then well past its peak)."""
+    the disk seats do not end a test); or, whatever broke, below half of ``fraction`` over the
+    same records and approach (a softening disk whose bonds soften long before they break is
+    then well past its peak).
+
+    The approach window makes the rule the same at every wall speed and record interval
+    (a count of records alone spans 25 times more approach at 0.6 m/s with records every 25
+    steps than at 0.025 m/s every 100), and lets a load that falls when the centre crack
+    splits the disk (A_3) rise again while the two halves are crushed (to B_3, Section
+    3.6.1) before the test is ended."""
     least = max(20, int(0.01 * n_bonds))
 
     def cond(rec: dict) -> bool:
-        s = curves(rec, g)["load"]
+        c = curves(rec, g)
+        s, u = c["load"], c["displacement"]
         if len(s) <= persist:
             return False
-        top = s.max()
-        low = s[-persist:]
+        k = int(np.argmax(s))
+        top = s[k]
         if top <= 0:
             return False
-        if np.all(low < 0.5 * fraction * top):
+        span = max(window * float(u[k]), 0.0)
+
+        def fallen(level: float) -> bool:
+            below = s < level * top
+            if not np.all(below[-persist:]):
+                return False
+            # the records at the end that are all below the level, and the approach they span
+            run = len(below) - (np.flatnonzero(~below)[-1] + 1 if np.any(~below) else 0)
+            return bool(u[-1] - u[len(s) - run] >= span)
+
+        if fallen(0.5 * fraction):
             return True
-        return bool(rec["bond_counts"][-1, 2] >= least and np.all(low < fraction * top))
+        return bool(rec["bond_counts"][-1, 2] >= least and fallen(fraction))
 
     return cond
 

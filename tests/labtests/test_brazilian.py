@@ -154,3 +154,41 @@ def test_a_specimen_that_is_not_a_disk_is_refused():
                       info={**disk.info, "equilibrium_reached": 0})
     with pytest.raises(ValueError, match="equilibrium"):
         brazilian(failed)
+
+
+def _history(load, approach):
+    """Records of a 2D disk (D = 40 mm) whose walls have approached by ``approach`` [m]
+    under the mean wall load ``load`` [N/m], with 100 bonds broken throughout."""
+    from jaxdem.specimens.disks import DiskGeometry
+
+    g = DiskGeometry(dim=2, centre=np.zeros(2), diameter=0.04, thickness=1.0, lo=-0.02,
+                     hi=0.02)
+    load, u = np.asarray(load, float), np.asarray(approach, float)
+    pos = np.zeros((len(u), 2, 2))
+    pos[:, 0, 1] = -0.02 + u / 2
+    pos[:, 1, 1] = 0.02 - u / 2
+    rec = {"wall_load": np.stack([load, load], 1), "wall_position": pos,
+           "bond_counts": np.tile([0, 200, 100], (len(u), 1))}
+    return g, rec
+
+
+def test_stop_rule_waits_an_approach_window_after_the_fall():
+    """A load that falls to 60 % of its peak when the disk splits and rises again while the
+    halves are crushed (A_3 → B_3) is not ended by a few records below 70 %: the fall must
+    last 10 % of the approach at the peak; once it has, the test stops, at any record
+    interval."""
+    from jaxdem.labtests.brazilian import stop_condition
+
+    up = list(np.linspace(0.0, 1e6, 11))           # peak 1 MN/m at approach 1 mm
+    u_up = list(np.linspace(0.0, 1e-3, 11))
+    # four records below 70 % spanning 0.04 mm (4 % of the peak's approach): not yet
+    g, rec = _history(up + [6e5] * 4, u_up + list(1e-3 + 1e-5 * np.arange(1, 5)))
+    cond = stop_condition(g, 0.7, n_bonds=1000)
+    assert not cond(rec)
+    # the same fall lasting 0.12 mm (12 %): stop
+    g, rec = _history(up + [6e5] * 4, u_up + list(1e-3 + 4e-5 * np.arange(0, 4) + 1e-5))
+    assert cond(rec)
+    # a fall interrupted by a rise back above 70 %: only the records after the rise count
+    g, rec = _history(up + [6e5] * 6 + [8e5] + [6e5] * 3,
+                      u_up + list(1e-3 + 2e-5 * np.arange(1, 11)))
+    assert not cond(rec)
