@@ -27,7 +27,7 @@ from jaxdem.engine.chunks import (
     exact_batched_chunk_fn,
 )
 from jaxdem.engine.scene import Scene
-from jaxdem.engine.state import CAUSES, Config, State
+from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, State
 from jaxdem.physics import neighbors as nbl
 
 # The chunk builders live in jaxdem.engine.chunks and are re-exported here.
@@ -130,6 +130,24 @@ class _Keeper:
     def check_stop(self, stop: Callable[[dict[str, np.ndarray]], bool] | None) -> bool:
         """Whether ``stop`` (None: never) ends the run on the records kept so far."""
         return stop is not None and bool(stop(self.records()))
+
+    def check_guard(self, guard, rec: dict[str, np.ndarray], state=None, scene=None,
+                    member: int | None = None, suffix: str = "") -> None:
+        """Raise :class:`SimulationUnstable` with the energy cause (read from the records) when
+        ``guard`` (None: none) finds a step in the records kept so far and the chunk ``rec``;
+        the records up to that step are kept."""
+        if guard is None:
+            return
+        before = self.records()
+        joined = {key: np.concatenate([before[key], v]) if key in before else v
+                  for key, v in rec.items()}
+        bad = guard(joined)
+        if bad is not None:
+            keep = int(np.sum(np.asarray(rec["step"]) <= int(bad))) if "step" in rec else 0
+            self.add({key: v[:keep] for key, v in rec.items()})
+            raise SimulationUnstable(int(bad), self.records(), _cause(CAUSE_ENERGY)
+                                     + ", read from the kinetic-energy records" + suffix,
+                                     state=state, scene=scene, member=member)
 
     def raise_unstable(self, rec: dict[str, np.ndarray], bad_step: int, start_step: int,
                        every: int, cause: str, state=None, scene=None,
@@ -237,7 +255,8 @@ def _chunk_length(k: int, step: int, every: int, ends_every: int | None) -> int:
 def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool] | None = None,
         chunk_records: int = 50, state: State | None = None, progress: bool = False,
         check_dt: bool = True, on_chunk: Callable[[ChunkEnd], str | None] | None = None,
-        chunk_ends_every: int | None = None) -> RunResult:
+        chunk_ends_every: int | None = None,
+        guard: Callable[[dict[str, np.ndarray]], int | None] | None = None) -> RunResult:
     """Run up to ``n_steps`` steps in chunks of ``chunk_records × record_every`` steps.
 
     ``stop(records)`` is called on the host after every chunk with all records so far and ends
@@ -248,6 +267,9 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     as ``stopped_by``. ``chunk_ends_every`` [steps] also ends a chunk at every multiple of it
     of the step counter, so that ``on_chunk`` sees the state there (a length other than
     ``chunk_records`` compiles once more; the records do not change, bit for bit).
+    ``guard(records)`` is called on the host after every chunk with all records so far,
+    this chunk's included; a step it returns makes the run unstable there with the energy
+    cause, keeping the records up to that step (:func:`jaxdem.labtests.energy.energy_guard`).
     """
     if check_dt:
         check_time_step(scene)
@@ -280,6 +302,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
         if bad >= 0:
             keeper.raise_unstable(rec, bad, int(st.step), every, _cause(new.bad_cause),
                                   state=st, scene=scene)
+        keeper.check_guard(guard, rec, state=st, scene=scene)
         keeper.add(rec)
         st = new
         done += k
@@ -448,7 +471,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
               chunk_records: int = 50, states: list[State] | None = None,
               progress: bool = False, compact: bool = True,
               devices: int = 1, check_dt: bool = True, on_chunk=None,
-              chunk_ends_every: int | None = None) -> list[RunResult]:
+              chunk_ends_every: int | None = None,
+              guards: list | None = None) -> list[RunResult]:
     """Run scenes that share one configuration and array shapes as one batched (``vmap``)
     program: members differing in β, bond strengths, seed or packing (of equal particle and
     bond counts; pad otherwise) compile once together.
@@ -463,7 +487,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
     raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
     which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
     many local devices (:func:`_place`) whenever they divide the members stacked.
-    ``on_chunk`` and ``chunk_ends_every`` (:func:`run`) apply to a batch of one only.
+    ``on_chunk`` and ``chunk_ends_every`` (:func:`run`) apply to a batch of one only;
+    ``guards[b]`` is member b's ``guard`` (:func:`run`).
     """
     if check_dt:
         for sc in scenes:
@@ -475,9 +500,11 @@ def run_batch(scenes: list[Scene], n_steps: int,
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
                     chunk_records=chunk_records, state=None if states is None else states[0],
                     progress=progress, check_dt=False, on_chunk=on_chunk,
-                    chunk_ends_every=chunk_ends_every)]
+                    chunk_ends_every=chunk_ends_every,
+                    guard=None if guards is None else guards[0])]
     scenes, sts, cfg = _batch_members(scenes, states)
     stops = stops or [None] * len(scenes)
+    guards = guards or [None] * len(scenes)
     every = cfg.record_every
     n_records_total = max(1, n_steps // every)
     final: list[State | None] = [None] * len(scenes)
@@ -503,7 +530,8 @@ def run_batch(scenes: list[Scene], n_steps: int,
             try:
                 res = run(scenes[b], (n_records_total - done) * every,
                           stop=_continued(stops[b], keepers[b]), chunk_records=chunk_records,
-                          state=_member(st, 0), check_dt=False)
+                          state=_member(st, 0), check_dt=False,
+                          guard=_continued(guards[b], keepers[b]))
             except SimulationUnstable as e:  # the records kept before this path, then its
                 e.records = {key: np.concatenate([keepers[b].records()[key], v])
                              for key, v in e.records.items()} if keepers[b].n_records() \
@@ -543,6 +571,11 @@ def run_batch(scenes: list[Scene], n_steps: int,
                     int(np.asarray(st.step)[i]), every,
                     f"{_cause(np.asarray(new.bad_cause)[i])} in batch member {b}",
                     state=_member(st, i), scene=scenes[b], member=b)
+        for i, b in enumerate(live):
+            if active[b]:
+                keepers[b].check_guard(guards[b], {key: v[i] for key, v in rec.items()},
+                                       state=_member(st, i), scene=scenes[b], member=b,
+                                       suffix=f" in batch member {b}")
         for i, b in enumerate(live):
             if not active[b]:
                 continue

@@ -421,11 +421,11 @@ def _assembled(inp: _Inputs, spr: _Springs, config: Config, material: Material, 
     state = init_state(p, bondlaw.init_bond_state(len(inp.pairs), config.dim, inp.dtype), free,
                        wall_state, ledger=config.ledger)
     if config.ledger:
-        params = params.set(energy_allowance=f(_energy_allowance(config, params, state)))
+        params = params.set(energy_allowance=f(energy_allowance(config, params, state)))
     return params, state
 
 
-def _energy_allowance(config: Config, params: Params, state: State) -> float:
+def energy_allowance(config: Config, params: Params, state: State) -> float:
     """The initial kinetic and strain energy of ``state`` plus the floor (the whole inertial
     mass at ``FLOOR_SPEED``) [J]: what the energy cause of a ledger scene allows beyond the
     loading's work (:data:`jaxdem.engine.state.ENERGY_FACTOR`)."""

@@ -21,6 +21,7 @@ import numpy as np
 from jaxdem.analysis.mechanisms import brazilian_stages, classify_scenario
 from jaxdem.common.validation import check_range
 from jaxdem.engine.scene import Scene
+from jaxdem.labtests.energy import cumulative_work
 from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
@@ -205,6 +206,10 @@ class Brazilian:
 
     def curves(self, rec: dict, geo: DiskGeometry) -> dict[str, np.ndarray]:
         return curves(rec, geo)
+
+    def work(self, c: dict, geo: DiskGeometry) -> np.ndarray:
+        """∫P d(approach) [J; 2D J/m]: the two walls' work on the disk."""
+        return cumulative_work(c["load"], c["displacement"])
 
     def variables(self, c: dict, geo: DiskGeometry) -> dict[str, tuple]:
         return {

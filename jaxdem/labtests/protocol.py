@@ -91,6 +91,11 @@ class LabTest(Protocol):
         (``peak_index``); optional: a test without it has no peak checkpoint
         (:mod:`jaxdem.labtests.watch`)."""
 
+    def work(self, curves: dict[str, np.ndarray], geo: Any) -> np.ndarray:
+        """The work the loading has done on the specimen up to each record [J; 2D J/m];
+        optional: a test without it has no energy cause read from its records
+        (:func:`jaxdem.labtests.energy.energy_guard`)."""
+
     def variables(self, curves: dict[str, np.ndarray], geo: Any) -> dict[str, tuple]:
         """The result Dataset's test variables over ``record``: name → (values, attrs)."""
 

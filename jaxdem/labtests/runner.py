@@ -24,6 +24,7 @@ from jaxdem.engine.loop import (
     share_neighbors,
 )
 from jaxdem.engine.scene import Scene, build_scene
+from jaxdem.labtests.energy import energy_guard
 from jaxdem.labtests.protocol import LabTest, Stage, loading_of
 from jaxdem.labtests.result import result_dataset
 from jaxdem.labtests.setup import Setup
@@ -201,11 +202,17 @@ def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: li
                                             for s, g in zip(setups, geos, strict=True)]
             stops = [servo_settled(sc.params.walls, *stage.settle) for sc in scenes]
         hook = on_load(geos[0]) if last and on_load is not None else None
+        guards = None
+        if last:
+            guards = [energy_guard(test, g, sc, None if states is None else st)
+                      for g, sc, st in zip(geos, scenes, states or [None] * len(scenes),
+                                           strict=True)]
         try:
             results = run_batch(scenes, loading.max_steps if last else loading.confine_steps,
                                 stops=stops, chunk_records=stage.chunk_records, states=states,
                                 progress=progress, devices=devices, on_chunk=hook,
-                                chunk_ends_every=chunk_ends_every if last else None)
+                                chunk_ends_every=chunk_ends_every if last else None,
+                                guards=guards)
         except SimulationUnstable as e:
             b = 0 if e.member is None else e.member
             n = len(next(iter(e.records.values()), []))
@@ -336,6 +343,7 @@ def _continued_run(test: LabTest, setup: Setup, path, progress: bool, on_load=No
     state = load_state(path, scene)
     loading = loading_of(test, setup)
     (res,) = run_batch([scene], loading.max_steps, stops=[test.stop(setup, geo)],
+                       guards=[energy_guard(test, geo, scene, state)],
                        chunk_records=stage.chunk_records, states=[state], progress=progress,
                        on_chunk=None if on_load is None else on_load(geo),
                        chunk_ends_every=chunk_ends_every)

@@ -30,6 +30,7 @@ import numpy as np
 
 from jaxdem.analysis.elastic import elastic_constants, peak
 from jaxdem.common.validation import check_range
+from jaxdem.labtests.energy import cumulative_work
 from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
@@ -298,6 +299,13 @@ class Uniaxial:
             face = geo.height if d == 2 else math.pi * geo.width * geo.height
             out["lateral_stress"] = rec["wall_load"][:, lateral_walls].mean(1) / face
         return out
+
+    def work(self, c: dict, geo: Specimen) -> np.ndarray:
+        """∫F du [J; 2D J/m] of the axial loading: F = σ A and u = ε H (compression,
+        platens) or ε × the gauge length (tension: a lower bound of the grips' work). The
+        confining walls' work is left out (negative while the specimen expands)."""
+        length = geo.height if self.mode == "compression" else geo.gauge
+        return cumulative_work(c["axial_stress"] * geo.area, c["axial_strain"] * length)
 
     def variables(self, curves: dict, geo: Specimen) -> dict[str, tuple]:
         out = {

@@ -12,10 +12,9 @@ The time step is raised in the loading stage's ``Stage.tune`` hook (applied to t
   blow-up stops with :class:`SimulationUnstable` naming the step and the cause, and the runner
   keeps what the loading recorded before it (``e.result``, ``unstable = 1``).
 * A bounded blow-up (the step 2.5–3 × ``dt_crit``: the motion grows, bonds break, nothing
-  overflows) is caught by the energy cause only in a scene that keeps the energy ledger, which
-  the lab tests do not record by default: with the ledger records added it stops within a few
-  steps; without them it runs to its last step with bonds broken and no cause (a strict xfail
-  below: the gap, measured).
+  overflows) is caught by the energy cause in a scene that keeps the energy ledger within a
+  few steps; without the ledger (the lab tests' default) by the same cause read from the
+  kinetic-energy records after the chunk (:mod:`jaxdem.labtests.energy`).
 """
 
 from __future__ import annotations
@@ -129,21 +128,29 @@ def test_a_bounded_blow_up_is_stopped_by_the_energy_cause_with_the_ledger(kind, 
     assert info.value.step < 40
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="lab tests keep no energy ledger, so the energy cause does not act; "
-                          "a bounded blow-up runs to its last step (issue 17 section 2)")
 @pytest.mark.parametrize(("kind", "factor"), [("compression", 3.0), ("brazilian", 2.5)])
 def test_a_bounded_blow_up_without_the_ledger_stops(kind, factor, past_the_door):
     """The cases above with the lab tests' own records, 4,000 steps recorded every 100.
-    Measured: the compression runs to step 4,000 (stopped_by 'steps') with 263 of 377 bonds
-    broken and a kinetic energy of 21.1 J at the first record (1.1e-3 J at most in the same
-    run at 1.0 × dt_crit); the Brazilian test with 182 of 385 broken and up to 13.9 J
-    (1.5e-4 J at 1.0 × dt_crit)."""
+    Without the records' energy cause (jaxdem.labtests.energy) they ran to step 4,000
+    (measured: the compression with 263 of 377 bonds broken and a kinetic energy of 21.1 J
+    at the first record, 1.1e-3 J at most in the same run at 1.0 × dt_crit; the Brazilian
+    test with 182 of 385 broken and up to 13.9 J, 1.5e-4 J at 1.0 × dt_crit). Now the
+    kinetic-energy records are checked against the loading's work after every chunk: the
+    run stops with the energy cause at the first record over the bound, its records kept."""
     test, setup = case(kind, 4000, 100)
-    try:
-        ds = run_test(raised(test, factor), setup)
-    except SimulationUnstable:
-        return
-    raise AssertionError(f"finished ({ds.attrs['stopped_by']}) with "
-                         f"{int(ds.n_broken[-1])} of {ds.attrs['n_bonds']} bonds broken, "
-                         f"kinetic energy up to {float(ds.kinetic_energy.max()):.3g} J")
+    with pytest.raises(SimulationUnstable) as info:
+        run_test(raised(test, factor), setup)
+    err = info.value
+    _stopped(err, CAUSE_ENERGY, 100)
+    assert "read from the kinetic-energy records" in err.cause
+    assert err.step <= 50 * 100  # within the first chunk of 50 records
+
+
+def test_cumulative_work_of_a_linear_spring_is_half_k_u_squared():
+    """The trapezoid rule is exact for a linear load: W = ½ k u² at every record (the first
+    record at the start, u = 0)."""
+    from jaxdem.labtests.energy import cumulative_work
+
+    u = np.linspace(0.0, 1e-3, 40)
+    k = 3e8
+    np.testing.assert_allclose(cumulative_work(k * u, u), 0.5 * k * u**2, rtol=1e-12)
