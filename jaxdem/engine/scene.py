@@ -418,7 +418,8 @@ def _assembled(inp: _Inputs, spr: _Springs, config: Config, material: Material, 
         probes=None if inp.probes is None else f(inp.probes),
     )
     p = particles.set(mass=f(mass), inertia=f(inertia))
-    state = init_state(p, bondlaw.init_bond_state(len(inp.pairs), config.dim, inp.dtype), free,
+    state = init_state(p, bondlaw.init_bond_state(len(inp.pairs), config.dim, inp.dtype,
+                                                  config.edge_onset), free,
                        wall_state, ledger=config.ledger)
     if config.ledger:
         params = params.set(energy_allowance=f(energy_allowance(config, params, state)))

@@ -77,10 +77,13 @@ class BondState:
     break_mode: Array
     break_position: Vec
     break_normal: Vec
+    onset: Array | None = None
 
 
-def init_bond_state(n_bonds: int, dim: int, dtype=jnp.float64) -> BondState:
-    """Bonds installed unloaded (MODEL.md §4): zero stretch, force and moment."""
+def init_bond_state(n_bonds: int, dim: int, dtype=jnp.float64,
+                    edge_onset: bool = False) -> BondState:
+    """Bonds installed unloaded (MODEL.md §4): zero stretch, force and moment; with
+    ``edge_onset`` an ``onset`` column (+inf: softening not started) for :func:`bond_step`."""
     k = 1 if dim == 2 else 3
     z = jnp.zeros((n_bonds,), dtype)
     return BondState(
@@ -91,7 +94,17 @@ def init_bond_state(n_bonds: int, dim: int, dtype=jnp.float64) -> BondState:
         break_step=jnp.full((n_bonds,), INTACT, jnp.int32),
         break_mode=jnp.zeros((n_bonds,), jnp.int8),
         break_position=(z,) * dim, break_normal=(z,) * dim,
+        onset=jnp.full((n_bonds,), jnp.inf, dtype) if edge_onset else None,
     )
+
+
+def onset_stretch(bp: BondParams, bs: BondState) -> Array:
+    """δ̄_1 of each bond [m]: σ̄_c/k̄_n, or with the edge onset (``bs.onset`` kept) the centre
+    stretch at which the edge stretch first reached it, once it has (Eq. 5 with the bending
+    term: F̄_n,max = A(σ̄_c − |M̄|R̄/I))."""
+    if bs.onset is None:
+        return bp.d1
+    return jnp.where(jnp.isfinite(bs.onset), bs.onset, bp.d1)
 
 
 def traction(stretch: Array, max_stretch: Array, d1: Array, kn_a: Array, inv_beta: Array,
@@ -118,14 +131,18 @@ def break_stretch(d1: Array, inv_beta: Array, softening: bool) -> Array:
 
 def damage(bp: BondParams, bs: BondState, inv_beta: Array) -> Array:
     """Degree of softening ξ = (δ_m − δ̄_1)/(δ̄_2 − δ̄_1), clipped to [0, 1] (Eq. 14, A09)."""
-    width = bp.d1 * inv_beta
-    return jnp.where(width > 0, jnp.clip((bs.max_stretch - bp.d1) / jnp.maximum(width, 1e-300),
+    d1 = onset_stretch(bp, bs)
+    width = d1 * inv_beta
+    return jnp.where(width > 0, jnp.clip((bs.max_stretch - d1) / jnp.maximum(width, 1e-300),
                                          0.0, 1.0), 0.0)
 
 
 def is_softened(bp: BondParams, bs: BondState, inv_beta: Array) -> Array:
     """Bonds that ever entered softening, δ_m > δ̄_1 with finite β (N_d counts these, A10); a
-    brittle bond (β = ∞) never softens, even when its breaking step overshoots δ̄_1."""
+    brittle bond (β = ∞) never softens, even when its breaking step overshoots δ̄_1. With the
+    edge onset: the bonds whose edge stretch has reached δ̄_1."""
+    if bs.onset is not None:
+        return jnp.isfinite(bs.onset) & (inv_beta > 0)
     return (bs.max_stretch > bp.d1) & (inv_beta > 0)
 
 
@@ -145,11 +162,12 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
     negative of the returned bond moment; the moments of the forces about the particle
     centres are added by the caller.
 
-    ``edge_onset`` (static; MODEL.md A04's variant, PFC's stress check): δ_m follows the edge
-    stretch δ_e = δ̄_n + β̄R̄|θ̄| instead of δ̄_n, so softening starts once δ_e ≥ δ̄_1, and
-    T = T_m − αk̄_nA(δ_m − δ̄_n) from there: the law of the edge fibre, T(δ_e) on the
-    envelope of Eq. 6 less the bending part k̄_nAβ̄R̄|θ̄|, for α = 1. Below δ̄_1 both are
-    Eq. 4; failure (Eq. 7) is the same test.
+    ``edge_onset`` (static; MODEL.md A04's variant, PFC's stress check; needs the state's
+    ``onset`` column, :func:`init_bond_state`): softening starts when the edge stretch
+    δ̄_n + β̄R̄|θ̄| first reaches δ̄_1 (the bond's tension σ̄ = F̄/A + |M̄|R̄/I reaches σ̄_c);
+    the centre stretch then, δ_on (clipped to [1e-6, 1] δ̄_1), replaces δ̄_1 in Eq. 6: the
+    envelope falls from k̄_nAδ_on with slope βk̄_nA to zero at δ_on(1+β)/β, where the bond
+    also fails; Eq. 7 still applies. Without bending both onsets are the same law.
     """
     intact = bs.break_step < 0
     n = kin.n
@@ -168,11 +186,23 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
         twist = bs.twist - bp.ks_j * dwn * dt
         theta = vnorm(moment) / bp.kn_i
     edge = stretch + moment_factor * bp.rbar * theta
-    # δ_m follows the centre stretch (Eq. 5), or the edge stretch with ``edge_onset``
-    driver = edge if edge_onset else stretch
-    max_stretch = jnp.where(intact, jnp.maximum(bs.max_stretch, driver), bs.max_stretch)
-    t = traction(stretch, max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
+    d1 = bp.d1
+    onset = bs.onset
+    if edge_onset:
+        # softening starts when the edge stretch reaches δ̄_1; from there Eq. 6 runs in the
+        # centre stretch from the force at onset (δ_m restarts there: T stays continuous)
+        starts = intact & ~jnp.isfinite(onset) & (edge >= d1) & (inv_beta > 0)
+        onset = jnp.where(starts, jnp.clip(stretch, 1e-6 * d1, d1), onset)
+        d1 = jnp.where(jnp.isfinite(onset), onset, d1)
+        base = jnp.where(starts, jnp.minimum(stretch, d1), bs.max_stretch)
+    else:
+        base = bs.max_stretch
+    max_stretch = jnp.where(intact, jnp.maximum(base, stretch), bs.max_stretch)
+    t = traction(stretch, max_stretch, d1, bp.kn_a, inv_beta, alpha, softening)
     fail_t = edge >= break_stretch(bp.d1, inv_beta, softening)
+    if edge_onset:  # or its softened envelope is spent (T_m = 0)
+        fail_t = fail_t | (jnp.isfinite(onset) & (max_stretch >= break_stretch(d1, inv_beta,
+                                                                               softening)))
     fail_s = vdot(shear, shear) >= (bp.tau_c * bp.area) ** 2
     breaking = intact & (fail_t | fail_s)
     alive = intact & ~breaking
@@ -190,7 +220,7 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
     bond_moment = moment if dim == 2 else vadd(moment, vscale(twist, n))
 
     new = bs.set(stretch=stretch, max_stretch=max_stretch, shear=shear, moment=moment,
-                 twist=twist, contact_shear=fc_s)
+                 twist=twist, contact_shear=fc_s, onset=onset)
 
     def record_cracks(b: BondState) -> BondState:
         mode = jnp.where(fail_t, MODE_TENSION, MODE_SHEAR).astype(jnp.int8)
@@ -212,7 +242,7 @@ def normal_work(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Array) ->
     energy its breakage released (Eq. 40 plus the stored T²/(2αk), MODEL.md §10).
     """
     k = bp.kn_a
-    d1 = bp.d1
+    d1 = onset_stretch(bp, bs)
     dm = bs.max_stretch
     un = bs.stretch
     t_peak = k * d1
@@ -232,10 +262,11 @@ def dissipated_energy(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Arr
     whole normal work for broken ones ("all the stored elastic energy is released")."""
     k = bp.kn_a
     xi = damage(bp, bs, inv_beta)
-    t_m = k * bp.d1 * (1.0 - xi)
+    d1 = onset_stretch(bp, bs)
+    t_m = k * d1 * (1.0 - xi)
     w = normal_work(bp, bs, inv_beta, alpha)
     t_now = t_m - alpha * k * (bs.max_stretch - bs.stretch)
-    stored = jnp.where(bs.max_stretch > bp.d1, t_now**2 / (2.0 * alpha * k),
+    stored = jnp.where(bs.max_stretch > d1, t_now**2 / (2.0 * alpha * k),
                        0.5 * k * bs.stretch**2)
     return jnp.where(is_broken(bs), w, w - stored)
 
@@ -243,8 +274,9 @@ def dissipated_energy(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Arr
 def strain_energy(bp: BondParams, bs: BondState, inv_beta: Array, alpha: Array,
                   softening: bool) -> Array:
     """Elastic energy stored in intact bonds [J]: normal, shear, bending (and twist)."""
-    t = traction(bs.stretch, bs.max_stretch, bp.d1, bp.kn_a, inv_beta, alpha, softening)
-    kn_eff = jnp.where(bs.max_stretch > bp.d1, alpha * bp.kn_a, bp.kn_a)
+    d1 = onset_stretch(bp, bs)
+    t = traction(bs.stretch, bs.max_stretch, d1, bp.kn_a, inv_beta, alpha, softening)
+    kn_eff = jnp.where(bs.max_stretch > d1, alpha * bp.kn_a, bp.kn_a)
     e = 0.5 * t**2 / kn_eff + 0.5 * vdot(bs.shear, bs.shear) / bp.ks_a
     m2 = vdot(bs.moment, bs.moment) if isinstance(bs.moment, tuple) else bs.moment**2
     e = e + 0.5 * m2 / bp.kn_i

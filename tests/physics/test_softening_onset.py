@@ -33,7 +33,7 @@ def _drive(edge_onset: bool, vn: float, dw: float, steps: int, dt: float = 1.0):
     """Apply ``steps`` increments of opening ``vn·dt`` and relative spin ``dw·dt`` to an open
     bond (no point contact); returns the states and the tension T = −F_n after each step."""
     bp = _params()
-    bs = bonds.init_bond_state(1, 2)
+    bs = bonds.init_bond_state(1, 2, edge_onset=edge_onset)
     z = jnp.zeros(1)
     kin = PairKinematics(n=(jnp.ones(1), z), gap=jnp.full(1, 1e-3), ci=(z, z), cj=(z, z),
                          vn=jnp.full(1, vn), vt=(z,), dw=jnp.full(1, dw))
@@ -46,28 +46,64 @@ def _drive(edge_onset: bool, vn: float, dw: float, steps: int, dt: float = 1.0):
     return out
 
 
-def test_pure_bending_softens_only_with_the_edge_onset():
-    """Pure bending to an edge stretch R̄θ = 1.5 δ̄_1 (centre stretch 0): the centre onset
-    keeps the bond elastic (no normal force, not softened); the edge onset softens it
-    (δ_m = 1.5 δ̄_1) and, as a beam whose tension edge has lost strength, it carries the
-    compression T = T_m − k̄_nA δ_m with T_m on the envelope of Eq. 6."""
-    d1 = SIGMA_C / KN
-    theta = 1.5 * d1 / R
+def _bend_then_pull(edge: bool, bend: float, pull_steps: int, d1: float):
+    """Bend to an edge stretch of ``bend`` δ̄_1 (centre stretch 0), then hold the rotation and
+    open the centre at δ̄_1/20 per step: the states and tensions of the pull."""
     n = 10
+    theta = bend * d1 / R
+    out = _drive(edge, 0.0, -theta / n, n)
+    bs = out[-1][0]
+    return bs, _drive_from(bs, edge, d1 / 20, pull_steps)
+
+
+def _drive_from(bs, edge_onset: bool, dstretch: float, steps: int):
+    bp = _params()
+    z = jnp.zeros(1)
+    kin = PairKinematics(n=(jnp.ones(1), z), gap=jnp.full(1, 1e-3), ci=(z, z), cj=(z, z),
+                         vn=jnp.full(1, dstretch), vt=(z,), dw=z)
+    out = []
+    for k in range(steps):
+        bs, fn, _, _ = bonds.bond_step(bp, bs, kin, jnp.asarray(1.0), jnp.asarray(k), (z, z),
+                                       jnp.asarray(1 / BETA), jnp.asarray(1.0),
+                                       jnp.asarray(0.5), jnp.asarray(1.0), True, edge_onset)
+        out.append((bs, -float(fn[0])))
+    return out
+
+
+def test_the_edge_onset_lowers_the_tension_a_bent_bond_can_carry():
+    """Bent to an edge stretch R̄θ = 0.6 δ̄_1 and then pulled: with the centre onset the bond
+    is elastic to T = k̄_nA δ̄_1 = σ̄_c A (Eq. 5); with the edge onset its softening starts
+    where δ̄_n + R̄θ = δ̄_1, at T = σ̄_c A − k̄_nA R̄θ = 0.4 σ̄_c A (the beam's stress check),
+    and falls from there with slope β k̄_nA (Eq. 6 from the force at onset)."""
+    d1 = SIGMA_C / KN
+    ka = KN * 2 * R
+    peaks = {}
     for edge in (False, True):
-        bs, t = _drive(edge, 0.0, -theta / n, n)[-1]
-        assert float(bs.stretch[0]) == pytest.approx(0.0, abs=1e-18)
-        assert int(bs.break_step[0]) == bonds.INTACT
-        softened = bool(bonds.is_softened(_params(), bs, jnp.asarray(1 / BETA))[0])
-        if not edge:
-            assert not softened and t == pytest.approx(0.0, abs=1e-9)
-        else:
-            assert softened
-            assert float(bs.max_stretch[0]) == pytest.approx(1.5 * d1, rel=1e-12)
-            ka = KN * 2 * R
-            t_m = ka * d1 * (1 - 0.5 * BETA)   # ξ = 0.5 d1 / (d1/β)
-            assert t == pytest.approx(t_m - ka * 1.5 * d1, rel=1e-9)
-            assert t < 0
+        bs0, pull = _bend_then_pull(edge, 0.6, 40, d1)
+        assert float(bs0.stretch[0]) == pytest.approx(0.0, abs=1e-18)
+        assert not bool(bonds.is_softened(_params(), bs0, jnp.asarray(1 / BETA))[0])
+        t = np.array([x for _, x in pull])
+        peaks[edge] = t.max()
+        if edge:
+            bs = pull[-1][0]
+            assert float(bs.onset[0]) == pytest.approx(0.4 * d1, rel=1e-9)
+            assert bool(bonds.is_softened(_params(), bs, jnp.asarray(1 / BETA))[0])
+            # on the envelope: T = k̄_nA[δ_on − β(δ̄_n − δ_on)] at the last step
+            dn = float(bs.stretch[0])
+            assert t[-1] == pytest.approx(ka * (0.4 * d1 - BETA * (dn - 0.4 * d1)), rel=1e-9)
+    assert peaks[False] == pytest.approx(ka * d1, rel=0.03)
+    assert peaks[True] == pytest.approx(0.4 * ka * d1, rel=0.03)
+
+
+def test_pure_bending_alone_neither_loads_nor_opens_the_bond():
+    """Bending past δ̄_1 at the edge with no centre stretch starts the edge onset's softening
+    at a tiny onset stretch (clipped to 1e-6 δ̄_1), with no normal force either way."""
+    d1 = SIGMA_C / KN
+    for edge in (False, True):
+        bs, t = _drive(edge, 0.0, -1.5 * d1 / R / 10, 10)[-1]
+        assert t == pytest.approx(0.0, abs=1e-9 * KN * R * d1)
+        assert int(bs.break_step[0]) == bonds.INTACT or edge
+        assert bool(bonds.is_softened(_params(), bs, jnp.asarray(1 / BETA))[0]) == edge
 
 
 def test_pure_tension_is_the_same_law_for_both_onsets():
