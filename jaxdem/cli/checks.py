@@ -298,8 +298,16 @@ def _disk_size(args: argparse.Namespace, diameter_mm: float) -> None:
         _size(args, 3, (side, side, args.thickness_mm * 1e-3), "--diameter-mm")
 
 
+def _rate(args: argparse.Namespace) -> None:
+    """--wall-speed-m-per-s applies only to --loading quasi-static."""
+    if given(args, "wall_speed_m_per_s") and args.loading != "quasi-static":
+        raise Refusal(f"--wall-speed-m-per-s does not apply with --loading {args.loading} "
+                      "(it sets the walls' speed); drop one of them", "--wall-speed-m-per-s")
+
+
 def check_brazilian(args: argparse.Namespace) -> None:
     _onset(args)
+    _rate(args)
     args.specimen = None
     if args.assembly is not None:
         _not_beside_assembly(args, ("diameter_mm", "thickness_mm", "packing", "assembly_dir"),
@@ -318,6 +326,7 @@ def check_brazilian(args: argparse.Namespace) -> None:
 
 
 def check_sweep(args: argparse.Namespace) -> None:
+    _rate(args)
     if given(args, "thickness_mm"):
         raise Refusal("--thickness-mm does not apply to a sweep: its 3D disks are made 10 mm "
                       "thick (jaxdem.studies.maps); run jaxdem brazilian for another "

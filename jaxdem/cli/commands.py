@@ -224,12 +224,18 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 
 
 def _brazilian_loading(args: argparse.Namespace):
+    """The loading of --loading (quasi-static: --wall-speed-m-per-s; the thesis' rate, at a
+    constant speed or strain rate) with the other loading flags."""
     import dataclasses
 
-    from jaxdem.labtests.brazilian import default_loading
+    from jaxdem.labtests.brazilian import default_loading, thesis_loading
 
+    if args.loading == "quasi-static":
+        base = dataclasses.replace(default_loading(), velocity=args.wall_speed_m_per_s)
+    else:
+        base = thesis_loading(constant_strain_rate=args.loading == "thesis-strain-rate")
     return dataclasses.replace(
-        default_loading(), velocity=args.wall_speed_m_per_s, ramp_steps=args.ramp_steps,
+        base, ramp_steps=args.ramp_steps,
         stop_fraction=args.stop_fraction, max_steps=args.max_steps,
         record_every=args.record_every, seating_stress=args.seating_stress_mpa * 1e6,
         confine_steps=args.seating_max_steps, wall_friction=args.wall_friction,
@@ -251,7 +257,9 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
     at = ds.attrs
     print(f"brazilian {at['dim']}D D={at['diameter_m'] * 1e3:.0f} mm beta={at['beta']} "
           f"seed={at['seed']}: BTS peak {at['bts_peak_pa'] / 1e6:.2f} MPa, initiation "
-          f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, "
+          f"{at['bts_initiation_pa'] / 1e6:.2f} MPa, scenario {at['scenario']}, strain rate "
+          f"{at['strain_rate_per_s']:.3g}/s, kinetic/work at the peak "
+          f"{at['kinetic_energy_fraction_at_peak']:.2g}, "
           f"{at['n_particles']} particles, {at['steps']} steps, {at['wall_time_s']:.1f} s")
     _write(ds, args.out)
     return _finished(args, ds)

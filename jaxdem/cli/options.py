@@ -324,7 +324,13 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
                               "among the shipped ones is made and saved there", "specimens",
          default_text="./specimens")
     flag(q, "--wall-speed-m-per-s", "terminal speed of each wall (the thesis' V/2)", 0.025,
-         rng=SPEED)
+         rng=SPEED, default_text="0.025 m/s (--loading quasi-static)")
+    flag(q, "--loading", "quasi-static: walls at --wall-speed-m-per-s (converged); thesis: "
+                         "each wall at 0.644 m/s, V/V_P of the thesis' quasi-static cutter "
+                         "(Chapter V) for Table 2.2's material; thesis-strain-rate: the "
+                         "thesis' rate scaled by D/280 mm (the same V/D at every size); "
+                         "docs/brazilian.md", "quasi-static",
+         choices=("quasi-static", "thesis", "thesis-strain-rate"))
     flag(q, "--ramp-steps", "steps over which the walls reach their speed", 2000, rng=RAMP)
     flag(q, "--stop-fraction", "stop once the load has fallen below this fraction of its "
                                "peak", 0.7, rng=STOP, unit=False)

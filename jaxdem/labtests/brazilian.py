@@ -53,6 +53,46 @@ def default_loading():
                    seating_stress=0.02e6, confine_steps=200_000, wall_friction=0.5)
 
 
+# The thesis' loading, from what it states (docs/brazilian.md, "The loading"): Chapter V calls
+# a cutter at V = 0.5 m/s quasi-static against V_P = 2120.8 m/s (V/V_P = 2.36e-4); the P-wave
+# speed V_P = sqrt(E(1 − ν)/(ρ(1 + ν)(1 − 2ν))) of the 2D material of Table 2.2 (E′ = 49.38
+# GPa and ν′ = 0.297, the means over its three β; ρ = 2630 kg/m³ × (1 − 0.16), the porosity
+# of MODEL.md §14.1) is 5,464 m/s, so the walls approach at V = 1.29 m/s, each at V/2.
+THESIS_RATE_V_OVER_VP = 0.5 / 2120.8
+THESIS_2D_E, THESIS_2D_NU, THESIS_2D_RHO = 49.38e9, 0.297, 2630.0 * (1 - 0.16)
+THESIS_REFERENCE_D = 0.28  # [m] the disk of Section 3.6.1, where the strain rate is matched
+
+
+def p_wave_speed(e: float, nu: float, rho: float) -> float:
+    """V_P = √(E(1 − ν)/(ρ(1 + ν)(1 − 2ν))) [m/s] (Section 5.2's formula) of Young's modulus
+    ``e`` [Pa], Poisson's ratio ``nu`` and density ``rho`` [kg/m³]."""
+    return math.sqrt(e * (1 - nu) / (rho * (1 + nu) * (1 - 2 * nu)))
+
+
+def thesis_loading(constant_strain_rate: bool = False) -> Loading:
+    """The thesis' loading as a named protocol: :func:`default_loading` with each wall at
+    V/2, V = 2.36×10⁻⁴ V_P (Chapter V's quasi-static cutter, V_x/V_P) of the 2D material of
+    Table 2.2 (V_P = 5,464 m/s: each wall at 0.644 m/s). With ``constant_strain_rate`` a disk
+    of diameter D is loaded at that speed × D/0.28 m: the strain rate V/D of the 280 mm disk
+    of Section 3.6.1 at every size (at a constant speed a small disk is loaded at a higher
+    strain rate than a large one).
+
+    Returns:
+        The :class:`~jaxdem.labtests.loading.Loading`.
+    """
+    v = THESIS_RATE_V_OVER_VP * p_wave_speed(THESIS_2D_E, THESIS_2D_NU, THESIS_2D_RHO)
+    return dataclasses.replace(default_loading(), velocity=0.5 * v,
+                               strain_rate_reference=THESIS_REFERENCE_D
+                               if constant_strain_rate else 0.0)
+
+
+def wall_speed(loading: Loading, diameter: float) -> float:
+    """Each wall's terminal speed [m/s] for a disk of ``diameter`` [m]: ``loading.velocity``,
+    scaled by D/``strain_rate_reference`` when that is set."""
+    ref = loading.strain_rate_reference
+    return loading.velocity * (diameter / ref if ref > 0 else 1.0)
+
+
 SEAT_SPEED = 4.0  # the seating servo's speed limit, in terminal wall velocities
 SEAT_TOLERANCE = 0.25  # seated: both servo walls within ±25 % of the seating load ...
 SEAT_PERSIST = 5  # ... for this many records
@@ -165,7 +205,7 @@ class Brazilian:
         d = setup.specimen.dim
         ey = np.zeros(d)
         ey[LOAD_AXIS] = 1.0
-        v = loading.velocity
+        v = wall_speed(loading, geo.diameter)
         bottom = geo.centre.copy()
         bottom[LOAD_AXIS] = geo.lo
         top = geo.centre.copy()
@@ -235,7 +275,12 @@ class Brazilian:
         scen = classify_scenario(catalog["position"], catalog["step"], geo.centre,
                                  geo.diameter, LOAD_AXIS)
         k = int(np.argmax(c["load"]))
+        w = self.work(c, geo)
+        ke = np.asarray(rec["kinetic_energy"], float)
+        v = wall_speed(loading_of(self, setup), geo.diameter)
         return dict(
+            loading_wall_speed_m_s=v, strain_rate_per_s=2.0 * v / geo.diameter,
+            kinetic_energy_fraction_at_peak=float(ke[k] / w[k]) if w[k] > 0 else math.nan,
             diameter_m=geo.diameter, thickness_m=geo.thickness,
             centre_m=[float(v) for v in geo.centre],
             bts_peak_pa=float(c["nominal_stress"][k]), peak_index=k,

@@ -22,7 +22,9 @@ class Loading:
     between servo-held walls (0: no seating stage); ``wall_friction`` μ_w of the Brazilian
     loading walls (the platens of the uniaxial tests are frictionless, A16);
     ``rigid_restraint`` remove the Brazilian disk's rigid sideways drift and rolling after
-    every step (frictionless walls resist neither; off by default).
+    every step (frictionless walls resist neither; off by default);
+    ``strain_rate_reference`` [m] a Brazilian disk of diameter D is loaded at ``velocity`` ×
+    D/``strain_rate_reference`` (the same strain rate V/D at every size; 0: at ``velocity``).
 
     Accuracy knobs of the time integration and contact search (defaults: none of them
     changes anything; see :mod:`jaxdem.studies.accuracy` for what they cost and save):
@@ -44,6 +46,7 @@ class Loading:
     seating_stress: float = 0.0
     wall_friction: float = 0.0
     rigid_restraint: bool = False
+    strain_rate_reference: float = 0.0
     density_scale: float = 1.0
     skin: float | None = None
     rebuild_at: float = 0.5
@@ -58,6 +61,7 @@ class Loading:
         check_range("confine_steps", self.confine_steps, 1, 10**10)
         check_range("seating_stress [Pa]", self.seating_stress, 0.0, 1e8)
         check_range("wall_friction", self.wall_friction, 0.0, 10.0)
+        check_range("strain_rate_reference [m]", self.strain_rate_reference, 0.0, 100.0)
         check_range("density_scale", self.density_scale, 1.0, 1e4)
         if self.skin is not None:
             check_range("skin [mean radii]", self.skin, 0.0, 10.0, low_open=True)
@@ -82,6 +86,7 @@ class Loading:
                     safety=self.safety, first_stage_max_steps=self.confine_steps,
                     seating_stress_pa=self.seating_stress, wall_friction=self.wall_friction,
                     rigid_restraint=int(self.rigid_restraint),
+                    strain_rate_reference_m=self.strain_rate_reference,
                     density_scale=self.density_scale,
                     neighbor_skin_radii=0.1 if self.skin is None else self.skin,
                     rebuild_at=self.rebuild_at)

@@ -461,6 +461,11 @@ STAGES = {"bts_nominal_pa": ("bts_nominal", "Pa", "nominal peak (A_3, Section 3.
                                                   "largest nominal stress up to the end of "
                                                   "the crack-growth segment of N_b/N_d "
                                                   "(N_b at beta = inf)")}
+# the loading's rate read-outs (NaN in a member file written before they were read)
+RATES = {"strain_rate_per_s": ("strain_rate", "1/s", "nominal strain rate V/D of the walls"),
+         "kinetic_energy_fraction_at_peak": ("kinetic_fraction_at_peak", "1",
+                                             "kinetic energy / work of the walls at the "
+                                             "peak")}
 # the three strengths a size-effect figure can draw, and the one the thesis' Figures
 # 3.14-3.16 can be (docs/brazilian.md): the BTS at the peak load, Eq. 13
 STRENGTHS = ("bts_initiation", "bts_nominal", "bts_peak")
@@ -502,7 +507,7 @@ def combine(datasets: list, members: list[Member]):
                                 ds["n_damaged"].values, ds["nominal_stress"].values))
             recomputed += 1
         at.append(a)
-    for attr, (name, units, long) in {**SCALARS, **STAGES}.items():
+    for attr, (name, units, long) in {**SCALARS, **STAGES, **RATES}.items():
         v = np.full(shape, np.nan)
         for m, a in zip(members, at, strict=True):
             v[ix[m]] = a.get(attr, np.nan)

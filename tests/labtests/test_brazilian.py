@@ -192,3 +192,26 @@ def test_stop_rule_waits_an_approach_window_after_the_fall():
     g, rec = _history(up + [6e5] * 6 + [8e5] + [6e5] * 3,
                       u_up + list(1e-3 + 2e-5 * np.arange(1, 11)))
     assert not cond(rec)
+
+
+def test_the_thesis_loading_protocol():
+    """V_P of Section 5.2's formula, the thesis' rate (V = 2.36e-4 V_P of Table 2.2's 2D
+    material: each wall at 0.644 m/s) and its constant-strain-rate form (speed ∝ D)."""
+    from jaxdem.labtests.brazilian import (
+        default_loading,
+        p_wave_speed,
+        thesis_loading,
+        wall_speed,
+    )
+
+    # a textbook case: E = 70 GPa, ν = 0.25, ρ = 2700 kg/m³ -> √(E·0.75/(ρ·1.25·0.5))
+    assert p_wave_speed(70e9, 0.25, 2700.0) == pytest.approx(5577.6, rel=1e-4)
+    v = thesis_loading().velocity
+    assert v == pytest.approx(0.5 * 0.5 / 2120.8 * p_wave_speed(49.38e9, 0.297, 2209.2),
+                              rel=1e-12)
+    assert v == pytest.approx(0.644, abs=5e-4)
+    rate = thesis_loading(constant_strain_rate=True)
+    assert wall_speed(rate, 0.28) == pytest.approx(v, rel=1e-12)
+    assert wall_speed(rate, 0.04) == pytest.approx(v / 7, rel=1e-12)
+    assert wall_speed(thesis_loading(), 0.04) == v
+    assert wall_speed(default_loading(), 0.16) == 0.025
