@@ -78,7 +78,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 softening: bool | None = None, probes: np.ndarray | None = None,
                 padded_bonds: int = 0, density_scale: float = 1.0,
                 rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None,
-                restrain: tuple[tuple[int, ...], bool] = ((), False)) -> Scene:
+                restrain: tuple[tuple[int, ...], bool] = ((), False),
+                unbreakable: np.ndarray | None = None) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -103,7 +104,9 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     two factors; the critical time step follows. ``restrain`` (translation axes, spin about
     z) is the rigid-body motion removed after every step (a disk between frictionless walls,
     whose sideways drift and rolling no contact resists;
-    :func:`jaxdem.physics.integrator.remove_rigid_motion`).
+    :func:`jaxdem.physics.integrator.remove_rigid_motion`). ``unbreakable`` [m] bool marks
+    bonds that never break (a rebar layer, the elastic zone under a load stripe): their
+    strengths are set to 1e12 Pa after the draws, so the other bonds draw the same strengths.
 
     Refused before any compute, besides parameters out of range: particles that overlap by
     more than ``contacts.MAX_OVERLAP`` of the smaller radius (a particle overlapping a wall
@@ -115,7 +118,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     inp = _checked_inputs(particles, bond_pairs, beta, damping, safety, record_every,
                           ramp_steps, density_scale, rebuild_at, mass_scaling, records, probes)
     spr = _bond_springs(inp, material, normal_strength, shear_strength, seed, padded_bonds,
-                        stiffness_factor)
+                        stiffness_factor, unbreakable)
     wall_list = list(walls)
     kt, kr = _node_springs(inp, spr, wall_list)
     mass, inertia, dt, dt_crit = _time_step(particles, kt, kr, dt, safety, mass_scaling,
@@ -235,9 +238,10 @@ def _checked_inputs(p: Particles, bond_pairs: np.ndarray, beta: float, damping: 
 
 def _bond_springs(inp: _Inputs, material: Material, normal_strength: Strength,
                   shear_strength: Strength, seed: int, padded_bonds: int,
-                  stiffness_factor: np.ndarray | None) -> _Springs:
-    """The bond strengths drawn (for the bonds that are not padding), the bond and contact
-    stiffnesses, scaled by ``stiffness_factor``."""
+                  stiffness_factor: np.ndarray | None,
+                  unbreakable: np.ndarray | None = None) -> _Springs:
+    """The bond strengths drawn (for the bonds that are not padding; 1e12 Pa for the
+    ``unbreakable`` ones), the bond and contact stiffnesses, scaled by ``stiffness_factor``."""
     n, dim, rad, i, j = inp.n, inp.dim, inp.rad, inp.i, inp.j
     ri, rj = rad[i], rad[j]
     m = len(inp.pairs)
@@ -246,6 +250,13 @@ def _bond_springs(inp: _Inputs, material: Material, normal_strength: Strength,
     real = m - padded_bonds
     sigma_c = np.append(normal_strength.sample(rng, real), np.full(padded_bonds, 1e12))
     tau_c = np.append(shear_strength.sample(rng, real), np.full(padded_bonds, 1e12))
+    if unbreakable is not None:
+        keep = np.asarray(unbreakable, bool)
+        if keep.shape != (m,):
+            raise ValueError(f"unbreakable must be a bool mask of the {m} bonds, got shape "
+                             f"{keep.shape}")
+        sigma_c = np.where(keep, 1e12, sigma_c)
+        tau_c = np.where(keep, 1e12, tau_c)
     kn_c, ks_c = contact_stiffness(material, ri, rj, dim)
     geo = bond_geometry(material, ri, rj, dim)
     kn_bar = bond_normal_stiffness(material, ri, rj)

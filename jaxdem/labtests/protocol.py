@@ -38,6 +38,7 @@ class Stage:
         must_settle: a first stage that ends unsettled is an error.
         restrain: (translation axes, spin about z) of the rigid-body motion removed after
             every step (:func:`jaxdem.physics.integrator.remove_rigid_motion`).
+        unbreakable: [m] bool, bonds that never break (a rebar, an elastic zone).
     """
 
     name: str
@@ -52,6 +53,7 @@ class Stage:
     chunk_records: int = 50
     must_settle: bool = False
     restrain: tuple[tuple[int, ...], bool] = ((), False)
+    unbreakable: np.ndarray | None = None
 
 
 class LabTest(Protocol):

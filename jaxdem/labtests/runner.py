@@ -63,10 +63,20 @@ def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
                      ramp_steps=loading.ramp_steps if stage.ramp else 0, records=stage.records,
                      record_every=loading.record_every, probes=stage.probes,
                      softening=setup.compile_softening, padded_bonds=setup.padded_bonds,
-                     restrain=stage.restrain, **loading.scene_kwargs(a.radius))
+                     restrain=stage.restrain, unbreakable=_unbreakable(stage, setup),
+                     **loading.scene_kwargs(a.radius))
     if stage.tune is not None:
         sc = stage.tune(sc)
     return sc, stage
+
+
+def _unbreakable(stage: Stage, setup: Setup) -> np.ndarray | None:
+    """The stage's unbreakable-bond mask over the set-up's bonds (padding bonds appended)."""
+    if stage.unbreakable is None:
+        return None
+    mask = np.asarray(stage.unbreakable, bool)
+    n = setup.specimen.n_bonds
+    return np.concatenate([mask, np.zeros(n - len(mask), bool)]) if len(mask) < n else mask
 
 
 def stage_scene(test: LabTest, setup: Setup, name: str | None = None,
