@@ -72,7 +72,7 @@ def p_wave_speed(e: float, nu: float, rho: float) -> float:
 def thesis_loading(constant_strain_rate: bool = False) -> Loading:
     """The thesis' loading as a named protocol: :func:`default_loading` with each wall at
     V/2, V = 2.36×10⁻⁴ V_P (Chapter V's quasi-static cutter, V_x/V_P) of the 2D material of
-    Table 2.2 (V_P = 5,464 m/s: each wall at 0.644 m/s). With ``constant_strain_rate`` a disk
+    Table 2.2 (V_P = 5,463 m/s: each wall at 0.644 m/s). With ``constant_strain_rate`` a disk
     of diameter D is loaded at that speed × D/0.28 m: the strain rate V/D of the 280 mm disk
     of Section 3.6.1 at every size (at a constant speed a small disk is loaded at a higher
     strain rate than a large one).
