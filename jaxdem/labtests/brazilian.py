@@ -57,7 +57,7 @@ def default_loading():
 # a cutter at V = 0.5 m/s quasi-static against V_P = 2120.8 m/s (V/V_P = 2.36e-4); the P-wave
 # speed V_P = sqrt(E(1 − ν)/(ρ(1 + ν)(1 − 2ν))) of the 2D material of Table 2.2 (E′ = 49.38
 # GPa and ν′ = 0.297, the means over its three β; ρ = 2630 kg/m³ × (1 − 0.16), the porosity
-# of MODEL.md §14.1) is 5,464 m/s, so the walls approach at V = 1.29 m/s, each at V/2.
+# of MODEL.md §14.1) is 5,463 m/s, so the walls approach at V = 1.29 m/s, each at V/2.
 THESIS_RATE_V_OVER_VP = 0.5 / 2120.8
 THESIS_2D_E, THESIS_2D_NU, THESIS_2D_RHO = 49.38e9, 0.297, 2630.0 * (1 - 0.16)
 THESIS_REFERENCE_D = 0.28  # [m] the disk of Section 3.6.1, where the strain rate is matched
