@@ -442,11 +442,102 @@ def check_bench(args: argparse.Namespace) -> None:
     _outputs(args, [("--json", args.json), ("--markdown", args.markdown)])
 
 
+def _bending_applies(args: argparse.Namespace) -> None:
+    """The flags of one kind refused beside another."""
+    kind = args.kind
+    if given(args, "lam") and kind != "3pb-rebar":
+        raise Refusal(f"--lambda applies only to --kind 3pb-rebar (S = 2 lambda D), not "
+                      f"{kind}; give --span-mm", "--lambda")
+    if given(args, "lam") and given(args, "span_mm"):
+        raise Refusal("--lambda does not apply beside --span-mm (S = 2 lambda D); give one "
+                      "or the other", "--lambda")
+    for dest in ("notch_mm", "notch_width_mm"):
+        if given(args, dest) and kind != "4pb-notched":
+            raise Refusal(f"{_flag(dest)} applies only to --kind 4pb-notched, not {kind}",
+                          _flag(dest))
+    if args.no_outer_supports and kind == "3pb-rebar":
+        raise Refusal("--no-outer-supports applies only to the four-point kinds (4pb, "
+                      "4pb-notched)", "--no-outer-supports")
+
+
+def _bending_layout(args: argparse.Namespace, length: float, depth: float, x_lo: float,
+                    dbar: float) -> None:
+    """The stripes fit the beam and the notches leave a ligament (SI lengths)."""
+    from jaxdem.labtests.bending import NOTCH_FRACTION, layout_problem, wall_layout
+
+    if args.kind == "4pb-notched":
+        a = args.notch_mm * 1e-3 if args.notch_mm is not None else NOTCH_FRACTION * depth
+        if 2 * a >= depth:
+            raise Refusal(f"--notch-mm {number_text(a * 1e3)} must be below D/2 = "
+                          f"{number_text(0.5 * depth * 1e3)} mm (the two notches leave the "
+                          f"ligament D - 2a)", "--notch-mm")
+    span, w, ws = bending_sizes(args, depth, dbar)
+    walls = wall_layout(args.kind, x_lo + 0.5 * length, length, span, w, ws, dbar,
+                           not args.no_outer_supports)
+    why = layout_problem(walls, x_lo, x_lo + length)
+    if why:
+        name = "--assembly" if args.assembly is not None else "--length-mm"
+        raise Refusal(f"{name}: {why} (L {number_text(round(length * 1e3, 3))} mm, S "
+                      f"{number_text(round(span * 1e3, 3))} mm)", name)
+
+
+def bending_sizes(args: argparse.Namespace, depth: float, dbar: float
+                  ) -> tuple[float, float, float]:
+    """(S, w, w_s) [m] of the flags for a beam of depth D and mean diameter d̄ [m]."""
+    from jaxdem.labtests.bending import SPAN_4PB, SPAN_4PB_NOTCHED, WIDTH_4PB, default_width
+
+    if args.span_mm is not None:
+        span = args.span_mm * 1e-3
+    elif args.kind == "3pb-rebar":
+        span = 2.0 * args.lam * depth
+    else:
+        span = (SPAN_4PB if args.kind == "4pb" else SPAN_4PB_NOTCHED) * depth
+    narrow = default_width(depth, dbar)
+    w = args.load_width_mm * 1e-3 if args.load_width_mm is not None else \
+        (WIDTH_4PB if args.kind == "4pb" else narrow)
+    ws = args.support_width_mm * 1e-3 if args.support_width_mm is not None else narrow
+    return span, w, ws
+
+
+GENESIS_MEAN_DIAMETER = 2.46e-3  # [m] uniform radii 0.8-1.66 mm (the genesis' default)
+
+
+def check_bending(args: argparse.Namespace) -> None:
+    _bending_applies(args)
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("depth_mm", "length_mm", "assembly_dir"), what="beam")
+    else:
+        _assembly_dir(args)
+    _loading_steps(args)
+    if args.assembly is not None:
+        a = read_assembly(args.assembly)
+        if a.dim != 2:
+            raise Refusal(f"--assembly {args.assembly} is a {a.dim}D specimen: the bending "
+                          f"tests are 2D (a beam along x)", "--assembly")
+        lo, hi = a.bounds()
+        _bending_layout(args, float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(lo[0]),
+                        2.0 * float(a.radius.mean()))
+        args.specimen = a
+    else:
+        from jaxdem.labtests.bending import default_length
+
+        depth = args.depth_mm * 1e-3
+        span, w, ws = bending_sizes(args, depth, GENESIS_MEAN_DIAMETER)
+        if args.length_mm is None:
+            args.length_mm = 1e3 * default_length(args.kind, depth, span, w, ws,
+                                                  GENESIS_MEAN_DIAMETER)
+        _bending_layout(args, args.length_mm * 1e-3, depth, 0.0, GENESIS_MEAN_DIAMETER)
+        _size(args, 2, (args.length_mm * 1e-3, depth), "--length-mm x --depth-mm")
+    reads = tuple(p for p in (args.assembly, args.from_state) if p)
+    _outputs(args, [("--out", args.out), *_states(args)], inputs=reads)
+
+
 CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
           "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
           "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
           "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench,
-          "calibrate": check_calibrate}
+          "calibrate": check_calibrate, "bending": check_bending}
 
 
 def check(args: argparse.Namespace) -> None:

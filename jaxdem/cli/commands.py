@@ -471,3 +471,41 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     _write(ds, args.out)
     return 0 if at["converged"] else 1
 
+
+
+def cmd_bending(args: argparse.Namespace) -> int:
+    """One bending test (Chapter IV): a beam of --length-mm x --depth-mm made by the genesis
+    (kept in --assembly-dir) or read from --assembly."""
+    import dataclasses
+
+    from jaxdem.labtests.bending import bending, default_loading
+    from jaxdem.specimens.beams import cached_beam
+
+    loading = dataclasses.replace(
+        default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
+        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+        record_every=args.record_every, wall_friction=args.wall_friction,
+        rigid_restraint=bool(args.rigid_restraint))
+    a = args.specimen if args.specimen is not None else cached_beam(
+        args.assembly_dir, args.length_mm * 1e-3, args.depth_mm * 1e-3, args.seed,
+        progress=True)
+    mm = lambda v: None if v is None else v * 1e-3  # noqa: E731
+    ds = bending(a, kind=args.kind, span=mm(args.span_mm),
+                 lam=args.lam if args.kind == "3pb-rebar" and args.span_mm is None else None,
+                 load_width=mm(args.load_width_mm), notch_depth=mm(args.notch_mm),
+                 notch_width=args.notch_width_mm * 1e-3 if args.kind == "4pb-notched" else 0.0,
+                 support_width=mm(args.support_width_mm),
+                 outer_supports=not args.no_outer_supports, beta=args.beta, seed=args.seed,
+                 loading=loading, progress=True, save_state=args.save_state,
+                 from_state=args.from_state, watch=_watch(args))
+    at = ds.attrs
+    print(f"bending {at['kind']} D={at['depth_m'] * 1e3:.0f} mm S={at['span_m'] * 1e3:.0f} mm "
+          f"beta={at['beta']} seed={at['seed']}: nominal strength "
+          f"{at['nominal_strength_pa'] / 1e6:.2f} MPa ({at['nominal_strength_formula']}), peak "
+          f"{at['peak_load_n_per_m'] / 1e3:.1f} kN/m at {at['deflection_at_peak_m'] * 1e3:.3f} "
+          f"mm, {at['n_broken_at_peak']} broken at the peak ({at['n_tensile_at_peak']} "
+          f"tensile, {at['n_shear_at_peak']} shear), {at['n_unbreakable_bonds']} unbreakable "
+          f"bonds, {at['n_particles']} particles, {at['steps']} steps, "
+          f"{at['wall_time_s']:.1f} s")
+    _write(ds, args.out)
+    return _finished(args, ds)

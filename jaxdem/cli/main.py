@@ -1,7 +1,7 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
 ``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem envelope``,
 ``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem merge``,
-``jaxdem plot``, ``jaxdem bench`` and ``jaxdem calibrate``.
+``jaxdem plot``, ``jaxdem bench``, ``jaxdem calibrate`` and ``jaxdem bending``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the
 library inside is SI. Every input is checked before any compute: a refused one is reported
@@ -18,6 +18,7 @@ from jaxdem.cli.checks import check
 from jaxdem.cli.commands import (
     _cache,
     cmd_bench,
+    cmd_bending,
     cmd_beta_sweep,
     cmd_brazilian,
     cmd_calibrate,
@@ -37,7 +38,7 @@ COMMANDS = {"demo": cmd_demo, "uniaxial": cmd_uniaxial, "triaxial": cmd_uniaxial
             "genesis": cmd_genesis, "beta-sweep": cmd_beta_sweep, "envelope": cmd_envelope,
             "brazilian": cmd_brazilian, "sweep": cmd_sweep, "merge": cmd_merge,
             "plot": cmd_plot, "export-vtk": cmd_export_vtk, "bench": cmd_bench,
-            "calibrate": cmd_calibrate}
+            "calibrate": cmd_calibrate, "bending": cmd_bending}
 
 __all__ = ["COMMANDS", "Refused", "main", "parser"]
 
@@ -47,7 +48,8 @@ def parser() -> Parser:
     return build_parser(COMMANDS, description=__doc__)
 
 
-SINGLE_RESULT = ("uniaxial", "triaxial", "brazilian")  # commands whose --out is one run's result
+# commands whose --out is one run's result
+SINGLE_RESULT = ("uniaxial", "triaxial", "brazilian", "bending")
 
 
 def _unstable(args, e) -> str:

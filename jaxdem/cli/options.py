@@ -353,6 +353,62 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
                                    "every step (frictionless walls resist neither)")
 
 
+BENDING_KINDS = ("3pb-rebar", "4pb-notched", "4pb")  # labtests.bending.KINDS
+LAMBDA = Range(0.0, 100.0, low_open=True)  # labtests.bending.Bending.lam
+NOTCH_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D/2 (checks)
+NOTCH_WIDTH_MM = Range(0.0, 10_000.0, "mm")
+STRIPE_MM = Range(0.0, 10_000.0, "mm", low_open=True)
+
+
+def _bending_parser(sub, func) -> None:
+    """``jaxdem bending``: the bending tests of Chapter IV (jaxdem.labtests.bending)."""
+    q = _command(sub, "bending", "bending test of a 2D beam (Chapter IV): three-point with a "
+                                 "rebar, notched or intact four-point", func)
+    flag(q, "--kind", "3pb-rebar: three-point bending, bottom rebar; 4pb-notched: four-point "
+                      "bending of a double-notched beam; 4pb: intact four-point bending",
+         "3pb-rebar", choices=BENDING_KINDS)
+    flag(q, "--depth-mm", "beam depth D (when the genesis makes the beam)", 60.0, rng=SIDE)
+    flag(q, "--span-mm", "span S: 3pb-rebar between the supports; 4pb kinds between the "
+                         "inner load stripe and the inner support", None, rng=STRIPE_MM,
+         default_text="3pb-rebar 2 lambda D, 4pb D (D/S = 1), 4pb-notched 0.375 D")
+    flag(q, "--lambda", "3pb-rebar: lambda = S/(2D) (instead of --span-mm)", 0.8, rng=LAMBDA,
+         dest="lam", unit=False)
+    flag(q, "--length-mm", "beam length L (when the genesis makes the beam)", None, rng=SIDE,
+         default_text="labtests.bending.default_length: 3pb-rebar S + w_s + 4 d, 4pb kinds "
+                      "S + w + D + 2 w_s + 2 d")
+    flag(q, "--load-width-mm", "width w of the load stripe (4pb kinds: of the inner stripe "
+                               "and support)", None, rng=STRIPE_MM,
+         default_text="D/10, at least two mean diameters; 4pb 20 mm")
+    flag(q, "--support-width-mm", "width of the supports (4pb kinds: of the outer ones)",
+         None, rng=STRIPE_MM, default_text="D/10, at least two mean diameters")
+    flag(q, "--notch-mm", "4pb-notched: depth a of each notch (below D/2)", None,
+         rng=NOTCH_MM, default_text="D/6")
+    flag(q, "--notch-width-mm", "4pb-notched: notch width (0: the bonds crossing it removed)",
+         0.0, rng=NOTCH_WIDTH_MM)
+    switch(q, "--no-outer-supports", "4pb kinds: without the bottom-left and top-right "
+                                     "supports (Section 4.5.2's variant)")
+    flag(q, "--beta", "softening coefficient beta (inf: brittle, Table 4.1; finite: Table "
+                      "2.1's material and Table 2.2's strengths)", math.inf, rng=BETA)
+    flag(q, "--seed", "packing and bond-strength seed", 0, rng=SEED)
+    flag(q, "--assembly", "read the beam from this netCDF file (2D, along x); then "
+                          "--depth-mm, --length-mm and --assembly-dir do not apply",
+         default_text="none: the genesis makes the beam")
+    flag(q, "--assembly-dir", "where made beams are kept; a beam not found there is made "
+                              "and saved there", "specimens", default_text="./specimens")
+    flag(q, "--load-speed-m-per-s", "terminal speed of the load stripe", 0.04, rng=SPEED)
+    flag(q, "--ramp-steps", "steps over which the stripe reaches its speed", 2000, rng=RAMP)
+    flag(q, "--stop-fraction", "stop once the load has fallen below this fraction of its "
+                               "peak", 0.7, rng=STOP, unit=False)
+    flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
+         1_000_000, rng=MAX_STEPS)
+    flag(q, "--record-every", "steps between records", 100, rng=RECORD)
+    flag(q, "--wall-friction", "friction coefficient of the stripes and supports", 0.5,
+         rng=FRICTION)
+    switch(q, "--rigid-restraint", "remove the beam's rigid motion along x after every step")
+    _state_flags(q)
+    _out(q, "netCDF result file")
+
+
 def build_parser(commands: dict, description: str | None = None) -> Parser:
     """The ``jaxdem`` parser; ``commands`` maps each command name to its function."""
     p = Parser(prog="jaxdem", description=description)
@@ -506,6 +562,9 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(c, "--max-simulations", "the most simulations in all (one compression or tension "
                                  "run of one member is one)", 30, rng=MAX_SIMS)
     _out(c, "netCDF calibration file", required=True)
+
+    if "bending" in commands:
+        _bending_parser(sub, commands["bending"])
 
     b = _command(sub, "bench", "engine throughput benchmark", commands["bench"])
     switch(b, "--quick", "a few-minute subset")

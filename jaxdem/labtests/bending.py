@@ -368,6 +368,64 @@ def default_length(kind: str, depth: float, span: float, load_width: float,
     return span + load_width + depth + 2.0 * support_width + 2.0 * mean_diameter
 
 
+def wall_layout(kind: str, xc: float, length: float, span: float, load_width: float,
+                support_width: float, mean_diameter: float, outer_supports: bool = True
+                ) -> list[tuple[float, float, float]]:
+    """The stripes and supports of a bending test along the beam, the moving load stripe
+    first.
+
+    Args:
+        kind: '3pb-rebar', '4pb-notched' or '4pb'.
+        xc: the beam's centre [m].
+        length: L [m].
+        span: S [m].
+        load_width: w [m].
+        support_width: [m].
+        mean_diameter: d̄ [m]: 4PB's outer supports end one d̄ inside the beam's ends.
+        outer_supports: 4PB's bottom-left and top-right supports.
+
+    Returns:
+        [(x centre [m], up: +1 bottom / −1 top, half width [m])]: 3PB the top stripe at x_c
+        and the supports at x_c ∓ S/2; 4PB the top inner stripe at x_c − S/2, the bottom
+        inner support at x_c + S/2, then the bottom-left and top-right outer supports.
+    """
+    w, ws = 0.5 * load_width, 0.5 * support_width
+    if kind == "3pb-rebar":
+        return [(xc, -1.0, w), (xc - 0.5 * span, 1.0, ws), (xc + 0.5 * span, 1.0, ws)]
+    walls = [(xc - 0.5 * span, -1.0, w), (xc + 0.5 * span, 1.0, w)]
+    if outer_supports:
+        xo = 0.5 * length - mean_diameter - ws
+        walls += [(xc - xo, 1.0, ws), (xc + xo, -1.0, ws)]
+    return walls
+
+
+def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: float
+                   ) -> str | None:
+    """Why a wall layout (:func:`wall_layout`) does not fit a beam from ``x_lo`` to ``x_hi``
+    [m]: a stripe past an end, two stripes on one face overlapping, a 4PB outer support
+    inside the inner stripes; or None."""
+    x = np.array([v[0] for v in walls])
+    up = np.array([v[1] for v in walls])
+    half = np.array([v[2] for v in walls])
+    left, right = x - half, x + half
+    tol = 1e-9  # [m] rounding
+    if left.min() < x_lo - tol or right.max() > x_hi + tol:
+        k = int(np.argmax((left < x_lo - tol) | (right > x_hi + tol)))
+        return (f"a stripe ({left[k] * 1e3:.2f} to {right[k] * 1e3:.2f} mm) reaches past the "
+                f"beam's ends ({x_lo * 1e3:.2f} to {x_hi * 1e3:.2f} mm): a longer beam or a "
+                f"shorter span")
+    for side in (-1.0, 1.0):
+        on = np.flatnonzero(up == side)
+        order = on[np.argsort(x[on])]
+        if np.any(left[order[1:]] <= right[order[:-1]]):
+            return "two stripes on one face overlap: a longer beam, a longer span or " \
+                   "narrower stripes"
+    if len(walls) == 4 and not (x[2] + half[2] < x[0] - half[0] and
+                                x[3] - half[3] > x[1] + half[1]):
+        return "the outer supports reach inside the inner stripes: a longer beam"
+    return None
+
+
 def _real(setup: Setup) -> Assembly:
     a = setup.specimen
     if setup.ghosts:
@@ -491,19 +549,10 @@ class Bending:
             raise ValueError("specimen: its genesis did not reach equilibrium "
                              "(equilibrium_reached = 0); make the beam again")
         g = self.geometry(setup)
-        left = g.wall_x - g.wall_half
-        right = g.wall_x + g.wall_half
-        if left.min() < g.lo[0] or right.max() > g.hi[0]:
-            k = int(np.argmax((left < g.lo[0]) | (right > g.hi[0])))
-            raise ValueError(f"specimen: a stripe ({left[k] * 1e3:.4g} to {right[k] * 1e3:.4g}"
-                             f" mm) reaches past the beam's ends ({g.lo[0] * 1e3:.4g} to "
-                             f"{g.hi[0] * 1e3:.4g} mm): a longer beam or a shorter span")
-        for side in (-1.0, 1.0):
-            on = np.flatnonzero(g.wall_up == side)
-            order = on[np.argsort(g.wall_x[on])]
-            if np.any(left[order[1:]] <= right[order[:-1]]):
-                raise ValueError("specimen: two stripes on one face overlap: a longer span "
-                                 "or narrower stripes")
+        why = layout_problem(list(zip(g.wall_x, g.wall_up, g.wall_half, strict=True)),
+                             float(g.lo[0]), float(g.hi[0]))
+        if why:
+            raise ValueError(f"specimen: {why}")
         for x, u, h in zip(g.wall_x, g.wall_up, g.wall_half, strict=True):
             face_height(a, float(x), float(h), float(u))  # refuses a stripe on no particle
         if self.kind == "4pb-notched":
@@ -535,15 +584,8 @@ class Bending:
         a_n = 0.0
         if self.kind == "4pb-notched":
             a_n = self.notch_depth if self.notch_depth is not None else NOTCH_FRACTION * depth
-        xc = float(c[0])
-        if self.kind == "3pb-rebar":
-            walls = [(xc, -1.0, 0.5 * w), (xc - 0.5 * span, 1.0, 0.5 * ws),
-                     (xc + 0.5 * span, 1.0, 0.5 * ws)]
-        else:
-            walls = [(xc - 0.5 * span, -1.0, 0.5 * w), (xc + 0.5 * span, 1.0, 0.5 * w)]
-            if self.outer_supports:
-                xo = 0.5 * length - dbar - 0.5 * ws
-                walls += [(xc - xo, 1.0, 0.5 * ws), (xc + xo, -1.0, 0.5 * ws)]
+        walls = wall_layout(self.kind, float(c[0]), length, span, w, ws, dbar,
+                            self.outer_supports)
         wx = np.array([v[0] for v in walls])
         up = np.array([v[1] for v in walls])
         half = np.array([v[2] for v in walls])

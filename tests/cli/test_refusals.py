@@ -37,7 +37,8 @@ COMPUTE = [("jaxdem.labtests.runner", "run_staged"), ("jaxdem.engine.loop", "run
            ("jaxdem.studies.beta_sweep", "beta_sweep"),
            ("jaxdem.studies.envelope", "failure_envelope"),
            ("jaxdem.studies.calibrate", "calibrate"),
-           ("jaxdem.bench.throughput", "run_bench"), ("jaxdem.plots.figures", "save_figure")]
+           ("jaxdem.bench.throughput", "run_bench"), ("jaxdem.plots.figures", "save_figure"),
+           ("jaxdem.specimens.beams", "cached_beam")]
 
 
 @pytest.fixture
@@ -262,13 +263,25 @@ CASES = [
      "--softening-onset", ""),
     ("onset-unknown", ["uniaxial", "--beta", "0.1", "--softening-onset", "middle"],
      "--softening-onset", ""),
+    ("bending-depth-small", ["bending", "--depth-mm", "5"], "--depth-mm", "mm"),
+    ("bending-lambda-4pb", ["bending", "--kind", "4pb", "--lambda", "0.8"], "--lambda", ""),
+    ("bending-lambda-beside-span", ["bending", "--span-mm", "50", "--lambda", "1"], "--lambda",
+     ""),
+    ("bending-notch-3pb", ["bending", "--notch-mm", "5"], "--notch-mm", ""),
+    ("bending-notch-deep", ["bending", "--kind", "4pb-notched", "--depth-mm", "60",
+                            "--notch-mm", "30"], "--notch-mm", "mm"),
+    ("bending-outer-3pb", ["bending", "--no-outer-supports"], "--no-outer-supports", ""),
+    ("bending-span-off-beam", ["bending", "--assembly", str(RECT), "--lambda", "1.6"],
+     "--assembly", ""),
+    ("bending-depth-beside-assembly", ["bending", "--assembly", str(RECT), "--depth-mm", "30"],
+     "--depth-mm", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
 
 
 assert len(CASES) >= 30 and len({c[0] for c in CASES}) == len(CASES)  # many kinds, named once
-assert len({c[1][0] for c in CASES if c[1]}) == 12  # across every command
+assert len({c[1][0] for c in CASES if c[1]}) == 13  # across every command
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -378,7 +391,7 @@ def test_every_flag_has_help_and_shows_its_default():
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subs.choices) == {"demo", "uniaxial", "triaxial", "genesis", "beta-sweep",
                                  "envelope", "brazilian", "sweep", "merge", "plot", "export-vtk",
-                                 "bench", "calibrate"}
+                                 "bench", "calibrate", "bending"}
     for name, q in subs.choices.items():
         for a in q._actions:
             if isinstance(a, argparse._HelpAction):

@@ -1,0 +1,45 @@
+"""Beams for the bending tests of Chapter IV: a 2D rectangle L × D made by the genesis in its
+own box (:func:`jaxdem.specimens.genesis.make_assembly`), and the folder cache of made beams
+(as :func:`jaxdem.specimens.disks.cached_disk` keeps the Brazilian disks)."""
+
+from __future__ import annotations
+
+import os
+
+from jaxdem.common.validation import check_range
+from jaxdem.specimens.assembly import Assembly, load, save
+from jaxdem.specimens.genesis import make_assembly
+
+
+def beam_file(directory: str | os.PathLike, length: float, depth: float, seed: int) -> str:
+    """Where the beam of (L, D, seed) is kept: ``beam2d_L<mm>xD<mm>_seed<k>.nc``."""
+    return os.path.join(os.fspath(directory), f"beam2d_L{round(length * 1e3, 3):g}x"
+                                              f"D{round(depth * 1e3, 3):g}mm_seed{seed}.nc")
+
+
+def cached_beam(directory: str | os.PathLike, length: float, depth: float, seed: int,
+                progress: bool = False, **genesis) -> Assembly:
+    """The beam L × D of ``seed`` from ``directory``, else made by the genesis and saved there
+    atomically.
+
+    Args:
+        directory: the folder of made beams (created when a beam is made).
+        length: L [m] along x.
+        depth: D [m] along y.
+        seed: the packing seed.
+        progress: show the genesis' progress.
+        **genesis: further keywords of :func:`jaxdem.specimens.genesis.make_assembly`.
+
+    Returns:
+        The beam assembly (``info``: ``length_m``, ``depth_m``).
+    """
+    check_range("length [m]", length, 0.0, 100.0, low_open=True)
+    check_range("depth [m]", depth, 0.0, 100.0, low_open=True)
+    path = beam_file(directory, length, depth, seed)
+    if os.path.exists(path):
+        return load(path)
+    os.makedirs(os.fspath(directory), exist_ok=True)
+    a = make_assembly((length, depth), seed=seed, progress=progress, **genesis)
+    a.info.update(length_m=length, depth_m=depth)
+    save(a, path)
+    return a
