@@ -19,6 +19,9 @@ SIGMA_C = 20e6    # σ̄_c [Pa]
 BETA = 0.1
 
 
+_step = jax.jit(bonds.bond_step, static_argnums=(10, 11))
+
+
 def _params() -> bonds.BondParams:
     one = jnp.ones(1)
     area, inertia = 2 * R, 2 * R**3 / 3
@@ -39,7 +42,7 @@ def _drive(edge_onset: bool, vn: float, dw: float, steps: int, dt: float = 1.0):
                          vn=jnp.full(1, vn), vt=(z,), dw=jnp.full(1, dw))
     out = []
     for k in range(steps):
-        bs, fn, _, _ = bonds.bond_step(bp, bs, kin, jnp.asarray(dt), jnp.asarray(k), (z, z),
+        bs, fn, _, _ = _step(bp, bs, kin, jnp.asarray(dt), jnp.asarray(k), (z, z),
                                        jnp.asarray(1 / BETA), jnp.asarray(1.0),
                                        jnp.asarray(0.5), jnp.asarray(1.0), True, edge_onset)
         out.append((bs, -float(fn[0])))
@@ -63,7 +66,7 @@ def _drive_from(bs, edge_onset: bool, dstretch: float, steps: int):
                          vn=jnp.full(1, dstretch), vt=(z,), dw=z)
     out = []
     for k in range(steps):
-        bs, fn, _, _ = bonds.bond_step(bp, bs, kin, jnp.asarray(1.0), jnp.asarray(k), (z, z),
+        bs, fn, _, _ = _step(bp, bs, kin, jnp.asarray(1.0), jnp.asarray(k), (z, z),
                                        jnp.asarray(1 / BETA), jnp.asarray(1.0),
                                        jnp.asarray(0.5), jnp.asarray(1.0), True, edge_onset)
         out.append((bs, -float(fn[0])))
@@ -71,15 +74,17 @@ def _drive_from(bs, edge_onset: bool, dstretch: float, steps: int):
 
 
 def test_the_edge_onset_lowers_the_tension_a_bent_bond_can_carry():
-    """Bent to an edge stretch R̄θ = 0.6 δ̄_1 and then pulled: with the centre onset the bond
-    is elastic to T = k̄_nA δ̄_1 = σ̄_c A (Eq. 5); with the edge onset its softening starts
-    where δ̄_n + R̄θ = δ̄_1, at T = σ̄_c A − k̄_nA R̄θ = 0.4 σ̄_c A (the beam's stress check),
-    and falls from there with slope β k̄_nA (Eq. 6 from the force at onset)."""
+    """Bent to an edge stretch R̄θ = 0.61 δ̄_1 and then pulled in steps of δ̄_1/20: with the
+    centre onset the bond is elastic to T = k̄_nA δ̄_1 = σ̄_c A (Eq. 5); with the edge onset
+    its softening starts at the first step where δ̄_n + R̄θ ≥ δ̄_1 (δ̄_n = 0.40 δ̄_1), at
+    T ≈ σ̄_c A − k̄_nA R̄θ (the beam's stress check), and falls from there with slope β k̄_nA
+    (Eq. 6 from the force at onset)."""
     d1 = SIGMA_C / KN
     ka = KN * 2 * R
     peaks = {}
     for edge in (False, True):
-        bs0, pull = _bend_then_pull(edge, 0.6, 40, d1)
+        # bent to 0.61 δ̄_1 at the edge: the pull's 8th step (δ̄_n = 0.40 δ̄_1) starts it
+        bs0, pull = _bend_then_pull(edge, 0.61, 40, d1)
         assert float(bs0.stretch[0]) == pytest.approx(0.0, abs=1e-18)
         assert not bool(bonds.is_softened(_params(), bs0, jnp.asarray(1 / BETA))[0])
         t = np.array([x for _, x in pull])
