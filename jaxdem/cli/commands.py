@@ -82,6 +82,16 @@ def _assembly(args: argparse.Namespace):
     return a
 
 
+def _time_step(args: argparse.Namespace) -> dict:
+    """The Loading keywords of --time-step: the spectral rule comes with its own safety factor
+    (:data:`jaxdem.labtests.loading.SPECTRAL_SAFETY`), PFC's keeps the test's."""
+    from jaxdem.labtests.loading import SPECTRAL_SAFETY
+
+    if args.time_step == "spectral":
+        return dict(time_step="spectral", safety=SPECTRAL_SAFETY)
+    return dict(time_step="pfc")
+
+
 def _loading(args: argparse.Namespace, mode: str | None = None):
     """The loading of a uniaxial test: :func:`jaxdem.labtests.uniaxial.default_loading` of ``mode``
     with the flags given; ``mode`` None (a β sweep of both modes) gives None (each mode's
@@ -98,7 +108,8 @@ def _loading(args: argparse.Namespace, mode: str | None = None):
         base = default_loading(mode) if mode is not None else Loading()
         base = dataclasses.replace(base, velocity=base.velocity if speed is None else speed)
     kw = dict(ramp_steps=args.ramp_steps, stop_fraction=args.stop_fraction,
-              max_steps=args.max_steps, record_every=args.record_every)
+              max_steps=args.max_steps, record_every=args.record_every,
+              **_time_step(args))
     if base is None:
         return None if all(getattr(Loading(), k) == v for k, v in kw.items()) else \
             dataclasses.replace(Loading(), **kw)
@@ -239,7 +250,7 @@ def _brazilian_loading(args: argparse.Namespace):
         stop_fraction=args.stop_fraction, max_steps=args.max_steps,
         record_every=args.record_every, seating_stress=args.seating_stress_mpa * 1e6,
         confine_steps=args.seating_max_steps, wall_friction=args.wall_friction,
-        rigid_restraint=bool(args.rigid_restraint))
+        rigid_restraint=bool(args.rigid_restraint), **_time_step(args))
 
 
 def cmd_brazilian(args: argparse.Namespace) -> int:
@@ -485,7 +496,7 @@ def cmd_bending(args: argparse.Namespace) -> int:
         default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
         stop_fraction=args.stop_fraction, max_steps=args.max_steps,
         record_every=args.record_every, wall_friction=args.wall_friction,
-        rigid_restraint=bool(args.rigid_restraint))
+        rigid_restraint=bool(args.rigid_restraint), **_time_step(args))
     a = args.specimen if args.specimen is not None else cached_beam(
         args.assembly_dir, args.length_mm * 1e-3, args.depth_mm * 1e-3, args.seed,
         progress=True)

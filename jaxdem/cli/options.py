@@ -308,6 +308,15 @@ def _specimen_flags(q: argparse.ArgumentParser, genesis_only: bool = False,
     flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
          max_steps, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 100, rng=RECORD)
+    _time_step_flag(q)
+
+
+def _time_step_flag(q: argparse.ArgumentParser) -> None:
+    flag(q, "--time-step", "the critical-step rule the safety factor multiplies: pfc (PFC's "
+                           "per-particle estimate, a lower bound; the test's safety factor) or "
+                           "spectral (the central differences' own limit 2/omega_max of the "
+                           "specimen's springs, at safety 0.5; docs/engine_notes.md)", "pfc",
+         choices=("pfc", "spectral"))
 
 
 def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
@@ -351,6 +360,7 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
                                "MODEL.md A16)", 0.5, rng=FRICTION)
     switch(q, "--rigid-restraint", "remove the disk's rigid sideways drift and rolling after "
                                    "every step (frictionless walls resist neither)")
+    _time_step_flag(q)
 
 
 BENDING_KINDS = ("3pb-rebar", "4pb-notched", "4pb")  # labtests.bending.KINDS

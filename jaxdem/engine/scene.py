@@ -13,6 +13,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from jaxdem.common.validation import check_finite, check_range
+from jaxdem.engine.stability import spectral_time_step
 from jaxdem.engine.state import FLOOR_SPEED, Config, Params, State, init_state
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
@@ -43,6 +44,9 @@ def contact_pairs(position: np.ndarray, radius: np.ndarray, tolerance: float = 0
     pairs = cand[gap <= tolerance]
     pairs = np.sort(pairs, axis=1)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+TIME_STEP_RULES = ("pfc", "spectral")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,7 +83,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 padded_bonds: int = 0, density_scale: float = 1.0,
                 rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None,
                 restrain: tuple[tuple[int, ...], bool] = ((), False),
-                unbreakable: np.ndarray | None = None) -> Scene:
+                unbreakable: np.ndarray | None = None, time_step: str = "pfc") -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -107,6 +111,11 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     :func:`jaxdem.physics.integrator.remove_rigid_motion`). ``unbreakable`` [m] bool marks
     bonds that never break (a rebar layer, the elastic zone under a load stripe): their
     strengths are set to 1e12 Pa after the draws, so the other bonds draw the same strengths.
+    ``time_step`` the critical-step rule: 'pfc' (PFC's per-particle estimate min √(m/Σk),
+    :func:`jaxdem.physics.integrator.critical_time_step`) or 'spectral' (the central
+    differences' own limit 2/ω_max of the scene's springs at its initial state,
+    :func:`jaxdem.engine.stability.spectral_time_step`); ``dt_crit`` and the default ``dt``
+    follow it, and a ``dt`` above it is refused.
 
     Refused before any compute, besides parameters out of range: particles that overlap by
     more than ``contacts.MAX_OVERLAP`` of the smaller radius (a particle overlapping a wall
@@ -115,14 +124,21 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     follow it. A run in which such an overlap develops stops with
     :class:`jaxdem.engine.loop.SimulationUnstable`.
     """
+    if time_step not in TIME_STEP_RULES:
+        raise ValueError(f"time_step must be one of {TIME_STEP_RULES}, got {time_step!r}")
+    if mass_scaling and time_step != "pfc":
+        raise ValueError("mass_scaling scales each mass to PFC's per-particle estimate; it "
+                         "needs time_step='pfc'")
     inp = _checked_inputs(particles, bond_pairs, beta, damping, safety, record_every,
                           ramp_steps, density_scale, rebuild_at, mass_scaling, records, probes)
     spr = _bond_springs(inp, material, normal_strength, shear_strength, seed, padded_bonds,
                         stiffness_factor, unbreakable)
     wall_list = list(walls)
     kt, kr = _node_springs(inp, spr, wall_list)
-    mass, inertia, dt, dt_crit = _time_step(particles, kt, kr, dt, safety, mass_scaling,
-                                            density_scale)
+    given_dt = dt
+    mass, inertia, dt, dt_crit = _time_step(particles, kt, kr,
+                                            None if time_step == "spectral" else dt, safety,
+                                            mass_scaling, density_scale)
     wall_specs, wall_params, wall_state = _checked_walls(inp, wall_list, dt)
     softening = _softening(softening, beta)
     neighbor_spec, free, fns, keys = _free_contacts(inp, free_contacts, skin, free_capacity,
@@ -136,7 +152,12 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                                wall_params if wall_list else None,
                                wall_state if wall_list else None, particles, mass, inertia,
                                free)
+    if time_step == "spectral":
+        dt, dt_crit = _spectral_step(config, params, state, given_dt, safety)
+        _checked_walls(inp, wall_list, dt)
+        params = params.set(dt=inp.f(dt))
     info = dict(dataclasses.asdict(material), beta=beta, seed=seed, dt=dt, dt_crit=dt_crit,
+                time_step=time_step,
                 damping=damping, normal_strength=dataclasses.asdict(normal_strength),
                 shear_strength=dataclasses.asdict(shear_strength), mass_scaling=mass_scaling,
                 density_scale=density_scale)
@@ -313,6 +334,23 @@ def _node_springs(inp: _Inputs, spr: _Springs, wall_list: list[Wall]
         kmax = max(w.kn_factor for w in wall_list)
         kt = kt + kmax * kself_n
     return kt, kr
+
+
+def _spectral_step(config: Config, params: Params, state: State, dt: float | None,
+                   safety: float) -> tuple[float, float]:
+    """``(dt, dt_crit)`` of the spectral rule: ``dt_crit`` = 2/ω_max of the assembled scene,
+    ``dt`` the given one (refused above it) or ``safety`` × it."""
+    dt_crit = spectral_time_step(config, params, state)
+    if dt is None:
+        if not np.isfinite(dt_crit):
+            raise ValueError("dt must be given for a scene without any spring")
+        return safety * dt_crit, dt_crit
+    if float(dt) > dt_crit:
+        raise ValueError(f"dt = {dt!r} s is above the spectral critical time step "
+                         f"{dt_crit!r} s (2/ω_max, engine.stability.spectral_time_step); "
+                         f"allowed (0, {dt_crit!r}]")
+    check_range("dt", dt, 0.0, dt_crit, low_open=True)
+    return float(dt), dt_crit
 
 
 def _time_step(p: Particles, kt: np.ndarray, kr: np.ndarray, dt: float | None, safety: float,

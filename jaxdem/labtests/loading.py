@@ -7,6 +7,15 @@ import dataclasses
 import numpy as np
 
 from jaxdem.common.validation import check_range
+from jaxdem.engine.scene import TIME_STEP_RULES
+
+# the safety factors on the spectral limit 2/ω_max, from the time–error front of
+# docs/engine_notes.md ("The spectral time step"): at 0.8 the 2D compression's UCS came out
+# 17.7 % high (contacts that close under load raise ω_max past 2/Δt), at 0.3–0.7 within
+# 2.6 % of the converged reference like the PFC default; SPECTRAL_SAFETY, used when a user
+# picks the rule without a factor, keeps a margin below that edge
+SPECTRAL_SAFETY_MAX = 0.7
+SPECTRAL_SAFETY = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,7 +42,12 @@ class Loading:
     waves s-fold); ``skin`` the neighbor-list skin as a fraction of the mean radius (None:
     the scene's 0.1); ``rebuild_at`` the rebuild test, the fraction of the skin a particle
     may move before the free-contact list is rebuilt (0.5 is exact; unbatched runs only,
-    :class:`jaxdem.physics.neighbors.NeighborSpec`).
+    :class:`jaxdem.physics.neighbors.NeighborSpec`); ``time_step`` the critical-step rule
+    ``safety`` multiplies: 'pfc' (PFC's per-particle estimate, a lower bound of the limit) or
+    'spectral' (the central differences' own limit 2/ω_max of the scene's springs,
+    :func:`jaxdem.engine.stability.spectral_time_step`; ``safety`` at most
+    :data:`SPECTRAL_SAFETY_MAX`, since the limit itself leaves no margin for contacts that
+    close during the run).
     """
 
     velocity: float = 0.05
@@ -50,6 +64,7 @@ class Loading:
     density_scale: float = 1.0
     skin: float | None = None
     rebuild_at: float = 0.5
+    time_step: str = "pfc"
 
     def __post_init__(self) -> None:
         check_range("velocity [m/s]", self.velocity, 0.0, 50.0, low_open=True)
@@ -66,11 +81,18 @@ class Loading:
         if self.skin is not None:
             check_range("skin [mean radii]", self.skin, 0.0, 10.0, low_open=True)
         check_range("rebuild_at", self.rebuild_at, 0.0, 1.0, low_open=True)
+        if self.time_step not in TIME_STEP_RULES:
+            raise ValueError(f"time_step must be one of {TIME_STEP_RULES}, got "
+                             f"{self.time_step!r}")
+        if self.time_step == "spectral":
+            check_range("safety (with time_step 'spectral')", self.safety, 0.0,
+                        SPECTRAL_SAFETY_MAX, low_open=True)
 
     def scene_kwargs(self, radius: np.ndarray) -> dict:
         """The keywords of :func:`jaxdem.engine.scene.build_scene` for the accuracy knobs, given the
         particle radii [m] (the skin is a fraction of their mean)."""
         return dict(density_scale=self.density_scale, rebuild_at=self.rebuild_at,
+                    time_step=self.time_step,
                     skin=None if self.skin is None else self.skin * float(np.mean(radius)))
 
 
@@ -89,4 +111,4 @@ class Loading:
                     strain_rate_reference_m=self.strain_rate_reference,
                     density_scale=self.density_scale,
                     neighbor_skin_radii=0.1 if self.skin is None else self.skin,
-                    rebuild_at=self.rebuild_at)
+                    rebuild_at=self.rebuild_at, time_step=self.time_step)

@@ -54,7 +54,9 @@ from jaxdem.specimens.shipped import shipped_path
 SCENES = ("ucs2d", "uts2d", "bts2d")
 PROPERTIES = {"ucs2d": ("E", "UCS"), "uts2d": ("UTS",), "bts2d": ("BTS",)}
 KNOBS = ("safety", "velocity_factor", "ramp_steps", "density_scale", "dtype", "skin",
-         "rebuild_at", "record_every")
+         "rebuild_at", "record_every", "time_step")
+# knobs added after the first fronts were written, with the value the runs before had
+LATER_KNOBS = {"time_step": "pfc"}
 DTYPES = ("float64", "float32")
 COSTS = ("stepping_time_s", "steps", "steps_to_stop", "wall_time_s")
 BETA = 0.1
@@ -73,6 +75,8 @@ VARIATIONS: dict[str, tuple] = {
     "rebuild_at": (0.25, 1.0),
     "record_every": (25, 50, 200, 400),
 }
+# the spectral rule is measured over its own safety factors (sweeps/spectral_front.py): the
+# defaults' safety factor is PFC's and may exceed what the spectral rule allows
 
 
 def _check_scene(scene: str) -> None:
@@ -94,7 +98,7 @@ def default_setting(scene: str) -> dict:
     return dict(safety=ld.safety, velocity_factor=1.0, ramp_steps=ld.ramp_steps,
                 density_scale=ld.density_scale, dtype="float64",
                 skin=0.1 if ld.skin is None else ld.skin, rebuild_at=ld.rebuild_at,
-                record_every=ld.record_every)
+                record_every=ld.record_every, time_step=ld.time_step)
 
 
 def reference_setting(scene: str) -> dict:
@@ -142,12 +146,14 @@ def loading(scene: str, setting: Mapping):
         record_every=int(setting["record_every"]),
         density_scale=float(setting["density_scale"]),
         skin=None if setting["skin"] == 0.1 else float(setting["skin"]),
-        rebuild_at=float(setting["rebuild_at"]))
+        rebuild_at=float(setting["rebuild_at"]),
+        time_step=str(setting.get("time_step", LATER_KNOBS["time_step"])))
 
 
 def setting_key(setting: Mapping) -> tuple:
-    """A hashable key of a setting (knob values in :data:`KNOBS` order)."""
-    return tuple(setting[k] for k in KNOBS)
+    """A hashable key of a setting (knob values in :data:`KNOBS` order; a knob added after a
+    record was written takes its value of then, :data:`LATER_KNOBS`)."""
+    return tuple(setting[k] if k in setting else LATER_KNOBS[k] for k in KNOBS)
 
 
 @functools.lru_cache(maxsize=4)

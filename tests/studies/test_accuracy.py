@@ -188,5 +188,6 @@ def test_density_scale_and_rebuild_test_in_the_scene():
     assert not bool(nbl.rebuild_due(nbl.NeighborSpec(**{**spec.__dict__, "rebuild_at": 0.5}),
                                     fc, moved))
     kw = Loading(skin=0.2, rebuild_at=0.25, density_scale=2.0).scene_kwargs(np.array([r, r]))
-    assert kw == dict(density_scale=2.0, rebuild_at=0.25, skin=pytest.approx(0.2 * r))
+    assert kw == dict(density_scale=2.0, rebuild_at=0.25, skin=pytest.approx(0.2 * r),
+                time_step="pfc")
     assert Loading().scene_kwargs(np.array([r]))["skin"] is None
