@@ -256,7 +256,8 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
         chunk_records: int = 50, state: State | None = None, progress: bool = False,
         check_dt: bool = True, on_chunk: Callable[[ChunkEnd], str | None] | None = None,
         chunk_ends_every: int | None = None,
-        guard: Callable[[dict[str, np.ndarray]], int | None] | None = None) -> RunResult:
+        guard: Callable[[dict[str, np.ndarray]], int | None] | None = None,
+        edit: Callable[[Scene, State], State] | None = None) -> RunResult:
     """Run up to ``n_steps`` steps in chunks of ``chunk_records × record_every`` steps.
 
     ``stop(records)`` is called on the host after every chunk with all records so far and ends
@@ -270,6 +271,9 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     ``guard(records)`` is called on the host after every chunk with all records so far,
     this chunk's included; a step it returns makes the run unstable there with the energy
     cause, keeping the records up to that step (:func:`jaxdem.labtests.energy.energy_guard`).
+    ``edit(scene, state) -> state`` is applied to the state after every chunk kept, before
+    ``on_chunk`` (a test that removes particles between chunks: the scratch test's debris,
+    :mod:`jaxdem.labtests.scratch`); its arrays must keep their shapes.
     """
     if check_dt:
         check_time_step(scene)
@@ -304,7 +308,7 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
                                   state=st, scene=scene)
         keeper.check_guard(guard, rec, state=st, scene=scene)
         keeper.add(rec)
-        st = new
+        st = new if edit is None else edit(scene, new)
         done += k
         bar.update(k * every)
         if on_chunk is not None:
@@ -472,7 +476,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
               progress: bool = False, compact: bool = True,
               devices: int = 1, check_dt: bool = True, on_chunk=None,
               chunk_ends_every: int | None = None,
-              guards: list | None = None) -> list[RunResult]:
+              guards: list | None = None, edit=None) -> list[RunResult]:
     """Run scenes that share one configuration and array shapes as one batched (``vmap``)
     program: members differing in β, bond strengths, seed or packing (of equal particle and
     bond counts; pad otherwise) compile once together.
@@ -487,21 +491,21 @@ def run_batch(scenes: list[Scene], n_steps: int,
     raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
     which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
     many local devices (:func:`_place`) whenever they divide the members stacked.
-    ``on_chunk`` and ``chunk_ends_every`` (:func:`run`) apply to a batch of one only;
-    ``guards[b]`` is member b's ``guard`` (:func:`run`).
+    ``on_chunk``, ``chunk_ends_every`` and ``edit`` (:func:`run`) apply to a batch of one
+    only; ``guards[b]`` is member b's ``guard`` (:func:`run`).
     """
     if check_dt:
         for sc in scenes:
             check_time_step(sc)
-    if (on_chunk is not None or chunk_ends_every) and len(scenes) != 1:
-        raise ValueError(f"run_batch: on_chunk and chunk_ends_every apply to a batch of one "
-                         f"member, not {len(scenes)}")
+    if (on_chunk is not None or chunk_ends_every or edit is not None) and len(scenes) != 1:
+        raise ValueError(f"run_batch: on_chunk, chunk_ends_every and edit apply to a batch of "
+                         f"one member, not {len(scenes)}")
     if len(scenes) == 1:
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
                     chunk_records=chunk_records, state=None if states is None else states[0],
                     progress=progress, check_dt=False, on_chunk=on_chunk,
                     chunk_ends_every=chunk_ends_every,
-                    guard=None if guards is None else guards[0])]
+                    guard=None if guards is None else guards[0], edit=edit)]
     scenes, sts, cfg = _batch_members(scenes, states)
     stops = stops or [None] * len(scenes)
     guards = guards or [None] * len(scenes)

@@ -39,6 +39,9 @@ class Stage:
         restrain: (translation axes, spin about z) of the rigid-body motion removed after
             every step (:func:`jaxdem.physics.integrator.remove_rigid_motion`).
         unbreakable: [m] bool, bonds that never break (a rebar, an elastic zone).
+        edit: ``edit(scene, state) -> state`` applied between the loading stage's chunks
+            (:func:`jaxdem.engine.loop.run`; the scratch test's debris removal); one member
+            only.
     """
 
     name: str
@@ -54,6 +57,7 @@ class Stage:
     must_settle: bool = False
     restrain: tuple[tuple[int, ...], bool] = ((), False)
     unbreakable: np.ndarray | None = None
+    edit: Callable | None = None
 
 
 class LabTest(Protocol):

@@ -222,7 +222,7 @@ def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: li
                                 stops=stops, chunk_records=stage.chunk_records, states=states,
                                 progress=progress, devices=devices, on_chunk=hook,
                                 chunk_ends_every=chunk_ends_every if last else None,
-                                guards=guards)
+                                guards=guards, edit=stage.edit if last else None)
         except SimulationUnstable as e:
             b = 0 if e.member is None else e.member
             n = len(next(iter(e.records.values()), []))
@@ -356,7 +356,7 @@ def _continued_run(test: LabTest, setup: Setup, path, progress: bool, on_load=No
                        guards=[energy_guard(test, geo, scene, state)],
                        chunk_records=stage.chunk_records, states=[state], progress=progress,
                        on_chunk=None if on_load is None else on_load(geo),
-                       chunk_ends_every=chunk_ends_every)
+                       chunk_ends_every=chunk_ends_every, edit=stage.edit)
     return res, geo, {}
 
 

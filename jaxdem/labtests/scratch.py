@@ -1,0 +1,379 @@
+"""The scratch (rock-cutting) test of the thesis' Chapter V (3D, MODEL.md §14.7).
+
+A prism L × W × H (x along the cut, y across, z up; :mod:`jaxdem.specimens.prism`) sits in
+frictionless held walls on its bottom, far end and two sides (§5.2: zero normal displacement
+there; the top and the entry end x = 0 free). A rigid cutter (:mod:`jaxdem.labtests.cutter`:
+rake face at the back-rake angle θ = 15° and bottom, 'L'; or six walls, 'box'), 100× the
+particles' stiffness with friction 0.5, enters at x = 0 with its tip at depth d and moves at
+constant V_x. Records: the total force on the cutter (F_h, F_v; the rake face's F_c) against
+the cutting distance s (the tip's travel past the entry end). Read-outs: the means over the
+windows of §5.3 (10–70 mm), §5.5 (λ = 4) and §5.6 (10–80 mm), with E = F_h/(w d) and
+S = F_v/(w d) (Eqs. 34, 35) over each (:mod:`jaxdem.analysis.cutting`).
+
+The L-shaped cutter removes debris (§5.5): between the loading's chunks every particle whose
+centre has left the prism's box and that has no intact bond left is moved to a slot of a
+"graveyard" grid beyond the far end (out of every wall's reach, farther apart than the
+contact cutoff) and held there (:func:`remove_debris`). The engine keeps a fixed particle set
+(its arrays and compiled programs have one shape), so deleting would mean recompiling;
+moving and holding costs one host round trip per chunk. docs/scratch.md says why and what
+else is our choice where the thesis is silent.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem.analysis import cutting
+from jaxdem.common.validation import check_range
+from jaxdem.labtests.cutter import (
+    CUTTERS,
+    FRICTION,
+    KN_FACTOR,
+    RAKE_ANGLE,
+    CutterShape,
+    cutter_walls,
+    fixed_faces,
+)
+from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.protocol import Stage, loading_of
+from jaxdem.labtests.runner import run_test
+from jaxdem.labtests.setup import Setup
+from jaxdem.physics.materials import Material, Strength
+
+RECORDS = ("step", "wall_force", "wall_position", "bond_counts", "kinetic_energy")
+N_FIXED = 4  # the fixed faces come first among the walls (cutter.fixed_faces)
+
+
+def scratch_material(name: str) -> tuple[Material, tuple[Strength, Strength]]:
+    """The named materials of Chapter V: micro-parameters and bond strength laws.
+
+    * 'S1' (Table 5.7, the baseline of §5.3, §5.4, §5.6): E_c = Ē_c = 5 GPa, σ̄_c = 30 MPa,
+      τ̄_c = 300 MPa, std 1 % of the mean (§5.2).
+    * 'M1', 'M2' (Table 5.1, §5.5): E_c = Ē_c = 5 GPa; M1 σ̄_c = 10 ± 1, τ̄_c = 100 ± 10 MPa;
+      M2 σ̄_c = 100 ± 1, τ̄_c = 1000 ± 10 MPa (the stds as the table prints them).
+
+    All: k_n/k_s = k̄_n/k̄_s = 1, μ = 0.5, ρ = 2630 kg/m³, λ̄ = 1 (§5.2; Table 5.1's 1.66 is
+    read as R_max/R_min, MODEL.md's recommendation), Gaussian strengths.
+
+    Args:
+        name: 'S1', 'M1' or 'M2'.
+
+    Returns:
+        (material, (normal, shear) strength laws).
+    """
+    table = {"S1": (5e9, 30e6, 0.3e6, 300e6, 3e6), "M1": (5e9, 10e6, 1e6, 100e6, 10e6),
+             "M2": (5e9, 100e6, 1e6, 1000e6, 10e6)}
+    if name not in table:
+        raise ValueError(f"material must be one of {tuple(table)}, got {name!r}")
+    e, sn, dn, ss, ds = table[name]
+    mat = Material(contact_modulus=e, contact_stiffness_ratio=1.0, friction=0.5,
+                   bond_modulus=e, bond_stiffness_ratio=1.0, radius_multiplier=1.0,
+                   density=2630.0)
+    return mat, (Strength.gaussian(sn, dn), Strength.gaussian(ss, ds))
+
+
+def default_loading(velocity: float = 5.0) -> Loading:
+    """The scratch test's loading: the cutter at V_x (§5.3 adopts 5 m/s), ramped over 200
+    steps from rest before it touches the rock (it starts a fifth of a mean radius off the
+    entry end); records every 50 steps, chunks of 10 records (the debris is removed between
+    chunks).
+
+    Args:
+        velocity: V_x [m/s].
+
+    Returns:
+        The :class:`~jaxdem.labtests.loading.Loading`.
+    """
+    return Loading(velocity=velocity, ramp_steps=200, max_steps=10**7, record_every=50,
+                   wall_friction=FRICTION)
+
+
+@dataclasses.dataclass(frozen=True)
+class ScratchGeometry:
+    """A scratch test's geometry (SI): the prism's box ``length`` L, ``width`` W, ``height``
+    H; the cutter ``shape``; ``tip_x0`` the tip's x at the start; ``distance`` the cutting
+    distance the test runs to; ``mean_radius``, ``max_radius`` of the particles; the debris
+    ``graveyard`` slots [k, 3]."""
+
+    length: float
+    width: float
+    height: float
+    shape: CutterShape
+    tip_x0: float
+    distance: float
+    mean_radius: float
+    max_radius: float
+    graveyard: np.ndarray
+
+
+def graveyard_slots(length: float, width: float, height: float, rmax: float, spacing: float
+                    ) -> np.ndarray:
+    """The debris slots beyond the far end: a grid ``spacing`` apart (more than the contact
+    cutoff 2 r_max plus the skin) over x ∈ [L + 4 r_max, 1.45 L], y ∈ [r_max, 1.45 W],
+    z ∈ [r_max, 1.45 H], inside the neighbor grid the scene builds (its box reaches 1.5× the
+    particles' extent) and out of every wall's reach.
+
+    Returns:
+        [k, 3] slot centres [m].
+    """
+    axes = [np.arange(length + 4 * rmax, 1.45 * length, spacing),
+            np.arange(rmax, 1.45 * width, spacing), np.arange(rmax, 1.45 * height, spacing)]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    return g
+
+
+def remove_debris(geo: ScratchGeometry):
+    """The L-shaped cutter's debris removal (§5.5), as an ``edit(scene, state)`` between
+    chunks (:func:`jaxdem.engine.loop.run`): every particle whose centre lies outside the
+    prism's box [0, L] × [0, W] × [0, H] and that has no intact bond is moved to the next free
+    graveyard slot (:func:`graveyard_slots`) with zero velocity and held there. Moved by its
+    displacement (its reference position, from which the crack catalog places its cracks,
+    is kept).
+
+    Raises:
+        RuntimeError: the graveyard is full.
+    """
+    slots = geo.graveyard
+    x_dead = geo.length + 3.0 * geo.max_radius
+
+    def edit(scene, st):
+        p = st.particles
+        x = np.asarray(p.ref) + np.asarray(p.disp)
+        dead = x[:, 0] > x_dead
+        outside = (np.any(x < 0.0, 1) | (x[:, 0] > geo.length) | (x[:, 1] > geo.width)
+                   | (x[:, 2] > geo.height)) & ~dead
+        if not outside.any():
+            return st
+        i = np.asarray(scene.params.bonds.i)
+        j = np.asarray(scene.params.bonds.j)
+        intact = np.asarray(st.bonds.break_step) < 0
+        bonded = np.zeros(len(x), bool)
+        bonded[i[intact]] = True
+        bonded[j[intact]] = True
+        go = np.flatnonzero(outside & ~bonded)
+        if go.size == 0:
+            return st
+        first = int(dead.sum())
+        if first + go.size > len(slots):
+            raise RuntimeError(f"scratch: the debris graveyard is full ({len(slots)} slots)")
+        disp = np.asarray(p.disp).copy()
+        disp[go] = slots[first:first + go.size] - np.asarray(p.ref)[go]
+        vel, w = np.asarray(p.vel).copy(), np.asarray(p.angvel).copy()
+        vel[go] = 0.0
+        w[go] = 0.0
+        fixed = np.asarray(p.fixed).copy()
+        fixed[go] = True
+        pv = np.asarray(p.prescribed_vel).copy()
+        pv[go] = 0.0
+        rot = np.asarray(p.fixed_rot).copy()
+        rot[go] = True
+        dt = p.disp.dtype
+        p = p.set(disp=jnp.asarray(disp, dt), vel=jnp.asarray(vel, dt),
+                  angvel=jnp.asarray(w, dt), fixed=jnp.asarray(fixed),
+                  fixed_rot=jnp.asarray(rot), prescribed_vel=jnp.asarray(pv, dt))
+        return st.set(particles=p)
+
+    return edit
+
+
+@dataclasses.dataclass(frozen=True)
+class Scratch:
+    """The scratch test (see the module's docstring).
+
+    Args:
+        cutter: 'L' (rake face + bottom, debris removed) or 'box' (six walls, pile-up kept).
+        depth: depth of cut d [m].
+        width: cutter width w [m] (None: the prism's width W, a slab cut).
+        y_centre: the cutter's centre across the cut [m] (None: W/2).
+        rake: back-rake angle θ [rad] (§5.2: 15°).
+        height: the rake face's vertical extent above the tip [m] (None: 2d, so it reaches d
+            above the free surface).
+        length: the cutter's bottom length behind the tip [m] (None: d).
+        distance: the cutting distance to run [m] (None: 0.8 L, §5.3: s = 80 mm at L =
+            100 mm).
+        kn_factor: the cutter's stiffness factor (§5.2: 100).
+        friction: the cutter's friction μ_w (§5.2: 0.5).
+    """
+
+    cutter: str = "L"
+    depth: float = 0.01
+    width: float | None = None
+    y_centre: float | None = None
+    rake: float = RAKE_ANGLE
+    height: float | None = None
+    length: float | None = None
+    distance: float | None = None
+    kn_factor: float = KN_FACTOR
+    friction: float = FRICTION
+    name = "scratch"
+    velocity_attr = "cutter_velocity_m_s"
+
+    def __post_init__(self) -> None:
+        if self.cutter not in CUTTERS:
+            raise ValueError(f"cutter must be one of {CUTTERS}, got {self.cutter!r}")
+        check_range("depth [m]", self.depth, 0.0, 10.0, low_open=True)
+        for name in ("width", "height", "length", "distance"):
+            v = getattr(self, name)
+            if v is not None:
+                check_range(f"{name} [m]", v, 0.0, 10.0, low_open=True)
+        check_range("rake [rad]", self.rake, 0.0, 0.5 * math.pi, high_open=True)
+        check_range("kn_factor", self.kn_factor, 0.0, 1e6, low_open=True)
+        check_range("friction", self.friction, 0.0, 10.0)
+
+    def default_loading(self) -> Loading:
+        return default_loading()
+
+    def geometry(self, setup: Setup) -> ScratchGeometry:
+        a = setup.specimen
+        lo, hi = a.bounds()
+        if {"length_m", "width_m", "height_m"} <= set(a.info):  # the genesis box
+            box = [a.info["length_m"], a.info["width_m"], a.info["height_m"]]
+        else:
+            box = hi
+        L, W, H = (float(v) for v in box)
+        w = W if self.width is None else self.width
+        yc = 0.5 * W if self.y_centre is None else self.y_centre
+        h = 2.0 * self.depth if self.height is None else self.height
+        lb = self.depth if self.length is None else self.length
+        shape = CutterShape(self.cutter, self.depth, w, yc, self.rake, h, lb)
+        rbar, rmax = float(a.radius.mean()), float(a.radius.max())
+        skin = 0.1 * rbar if loading_of(self, setup).skin is None \
+            else loading_of(self, setup).skin * rbar
+        slots = graveyard_slots(L, W, H, rmax, 2.0 * rmax + 2.0 * skin + 0.1 * rmax)
+        return ScratchGeometry(L, W, H, shape, -0.2 * rbar,
+                               0.8 * L if self.distance is None else self.distance,
+                               rbar, rmax, slots)
+
+    def check(self, setup: Setup) -> None:
+        """Refuse a 2D specimen, a cut deeper than the prism, a cutter wider than it or off
+        its sides, a box cutter whose bottom is shorter than its rake face's run, a distance
+        past the far end."""
+        if setup.specimen.dim != 3:
+            raise ValueError("specimen: the scratch test is 3D (a prism: x along the cut, z up)")
+        g = self.geometry(setup)
+        s = g.shape
+        if not s.depth < g.height:
+            raise ValueError(f"depth = {s.depth * 1e3:.4g} mm: must be < the prism's height "
+                             f"{g.height * 1e3:.4g} mm")
+        if s.y_centre - 0.5 * s.width < -1e-12 or s.y_centre + 0.5 * s.width > g.width + 1e-12:
+            raise ValueError(f"width = {s.width * 1e3:.4g} mm at y = {s.y_centre * 1e3:.4g} mm "
+                             f"reaches past the prism's sides (W = {g.width * 1e3:.4g} mm)")
+        if s.kind == "box" and not s.length > s.height * math.tan(s.rake):
+            raise ValueError("length: a box cutter's bottom must be longer than h tan(rake)")
+        if not g.distance < g.length:
+            raise ValueError(f"distance = {g.distance * 1e3:.4g} mm: must be < the prism's "
+                             f"length {g.length * 1e3:.4g} mm")
+
+    def stages(self, setup: Setup) -> tuple[str, ...]:
+        return ("load",)
+
+    def stage(self, setup: Setup, geo: ScratchGeometry, name: str, dt: float | None) -> Stage:
+        """The fixed faces (walls 0–3, frictionless, the particles' stiffness) and the cutter
+        (walls 4…, moving at V_x); the L cutter's debris removal between chunks."""
+        v = loading_of(self, setup).velocity
+        walls = fixed_faces(geo.length, geo.width, geo.height, 2.0 * geo.max_radius,
+                            0.45 * geo.height)
+        walls += cutter_walls(geo.shape, geo.tip_x0, geo.height, v, self.kn_factor,
+                              self.friction)
+        edit = remove_debris(geo) if geo.shape.kind == "L" else None
+        return Stage(name, tuple(walls), RECORDS, chunk_records=10, edit=edit)
+
+    def seated(self, geo: ScratchGeometry, state) -> ScratchGeometry:
+        return geo
+
+    def stop(self, setup: Setup, geo: ScratchGeometry):
+        def cond(rec: dict) -> bool:
+            return bool(self.curves(rec, geo)["distance"][-1] >= geo.distance)
+
+        return cond
+
+    def curves(self, rec: dict, geo: ScratchGeometry) -> dict[str, np.ndarray]:
+        """The cutting distance s [m] (the tip's travel past x = 0), the cutter's horizontal
+        force F_h (on the rock, +x) and vertical force F_v (of the rock on the cutter, +z) [N],
+        the rake face's F_c (x) [N]."""
+        f = np.asarray(rec["wall_force"], float)[:, N_FIXED:]
+        x = np.asarray(rec["wall_position"], float)[:, N_FIXED, 0]
+        return {"distance": x - self._face_offset(geo),
+                "force_h": -f[:, :, 0].sum(1), "force_v": f[:, :, 2].sum(1),
+                "force_c": -f[:, 0, 0]}
+
+    @staticmethod
+    def _face_offset(geo: ScratchGeometry) -> float:
+        """The rake face wall's centre minus the tip, along x [m]."""
+        return -0.5 * geo.shape.height * math.tan(geo.shape.rake)
+
+    def variables(self, c: dict, geo: ScratchGeometry) -> dict[str, tuple]:
+        return {
+            "distance": ("record", c["distance"],
+                         {"units": "m", "long_name": "cutting distance s (tip past x = 0)"}),
+            "force_h": ("record", c["force_h"],
+                        {"units": "N", "long_name": "horizontal cutter force F_h^c"}),
+            "force_v": ("record", c["force_v"],
+                        {"units": "N", "long_name": "vertical cutter force F_v^c"}),
+            "force_c": ("record", c["force_c"],
+                        {"units": "N", "long_name": "horizontal force on the rake face F_c"}),
+        }
+
+    def readouts(self, c: dict, rec: dict, catalog: dict, geo: ScratchGeometry,
+                 setup: Setup) -> dict:
+        """The peak F_h (``peak_index``); the mean F_h, F_v over the windows of §5.3, §5.5
+        (λ = 4) and §5.6, with E and S (Eqs. 34, 35) over each; the cutter and the prism."""
+        s = geo.shape
+        k = int(np.argmax(c["force_h"])) if len(c["force_h"]) else 0
+        out = dict(peak_index=k, peak_force_h_n=float(c["force_h"][k]), cutter=s.kind,
+                   depth_m=s.depth, cutter_width_m=s.width,
+                   cutter_y_centre_m=s.y_centre, rake_angle_rad=s.rake,
+                   cutter_height_m=s.height, cutter_length_m=s.length,
+                   cutter_kn_factor=self.kn_factor, cutter_friction=self.friction,
+                   prism_length_m=geo.length, prism_width_m=geo.width,
+                   prism_height_m=geo.height, cut_distance_m=float(c["distance"][-1]))
+        windows = {"5_3": cutting.WINDOW_5_3, "5_5": cutting.lambda_window(geo.length, 4.0),
+                   "5_6": cutting.WINDOW_5_6}
+        for key, win in windows.items():
+            fh = cutting.window_mean(c["distance"], c["force_h"], win)
+            fv = cutting.window_mean(c["distance"], c["force_v"], win)
+            out.update({f"window_{key}_m": [float(win[0]), float(win[1])],
+                        f"mean_force_h_{key}_n": fh, f"mean_force_v_{key}_n": fv,
+                        f"specific_energy_{key}_pa": float(
+                            cutting.specific_energy(fh, s.width, s.depth)),
+                        f"drilling_strength_{key}_pa": float(
+                            cutting.drilling_strength(fv, s.width, s.depth))})
+        return out
+
+
+def scratch(a, cutter: str = "L", depth: float = 0.01, width: float | None = None,
+            velocity: float = 5.0, material: str = "S1", seed: int = 0,
+            loading: Loading | None = None, dt: float | None = None, dtype=jnp.float64,
+            progress: bool = False, **options):
+    """A scratch test of prism ``a``: ``run_test(Scratch(...), Setup(...))``.
+
+    Args:
+        a: the prism (:func:`jaxdem.specimens.prism.make_prism`).
+        cutter: 'L' or 'box'.
+        depth: d [m].
+        width: w [m] (None: the prism's width).
+        velocity: V_x [m/s] (ignored when ``loading`` is given).
+        material: 'S1', 'M1' or 'M2' (:func:`scratch_material`).
+        seed: seed of the per-bond strength draws.
+        loading: default :func:`default_loading` at ``velocity``.
+        dt: time step [s].
+        dtype: float64 or float32.
+        progress: show a progress bar.
+        **options: further fields of :class:`Scratch` (y_centre, height, length, distance).
+
+    Returns:
+        The result Dataset (``distance``, ``force_h``, ``force_v``, ``force_c`` over
+        ``record``; the window means, E and S as attributes; the crack catalog).
+    """
+    test = Scratch(cutter, depth, width, **options)
+    mat, strengths = scratch_material(material)
+    setup = Setup(a, beta=math.inf, material=mat, strengths=strengths, seed=seed,
+                  loading=default_loading(velocity) if loading is None else loading,
+                  dtype=str(jnp.dtype(dtype)), dt=dt)
+    ds = run_test(test, setup, progress=progress)
+    ds.attrs["material_name"] = material
+    return ds

@@ -1,0 +1,149 @@
+"""The scratch test (Chapter V, MODEL.md §14.7): the cutter's walls for θ = 15°, the rake face
+at depth d, the debris removal of the L cutter, and a tiny cut end to end on the shipped
+24 × 12 × 12 mm prism (405 spheres)."""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxdem.analysis import cutting
+from jaxdem.labtests.cutter import (
+    CutterShape,
+    cutter_walls,
+    face_x,
+    fixed_faces,
+    rake_direction,
+    rake_normal,
+)
+from jaxdem.labtests.runner import stage_scene
+from jaxdem.labtests.scratch import Scratch, remove_debris, scratch, scratch_material
+from jaxdem.labtests.setup import Setup
+from jaxdem.physics.walls import build_walls, wall_geometry
+from jaxdem.specimens.assembly import load
+from jaxdem.specimens.shipped import shipped_path
+
+TH = math.radians(15.0)
+
+
+def _gap(wall, point, radius=1e-4):
+    specs, wp, ws = build_walls([wall], 1, 3, jnp.float64)
+    x = tuple(jnp.asarray([c]) for c in point)
+    gap, n = wall_geometry(specs[0], 0, wp, ws, x, jnp.asarray([radius]))
+    return float(gap[0]), np.array([float(c[0]) for c in n])
+
+
+def test_rake_face_normal_and_position_at_depth():
+    """θ = 15°: the rake normal (cos θ, 0, sin θ) ⟂ the face (−sin θ, 0, cos θ); the tip at
+    z = H − d; a point on the face d above the tip lies at x = tip − d tan θ (gap −r there);
+    the bottom faces down; the L cutter has two walls, the box six, all facing out."""
+    assert rake_normal(TH) == pytest.approx([math.cos(TH), 0, math.sin(TH)])
+    assert rake_normal(TH) @ rake_direction(TH) == pytest.approx(0.0, abs=1e-15)
+    H, d, w, tip = 0.05, 0.01, 0.02, 0.003
+    shape = CutterShape("L", d, w, 0.0125, TH, 2 * d, d)
+    walls = cutter_walls(shape, tip, H, 5.0)
+    assert len(walls) == 2
+    face, bottom = walls
+    assert face.kn_factor == 100.0 and face.friction == 0.5
+    assert face.velocity == (5.0, 0.0, 0.0)
+    assert np.asarray(face.normal) == pytest.approx(rake_normal(TH))
+    assert bottom.normal == (0.0, 0.0, -1.0)
+    # on the face at the free surface z = H (d above the tip), across the cutter's middle
+    x_surf = face_x(shape, tip, H, H)
+    assert x_surf == pytest.approx(tip - d * math.tan(TH))
+    r = 1e-4
+    # behind the face (inside the cutter) nothing is touched
+    g, _ = _gap(face, np.array([x_surf, 0.0125, H]) - 0.5 * r * rake_normal(TH), r)
+    assert g > 0
+    # a particle touching the face from the rock's side, 1 mm off it along the normal
+    p = np.array([x_surf, 0.0125, H]) + 1e-3 * rake_normal(TH)
+    g, n = _gap(face, p, r)
+    assert g == pytest.approx(1e-3 - r)
+    assert n == pytest.approx(rake_normal(TH))
+    # past the cutter's width the face does not reach
+    g, _ = _gap(face, (x_surf + 1e-4, 0.0125 + 0.5 * w + 2e-3, H), r)
+    assert g > 1e-3
+    # the bottom at the tip's height, behind the tip
+    g, n = _gap(bottom, (tip - 0.5 * d, 0.0125, H - d - 2e-4), r)
+    assert g == pytest.approx(2e-4 - r) and n == pytest.approx([0, 0, -1])
+    box = cutter_walls(CutterShape("box", d, w, 0.0125, TH, 2 * d, d), tip, H, 5.0)
+    assert [tuple(np.round(b.normal, 12)) for b in box[2:]] == [
+        (0, -1, 0), (0, 1, 0), (-1, 0, 0), (0, 0, 1)]
+
+
+def test_fixed_faces_hold_bottom_far_end_and_sides():
+    """Four frictionless walls of the particles' stiffness, normals into the prism."""
+    walls = fixed_faces(0.1, 0.025, 0.05, 2e-3, 0.02)
+    assert [w.normal for w in walls] == [(0, 0, 1.0), (-1.0, 0, 0), (0, 1.0, 0), (0, -1.0, 0)]
+    assert all(w.friction == 0.0 and w.kn_factor == 1.0 for w in walls)
+    g, _ = _gap(walls[1], (0.1 - 1e-3, 0.01, 0.06), 1e-3)  # the far end, above the top
+    assert g == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def prism():
+    return load(shipped_path("prism3d_24x12x12mm_seed0.nc"))
+
+
+def _setup(prism, **kw):
+    mat, strengths = scratch_material("S1")
+    return Setup(prism, material=mat, strengths=strengths, **kw)
+
+
+def test_debris_removal_moves_unbonded_particles_outside(prism):
+    """A particle above the top with all its bonds broken goes to the first graveyard slot,
+    held at rest; one above the top that still has a bond stays; the reference positions
+    (where the catalog puts cracks) do not change."""
+    test = Scratch("L", depth=3e-3, width=6e-3, distance=4e-3)
+    setup = _setup(prism)
+    sc, geo = stage_scene(test, setup)
+    st = sc.state
+    i, j = np.asarray(sc.params.bonds.i), np.asarray(sc.params.bonds.j)
+    free_p, held_p = int(i[0]), int(j[-1])
+    assert free_p != held_p
+    broken = (i == free_p) | (j == free_p)
+    bs = np.where(broken, 7, np.asarray(st.bonds.break_step))
+    disp = np.asarray(st.particles.disp).copy()
+    ref = np.asarray(st.particles.ref)
+    for p in (free_p, held_p):
+        disp[p] = np.array([0.01, 0.006, 0.02]) - ref[p]  # 8 mm above the top
+    st = st.set(bonds=st.bonds.set(break_step=jnp.asarray(bs)),
+                particles=st.particles.set(disp=jnp.asarray(disp)))
+    out = remove_debris(geo)(sc, st)
+    x = np.asarray(out.particles.ref) + np.asarray(out.particles.disp)
+    assert x[free_p] == pytest.approx(geo.graveyard[0])
+    assert x[held_p] == pytest.approx([0.01, 0.006, 0.02])
+    assert bool(out.particles.fixed[free_p].all()) and not bool(out.particles.fixed[held_p].any())
+    assert np.asarray(out.particles.ref) == pytest.approx(ref)
+    # the graveyard is beyond the far end, farther apart than the contact cutoff
+    g = geo.graveyard
+    assert g[:, 0].min() > geo.length + 3 * geo.max_radius
+    assert np.min(np.diff(np.unique(g[:, 0]))) > 2 * geo.max_radius
+
+
+def test_scratch_refuses_a_cut_deeper_than_the_prism(prism):
+    with pytest.raises(ValueError, match="depth"):
+        Scratch("L", depth=0.02).check(_setup(prism))
+    with pytest.raises(ValueError, match="width"):
+        Scratch("L", depth=3e-3, width=0.02).check(_setup(prism))
+
+
+def test_tiny_cut_end_to_end(prism):
+    """An L cut 3 mm deep, 6 mm wide at 5 m/s over 1 mm of the 24 mm prism: s advances V_x dt
+    per step; the rock pushes the cutter back (F_h > 0 once it bites) and bonds break; E and
+    S are the window means over w d (no record falls in the thesis' windows here: NaN)."""
+    ds = scratch(prism, cutter="L", depth=3e-3, width=6e-3, velocity=5.0, distance=1e-3)
+    s, fh = ds["distance"].values, ds["force_h"].values
+    assert ds.attrs["stopped_by"] == "stop condition"
+    assert s[-1] >= 1e-3
+    ramp = ds.attrs["ramp_steps"]
+    late = ds["step"].values > ramp
+    v = np.diff(s[late]) / np.diff(ds["time"].values[late])
+    assert v == pytest.approx(5.0, rel=1e-9)
+    assert fh.max() > 0 and ds["n_broken"].values[-1] > 0
+    assert math.isnan(ds.attrs["mean_force_h_5_3_n"])
+    fh_mean = cutting.window_mean(s, fh, (0.0, 1e-3))
+    assert cutting.specific_energy(fh_mean, 6e-3, 3e-3) == pytest.approx(fh_mean / 18e-6)
