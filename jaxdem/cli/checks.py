@@ -533,11 +533,48 @@ def check_bending(args: argparse.Namespace) -> None:
     _outputs(args, [("--out", args.out), *_states(args)], inputs=reads)
 
 
+def check_scratch(args: argparse.Namespace) -> None:
+    """The prism (read or to be made), the cut inside it, the files."""
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("length_mm", "height_mm", "prism_width_mm",
+                                    "assembly_dir"), what="prism")
+    else:
+        _assembly_dir(args)
+    _loading_steps(args)
+    if args.assembly is not None:
+        a = read_assembly(args.assembly)
+        if a.dim != 3:
+            raise Refusal(f"--assembly {args.assembly} is a {a.dim}D specimen: the scratch "
+                          f"test is 3D (a prism, x along the cut, z up)", "--assembly")
+        lo, hi = a.bounds()
+        info = a.info
+        box = [info[k] for k in ("length_m", "width_m", "height_m")] if \
+            {"length_m", "width_m", "height_m"} <= set(info) else list(hi)
+        length, width, height = (1e3 * float(v) for v in box)
+        args.specimen = a
+    else:
+        length, width, height = args.length_mm, args.prism_width_mm, args.height_mm
+        _size(args, 3, (length * 1e-3, width * 1e-3, height * 1e-3),
+              "--length-mm x --prism-width-mm x --height-mm")
+    if not args.depth_mm < height:
+        raise Refusal(f"--depth-mm {args.depth_mm:g} is out of range: below the prism's "
+                      f"height {height:g} mm", "--depth-mm")
+    if args.width_mm is not None and args.width_mm > width + 1e-9:
+        raise Refusal(f"--width-mm {args.width_mm:g} is out of range: at most the prism's "
+                      f"width {width:g} mm", "--width-mm")
+    if args.distance_mm is not None and not args.distance_mm < length:
+        raise Refusal(f"--distance-mm {args.distance_mm:g} is out of range: below the prism's "
+                      f"length {length:g} mm", "--distance-mm")
+    reads = tuple(p for p in (args.assembly,) if p)
+    _outputs(args, [("--out", args.out)], inputs=reads)
+
+
 CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
           "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
           "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
           "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench,
-          "calibrate": check_calibrate, "bending": check_bending}
+          "calibrate": check_calibrate, "bending": check_bending, "scratch": check_scratch}
 
 
 def check(args: argparse.Namespace) -> None:

@@ -509,3 +509,32 @@ def cmd_bending(args: argparse.Namespace) -> int:
           f"{at['wall_time_s']:.1f} s")
     _write(ds, args.out)
     return _finished(args, ds)
+
+
+def cmd_scratch(args: argparse.Namespace) -> int:
+    """One scratch test (Chapter V): a prism of --length-mm x --prism-width-mm x --height-mm
+    made by the genesis (kept in --assembly-dir) or read from --assembly."""
+    import dataclasses
+
+    from jaxdem.labtests.scratch import default_loading, scratch
+    from jaxdem.specimens.prism import cached_prism
+
+    loading = dataclasses.replace(default_loading(args.speed_m_per_s),
+                                  max_steps=args.max_steps, record_every=args.record_every)
+    a = args.specimen if args.specimen is not None else cached_prism(
+        args.assembly_dir, args.length_mm * 1e-3, args.prism_width_mm * 1e-3,
+        args.height_mm * 1e-3, args.seed, progress=True)
+    mm = lambda v: None if v is None else v * 1e-3  # noqa: E731
+    ds = scratch(a, cutter=args.cutter, depth=args.depth_mm * 1e-3, width=mm(args.width_mm),
+                 material=args.material, seed=args.seed, loading=loading, progress=True,
+                 distance=mm(args.distance_mm))
+    at = ds.attrs
+    print(f"scratch {at['cutter']} {at['material_name']} d={at['depth_m'] * 1e3:g} mm "
+          f"w={at['cutter_width_m'] * 1e3:g} mm V={at['cutter_velocity_m_s']:g} m/s: cut "
+          f"{at['cut_distance_m'] * 1e3:.2f} mm; mean F_h over 10-70 mm "
+          f"{at['mean_force_h_5_3_n'] / 1e3:.3f} kN, E {at['specific_energy_5_3_pa'] / 1e6:.2f} "
+          f"MPa, S {at['drilling_strength_5_3_pa'] / 1e6:.2f} MPa; peak F_h "
+          f"{at['peak_force_h_n'] / 1e3:.3f} kN; {at['n_particles']} particles, {at['steps']} "
+          f"steps, {at['wall_time_s']:.1f} s")
+    _write(ds, args.out)
+    return _finished(args, ds)

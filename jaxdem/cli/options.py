@@ -409,6 +409,43 @@ def _bending_parser(sub, func) -> None:
     _out(q, "netCDF result file")
 
 
+SCRATCH_CUTTERS = ("box", "L")  # labtests.cutter.CUTTERS
+SCRATCH_MATERIALS = ("S1", "M1", "M2")  # labtests.scratch.scratch_material
+CUT_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below the prism's sides (checks)
+CUT_SPEED = Range(0.0, 50.0, "m/s", low_open=True)
+
+
+def _scratch_parser(sub, func) -> None:
+    """``jaxdem scratch``: the scratch (rock-cutting) test of Chapter V
+    (jaxdem.labtests.scratch)."""
+    q = _command(sub, "scratch", "scratch (rock-cutting) test of a 3D prism (Chapter V)", func)
+    flag(q, "--cutter", "L: rake face and bottom, debris removed; box: six walls, pile-up "
+                        "kept", "L", choices=SCRATCH_CUTTERS)
+    flag(q, "--depth-mm", "depth of cut d (below the prism's height)", 10.0, rng=CUT_MM)
+    flag(q, "--width-mm", "cutter width w (at most the prism's width)", None, rng=CUT_MM,
+         default_text="the prism's width (a slab cut)")
+    flag(q, "--speed-m-per-s", "cutter speed V_x", 5.0, rng=CUT_SPEED)
+    flag(q, "--material", "S1 (Table 5.7), M1 or M2 (Table 5.1)", "S1",
+         choices=SCRATCH_MATERIALS)
+    flag(q, "--length-mm", "prism length L along the cut (when the genesis makes it)", 100.0,
+         rng=SIDE)
+    flag(q, "--height-mm", "prism height H (when the genesis makes it)", 50.0, rng=SIDE)
+    flag(q, "--prism-width-mm", "prism width W (when the genesis makes it)", 25.0, rng=SIDE)
+    flag(q, "--distance-mm", "cutting distance to run (below the prism's length)", None,
+         rng=CUT_MM, default_text="0.8 L")
+    flag(q, "--seed", "packing and bond-strength seed", 0, rng=SEED)
+    flag(q, "--assembly", "read the prism from this netCDF file (3D, x along the cut, z up); "
+                          "then --length-mm, --height-mm, --prism-width-mm and "
+                          "--assembly-dir do not apply",
+         default_text="none: the genesis makes the prism")
+    flag(q, "--assembly-dir", "where made prisms are kept; a prism not found there is made "
+                              "and saved there", "specimens", default_text="./specimens")
+    flag(q, "--max-steps", "the most steps of the cut (a multiple of --record-every)",
+         10_000_000, rng=MAX_STEPS)
+    flag(q, "--record-every", "steps between records", 50, rng=RECORD)
+    _out(q, "netCDF result file")
+
+
 def build_parser(commands: dict, description: str | None = None) -> Parser:
     """The ``jaxdem`` parser; ``commands`` maps each command name to its function."""
     p = Parser(prog="jaxdem", description=description)
@@ -565,6 +602,8 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
 
     if "bending" in commands:
         _bending_parser(sub, commands["bending"])
+    if "scratch" in commands:
+        _scratch_parser(sub, commands["scratch"])
 
     b = _command(sub, "bench", "engine throughput benchmark", commands["bench"])
     switch(b, "--quick", "a few-minute subset")

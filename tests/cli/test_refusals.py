@@ -22,6 +22,7 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 MAP = REPO / "results" / "brazilian_map_small.nc"
 RECT = shipped_dir() / "rect2d_25x50mm_seed0.nc"
 DISK = shipped_dir() / "disks" / "disk2d_D40mm_seed0.nc"
+PRISM = shipped_dir() / "prism3d_24x12x12mm_seed0.nc"
 
 
 class Computed(AssertionError):
@@ -275,13 +276,22 @@ CASES = [
      "--assembly", ""),
     ("bending-depth-beside-assembly", ["bending", "--assembly", str(RECT), "--depth-mm", "30"],
      "--depth-mm", ""),
+    ("scratch-depth-zero", ["scratch", "--depth-mm", "0"], "--depth-mm", "mm"),
+    ("scratch-depth-below-height", ["scratch", "--depth-mm", "60"], "--depth-mm", "mm"),
+    ("scratch-width-past-prism", ["scratch", "--width-mm", "30"], "--width-mm", "mm"),
+    ("scratch-speed-high", ["scratch", "--speed-m-per-s", "60"], "--speed-m-per-s", "m/s"),
+    ("scratch-distance-past-end", ["scratch", "--distance-mm", "150"], "--distance-mm", "mm"),
+    ("scratch-cutter-unknown", ["scratch", "--cutter", "round"], "--cutter", ""),
+    ("scratch-2d-assembly", ["scratch", "--assembly", str(RECT)], "--assembly", ""),
+    ("scratch-height-beside-assembly", ["scratch", "--assembly", str(PRISM), "--height-mm",
+                                        "30"], "--height-mm", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
 
 
 assert len(CASES) >= 30 and len({c[0] for c in CASES}) == len(CASES)  # many kinds, named once
-assert len({c[1][0] for c in CASES if c[1]}) == 13  # across every command
+assert len({c[1][0] for c in CASES if c[1]}) == 14  # across every command
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -391,7 +401,7 @@ def test_every_flag_has_help_and_shows_its_default():
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subs.choices) == {"demo", "uniaxial", "triaxial", "genesis", "beta-sweep",
                                  "envelope", "brazilian", "sweep", "merge", "plot", "export-vtk",
-                                 "bench", "calibrate", "bending"}
+                                 "bench", "calibrate", "bending", "scratch"}
     for name, q in subs.choices.items():
         for a in q._actions:
             if isinstance(a, argparse._HelpAction):
