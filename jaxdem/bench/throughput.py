@@ -442,16 +442,17 @@ def specialisations(quick: bool) -> list[dict]:
     return out
 
 
-PARTS = ("throughput", "blocks", "batch", "specialisations")
+PARTS = ("throughput", "blocks", "batch", "specialisations", "time-steps")
 
 
 def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = False,
               parts: tuple[str, ...] = PARTS, peer_quick: bool | None = None) -> list[dict]:
     """The benchmark of issue 5: ``throughput`` (§1 scenes), ``blocks`` (issue 2's engine
-    blocks), ``batch`` (vmap scaling),
-    ``specialisations`` (§4), with the roofline (§1) on every record, and with ``peer`` the
-    YADE comparison (§2, :func:`jaxdem.bench.peers.run_peer_comparison`; its small cylinder with
-    ``quick`` unless ``peer_quick`` says otherwise)."""
+    blocks), ``batch`` (vmap scaling), ``specialisations`` (§4), ``time-steps`` (each
+    scene's critical step by PFC's rule and by the spectral one,
+    :mod:`jaxdem.bench.time_steps`), with the roofline (§1) on every timed record, and with
+    ``peer`` the YADE comparison (§2, :func:`jaxdem.bench.peers.run_peer_comparison`; its
+    small cylinder with ``quick`` unless ``peer_quick`` says otherwise)."""
     unknown = sorted(set(parts) - set(PARTS))
     if unknown:
         raise ValueError(f"parts: unknown {unknown}; allowed: {', '.join(PARTS)}")
@@ -459,13 +460,17 @@ def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = Fa
     print(f"memory copy bandwidth {bw['copy_bytes_per_s'] / 1e9:.2f} GB/s, float64 matmul "
           f"{bw['matmul_flops_per_s'] / 1e9:.2f} Gflop/s", flush=True)
     out: list[dict] = []
+    from jaxdem.bench.time_steps import time_step_rows
+
     runs = {"throughput": throughput, "blocks": blocks, "batch": batch_scaling,
-            "specialisations": specialisations}
+            "specialisations": specialisations, "time-steps": time_step_rows}
     for part in PARTS:
         if part in parts:
             recs = runs[part](quick)
             for r in recs:
-                r.update(roofline(r, bw), **{"machine_" + k: v for k, v in bw.items()})
+                if "time_step_rule" not in r:  # a time-step record times no stepping
+                    r.update(roofline(r, bw))
+                r.update({"machine_" + k: v for k, v in bw.items()})
             out += recs
             if json_path:  # after every part, so that a later failure keeps these figures
                 write_json(out, json_path)
@@ -495,7 +500,8 @@ def write_json(records: list[dict], path: str) -> None:
 
 def markdown_table(records: list[dict]) -> str:
     """The benchmark records as markdown tables (for BENCHMARKS.md)."""
-    thr = [r for r in records if "specialisation" not in r and "peer" not in r]
+    thr = [r for r in records if "specialisation" not in r and "peer" not in r
+           and "time_step_rule" not in r]
     head = ("| scene | state | dtype | batch | particles | bonds | steps/s | particle-steps/s "
             "(best) | (median) | batch speed-up | bond-steps/s | compile (s) | bytes/particle | "
             "free contacts | min-bytes roofline | XLA-bytes roofline | XLA-flops roofline |\n|"

@@ -441,8 +441,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
                         peer_quick=False if args.peer_full else None)
     if args.markdown:
         from jaxdem.bench.throughput import machine, markdown_table
+        from jaxdem.bench.time_steps import time_step_table
 
         text = f"Machine: {machine()}\n\n" + markdown_table(records)
+        steps = time_step_table(records)
+        if steps:
+            text += "\n\n" + steps
         tmp = args.markdown + ".tmp"
         with open(tmp, "w") as fh:
             fh.write(text)

@@ -49,7 +49,8 @@ MAX_SIMS = Range(8, 100_000, "simulations", integer=True)  # calibrate(): a roun
 STIFF_RATIO = Range(0.2, 50.0)  # calibrate.ElasticFit clips kn/ks to [0.2, 50]
 SHEAR_RATIO = Range(1.0, 1000.0)  # calibrate(): tau_c / sigma_c of the start
 GRAIN_MM = Range(0.0, 1000.0, "mm", low_open=True)  # plots.figures.bts_size_effect d_mean
-BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations")  # bench.throughput.PARTS
+# bench.throughput.PARTS
+BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations", "time-steps")
 
 
 def usable_cores() -> int:
