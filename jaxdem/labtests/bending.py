@@ -157,17 +157,25 @@ def face_height(a: Assembly, x: float, half: float, up: float,
     return float((y - h).min()) if up > 0 else float((y + h).max())
 
 
-def notch_crossings(a: Assembly, x: float, depth: float) -> np.ndarray:
-    """The bonds that cross the two notches of depth ``depth`` on the line x = ``x``.
+FACES = ("top", "bottom")
+
+
+def notch_crossings(a: Assembly, x: float, depth: float, faces: tuple[str, ...] = FACES
+                    ) -> np.ndarray:
+    """The bonds that cross the notches of depth ``depth`` on the line x = ``x``.
 
     Args:
         a: the beam (2D).
         x: the notches' line [m].
         depth: a [m]: the top notch spans y ∈ [hi − a, hi], the bottom one [lo, lo + a].
+        faces: the faces notched, 'top' and/or 'bottom' (default both: Section 4.5.1's double
+            notch; ('bottom',): Appendix A's single notch or initial crack).
 
     Returns:
         [m] bool: bonds whose centre-to-centre segment crosses a notch.
     """
+    if not faces or any(f not in FACES for f in faces):
+        raise ValueError(f"faces must be a non-empty subset of {FACES}, got {faces!r}")
     lo, hi = a.bounds()
     if depth <= 0 or a.n_bonds == 0:
         return np.zeros(a.n_bonds, bool)
@@ -176,21 +184,25 @@ def notch_crossings(a: Assembly, x: float, depth: float) -> np.ndarray:
     across = (np.minimum(p[:, 0], q[:, 0]) < x) & (np.maximum(p[:, 0], q[:, 0]) >= x)
     t = np.where(across, (x - p[:, 0]) / np.where(dx != 0, dx, 1.0), 0.0)
     y = p[:, 1] + t * (q[:, 1] - p[:, 1])
-    return across & ((y >= hi[1] - depth) | (y <= lo[1] + depth))
+    top = (y >= hi[1] - depth) if "top" in faces else np.zeros(a.n_bonds, bool)
+    bottom = (y <= lo[1] + depth) if "bottom" in faces else np.zeros(a.n_bonds, bool)
+    return across & (top | bottom)
 
 
-def cut_notches(a: Assembly, depth: float, x: float | None = None, width: float = 0.0
-                ) -> Assembly:
+def cut_notches(a: Assembly, depth: float, x: float | None = None, width: float = 0.0,
+                faces: tuple[str, ...] = FACES) -> Assembly:
     """A beam with two notches of depth a on the line x = ``x`` (Section 4.5.1's double notch
-    whose ligament D − 2a is Eq. 32's), one from the top face and one from the bottom.
+    whose ligament D − 2a is Eq. 32's), one from the top face and one from the bottom; or
+    one notch, from the face ``faces`` names (Appendix A's bottom notch and initial crack).
 
     Args:
         a: the beam (2D).
-        depth: a [m], less than D/2.
+        depth: a [m], less than D/2 (two notches) or D (one).
         x: the notches' line [m] (default the centre of the bounding box).
         width: the notches' width [m]; 0 (default): the bonds crossing them are removed and
             the particles kept (a notch of no width, as Appendix A cuts its w = 0 notch);
             > 0: the particles whose disk reaches into the slot are removed too.
+        faces: the faces notched (:func:`notch_crossings`).
 
     Returns:
         The notched :class:`~jaxdem.specimens.assembly.Assembly` (``info``: ``notch_depth_m``,
@@ -200,20 +212,24 @@ def cut_notches(a: Assembly, depth: float, x: float | None = None, width: float 
     lo, hi = a.bounds()
     if a.dim != 2:
         raise ValueError("cut_notches: the bending tests are 2D")
-    check_range("notch depth [m]", depth, 0.0, 0.5 * float(hi[1] - lo[1]), low_open=True,
-                high_open=True)
+    reach = float(hi[1] - lo[1]) / (2.0 if len(set(faces)) == 2 else 1.0)
+    check_range("notch depth [m]", depth, 0.0, reach, low_open=True, high_open=True)
     check_range("notch width [m]", width, 0.0, float(hi[0] - lo[0]), high_open=True)
     xn = 0.5 * float(lo[0] + hi[0]) if x is None else float(x)
     keep = np.ones(a.n_particles, bool)
     if width > 0:
         near = np.abs(a.position[:, 0] - xn) < 0.5 * width + a.radius
-        deep = (a.position[:, 1] - a.radius < lo[1] + depth) | \
-            (a.position[:, 1] + a.radius > hi[1] - depth)
+        deep = np.zeros(a.n_particles, bool)
+        if "bottom" in faces:
+            deep |= a.position[:, 1] - a.radius < lo[1] + depth
+        if "top" in faces:
+            deep |= a.position[:, 1] + a.radius > hi[1] - depth
         keep = ~(near & deep)
-    cut = notch_crossings(a, xn, depth)
+    cut = notch_crossings(a, xn, depth, faces)
     b = Assembly(a.position, a.radius, a.bonds[~cut], a.density, dict(a.info))
     b = b.subset(keep)
     b.info.update(notch_depth_m=float(depth), notch_width_m=float(width), notch_x_m=xn,
+                  notch_faces=",".join(faces),
                   notch_bonds_removed=int(cut.sum()),
                   notch_particles_removed=int((~keep).sum()))
     return b
