@@ -1,0 +1,440 @@
+"""Appendix A's notched three-point bending beam in 2D (Section A.4; MODEL.md §14.8): a beam
+L × H (160 × 60 mm in the thesis) on two supports a span S apart (146.8 mm), an initial crack
+of no width at the bottom centre (the bonds crossing a vertical segment removed,
+:func:`jaxdem.labtests.bending.cut_notches` with ``faces=('bottom',)``), optionally a refined
+zone around it (:func:`jaxdem.specimens.refine.refine`, Eqs. 42–43), loaded at the top centre
+by a circular rigid wall (``Wall.cylinder``, ``inside=False``) moving down at 0.04 m/s.
+
+Read-outs over ``record``: the load P (the vertical force of the particles on the loading
+cylinder, N/m), its travel, the supports' reaction and the CMOD
+(:mod:`jaxdem.labtests.cmod`, a scene probe). At the peak: P, CMOD and travel. The
+:func:`notched_beam` run adds the AE catalog (:mod:`jaxdem.analysis.acoustic_emission`; the
+softening onsets seen at every chunk end) and the FPZ length and width
+(:mod:`jaxdem.analysis.fpz`) from the AE events at the peak and at the end. docs/notched_beam.md
+lists the choices made where the thesis is silent (support stripes, nose radius, crack depth,
+zone size, groups of the CMOD).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdem.analysis import acoustic_emission as ae
+from jaxdem.analysis.fpz import crack_tip_along, fpz_size
+from jaxdem.common.validation import check_range
+from jaxdem.engine.loop import ChunkEnd
+from jaxdem.labtests.bending import (
+    cut_notches,
+    default_width,
+    face_height,
+    layout_problem,
+    notch_crossings,
+    stop_condition,
+)
+from jaxdem.labtests.cmod import cmod_probe
+from jaxdem.labtests.energy import cumulative_work
+from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.protocol import Stage, loading_of
+from jaxdem.labtests.result import result_dataset
+from jaxdem.labtests.runner import _call, run_staged
+from jaxdem.labtests.setup import Setup
+from jaxdem.physics.materials import Material, Strength
+from jaxdem.physics.walls import Wall
+from jaxdem.specimens.assembly import Assembly
+from jaxdem.specimens.refine import refine
+
+RECORDS = ("step", "wall_load", "wall_force", "wall_position", "bond_counts",
+           "kinetic_energy", "probe_disp")
+SPAN_FRACTION = 146.8 / 160.0  # Section A.4.1: S = 146.8 mm on L = 160 mm
+CRACK_FRACTION = 0.1  # a/H of the initial crack when not given (the thesis gives none)
+NOSE_FRACTION = 1.0 / 6.0  # the loading cylinder's radius / H when not given (none given)
+ZONE_HALF_FRACTION = 0.25  # the refined zone: |x − x_c| ≤ 0.25 H ...
+ZONE_HEIGHT_FRACTION = 0.5  # ... and y ≤ y_bottom + 0.5 H (Fig. A.7 is not in the text)
+CHUNK_RECORDS = 10  # records per chunk: the AE onsets are dated to a chunk's end
+
+
+def appendix_a_material() -> Material:
+    """Table A.7's micro-parameters: E_c = Ē_c = 50 GPa, K_n/K_s = k̄_n/k̄_s = 4 (the table;
+    the text says 1), μ = 0.5, λ̄ = 1, ρ = 2630 kg/m³, α = 1 (Eq. 40's "α = 1")."""
+    return Material(contact_modulus=50e9, contact_stiffness_ratio=4.0, friction=0.5,
+                    bond_modulus=50e9, bond_stiffness_ratio=4.0, radius_multiplier=1.0,
+                    density=2630.0, unload_alpha=1.0)
+
+
+def appendix_a_strengths() -> tuple[Strength, Strength]:
+    """Table A.7's bond strengths: σ̄_c = 5 MPa and τ̄_c = 320 MPa (printed 'GPa', read as
+    MPa, MODEL.md's note), both Gaussian with std 1 % of the mean; not scaled by Eq. 10
+    (MODEL.md §10's energy check: 1.5–4.5 mJ with unscaled 5 MPa and β = 0.1)."""
+    return Strength.gaussian(5e6, 0.05e6), Strength.gaussian(320e6, 3.2e6)
+
+
+def default_loading() -> Loading:
+    """The cylinder at 0.04 m/s (Section A.4.1), ramped over 2,000 steps; stop when the load
+    has fallen below 70 % of its peak (as the bending tests; the thesis follows the post-peak
+    to 60 %, Fig. A.11); supports and cylinder with μ_w = 0.5 (the particles' μ)."""
+    return Loading(velocity=0.04, ramp_steps=2000, stop_fraction=0.7, max_steps=1_000_000,
+                   wall_friction=0.5)
+
+
+@dataclasses.dataclass(frozen=True)
+class NotchedBeamGeometry:
+    """The beam's geometry (SI): bounding box ``lo``, ``hi``, ``centre``, ``length`` L,
+    ``depth`` H, ``thickness`` (1 m in 2D), ``span`` S, ``crack_x`` and ``crack_depth`` a of
+    the initial crack, the loading cylinder's ``nose_radius`` and centre (``nose_x``,
+    ``nose_y``: touching the beam's top), the supports' centres ``support_x`` [2], faces
+    ``support_y`` [2] and ``support_half`` width, ``mean_diameter`` d̄ of the beam and
+    ``grain`` the mean diameter in the zone around the crack (the FPZ's event width), the
+    zone's ``zone_half`` and ``zone_height``."""
+
+    dim: int
+    lo: np.ndarray
+    hi: np.ndarray
+    centre: np.ndarray
+    length: float
+    depth: float
+    thickness: float
+    span: float
+    crack_x: float
+    crack_depth: float
+    nose_radius: float
+    nose_x: float
+    nose_y: float
+    support_x: np.ndarray
+    support_y: np.ndarray
+    support_half: float
+    mean_diameter: float
+    grain: float
+    zone_half: float
+    zone_height: float
+
+
+def nose_height(a: Assembly, x: float, radius: float) -> float:
+    """The height [m] of the centre of a cylinder of ``radius`` above x = ``x`` when it first
+    touches the beam from above: max over the particles within reach of
+    y_i + √((R + r_i)² − (x_i − x)²).
+
+    Raises:
+        ValueError: no particle lies under the cylinder.
+    """
+    dx = a.position[:, 0] - x
+    reach = np.abs(dx) < radius + a.radius
+    if not reach.any():
+        raise ValueError(f"specimen: no particle under the loading cylinder at "
+                         f"x = {x * 1e3:.4g} mm")
+    return float(np.max(a.position[reach, 1] + np.sqrt((radius + a.radius[reach]) ** 2
+                                                        - dx[reach] ** 2)))
+
+
+def zone_mask(a: Assembly, xc: float, y_bottom: float, half: float, height: float
+              ) -> np.ndarray:
+    """[n] bool: particles whose centres lie in the zone |x − x_c| ≤ ``half``,
+    y ≤ ``y_bottom`` + ``height`` [m]."""
+    return (np.abs(a.position[:, 0] - xc) <= half) & (a.position[:, 1] <= y_bottom + height)
+
+
+@dataclasses.dataclass(frozen=True)
+class NotchedBeam:
+    """Appendix A's notched three-point bending (2D; the module's docstring).
+
+    Args:
+        span: S [m] (None: 146.8/160 of the beam's length).
+        crack_depth: a [m] of the initial crack (None: 0.1 H); the specimen must already be
+            cut (:func:`notched_beam` cuts it).
+        nose_radius: [m] the loading cylinder's radius (None: H/6).
+        support_width: [m] the support stripes' width (None:
+            :func:`jaxdem.labtests.bending.default_width`).
+        zone_half: [m] half width of the zone around the crack (None: H/4).
+        zone_height: [m] its height above the bottom face (None: H/2).
+        cmod_reach: [m] the CMOD groups' size (None: two mean diameters).
+    """
+
+    span: float | None = None
+    crack_depth: float | None = None
+    nose_radius: float | None = None
+    support_width: float | None = None
+    zone_half: float | None = None
+    zone_height: float | None = None
+    cmod_reach: float | None = None
+    velocity_attr = "load_velocity_m_s"
+    name = "notched three-point bending"
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if v is not None:
+                check_range(f"{f.name} [m]", v, 0.0, 100.0, low_open=True)
+
+    def default_loading(self) -> Loading:
+        return default_loading()
+
+    def geometry(self, setup: Setup) -> NotchedBeamGeometry:
+        a = setup.specimen
+        lo, hi = a.bounds()
+        c = 0.5 * (lo + hi)
+        length, depth = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+        dbar = 2.0 * float(a.radius.mean())
+        span = SPAN_FRACTION * length if self.span is None else self.span
+        crack_x = float(a.info.get("notch_x_m", c[0]))
+        crack = CRACK_FRACTION * depth if self.crack_depth is None else self.crack_depth
+        nose = NOSE_FRACTION * depth if self.nose_radius is None else self.nose_radius
+        ws = default_width(depth, dbar) if self.support_width is None else self.support_width
+        sx = np.array([c[0] - 0.5 * span, c[0] + 0.5 * span])
+        sy = np.array([face_height(a, float(x), 0.5 * ws, 1.0, default=float(lo[1]))
+                       for x in sx])
+        zh = ZONE_HALF_FRACTION * depth if self.zone_half is None else self.zone_half
+        zt = ZONE_HEIGHT_FRACTION * depth if self.zone_height is None else self.zone_height
+        zone = zone_mask(a, crack_x, float(lo[1]), zh, zt)
+        grain = 2.0 * float(a.radius[zone].mean()) if zone.any() else dbar
+        return NotchedBeamGeometry(
+            2, lo, hi, c, length, depth, 1.0, float(span), crack_x, float(crack), float(nose),
+            float(c[0]), nose_height(a, float(c[0]), float(nose)), sx, sy, 0.5 * float(ws),
+            dbar, grain, float(zh), float(zt))
+
+    def check(self, setup: Setup) -> None:
+        """Refuse a 3D specimen, supports that do not fit, a cylinder wider than the span, an
+        initial crack with bonds still across it, or a crack as deep as the beam."""
+        a = setup.specimen
+        if a.dim != 2:
+            raise ValueError("specimen: the notched beam of Section A.4 is 2D (3D: not yet)")
+        if setup.ghosts or setup.padded_bonds:
+            raise ValueError("specimen: the notched beam runs one unpadded member")
+        g = self.geometry(setup)
+        walls = [(float(x), 1.0, g.support_half) for x in g.support_x]
+        why = layout_problem(walls, float(g.lo[0]), float(g.hi[0]))
+        if why:
+            raise ValueError(f"specimen: {why}")
+        if g.nose_radius >= 0.5 * g.span:
+            raise ValueError(f"nose_radius: {g.nose_radius * 1e3:.4g} mm must be less than "
+                             f"half the span ({0.5 * g.span * 1e3:.4g} mm)")
+        if g.crack_depth >= g.depth:
+            raise ValueError(f"crack_depth: {g.crack_depth * 1e3:.4g} mm must be less than "
+                             f"the beam's depth ({g.depth * 1e3:.4g} mm)")
+        left = int(notch_crossings(a, g.crack_x, g.crack_depth, ("bottom",)).sum())
+        if left:
+            raise ValueError(f"specimen: {left} bonds cross the initial crack of depth "
+                             f"{g.crack_depth * 1e3:.4g} mm; cut it first (cut_notches with "
+                             f"faces=('bottom',); notched_beam() does)")
+
+    def stages(self, setup: Setup) -> tuple[str, ...]:
+        return ("load",)
+
+    def stage(self, setup: Setup, geo: NotchedBeamGeometry, name: str, dt: float | None
+              ) -> Stage:
+        """Wall 0 the loading cylinder moving down at the loading speed (ramped), walls 1
+        and 2 the held support stripes; the CMOD probe; the AE onsets dated every
+        :data:`CHUNK_RECORDS` records."""
+        loading = loading_of(self, setup)
+        mu = loading.wall_friction
+        walls = [Wall.cylinder((geo.nose_x, geo.nose_y), geo.nose_radius, inside=False,
+                               velocity=(0.0, -loading.velocity), friction=mu)]
+        walls += [Wall.plane((float(x), float(y)), (0.0, 1.0), velocity=(0.0, 0.0),
+                             half_extent=geo.support_half, friction=mu)
+                  for x, y in zip(geo.support_x, geo.support_y, strict=True)]
+        probe = cmod_probe(setup.specimen, geo.crack_x, 0.0, self.cmod_reach,
+                           float(geo.lo[1]))
+        restrain = ((0,), False) if loading.rigid_restraint else ((), False)
+        return Stage(name, tuple(walls), RECORDS, probes=probe, restrain=restrain,
+                     chunk_records=CHUNK_RECORDS)
+
+    def seated(self, geo: NotchedBeamGeometry, state) -> NotchedBeamGeometry:
+        return geo
+
+    def stop(self, setup: Setup, geo: NotchedBeamGeometry):
+        return stop_condition(self, geo, loading_of(self, setup).stop_fraction,
+                              setup.specimen.n_bonds)
+
+    def curves(self, rec: dict, geo: NotchedBeamGeometry) -> dict[str, np.ndarray]:
+        """The load P [N/m] (the particles' upward force on the cylinder), its travel down
+        ``deflection`` [m], the supports' reaction [N/m] and the CMOD [m]."""
+        return {"load": np.asarray(rec["wall_force"][:, 0, 1], float),
+                "deflection": geo.nose_y - np.asarray(rec["wall_position"][:, 0, 1], float),
+                "reaction": np.asarray(rec["wall_load"][:, 1:], float).sum(1),
+                "cmod": np.asarray(rec["probe_disp"][:, 0], float)}
+
+    def peak_curve(self, c: dict) -> np.ndarray:
+        return c["load"]
+
+    def work(self, c: dict, geo: NotchedBeamGeometry) -> np.ndarray:
+        """∫P d(travel) [J/m]: the cylinder's work (the supports are held)."""
+        return cumulative_work(c["load"], c["deflection"])
+
+    def variables(self, c: dict, geo: NotchedBeamGeometry) -> dict[str, tuple]:
+        return {
+            "load": ("record", c["load"], {"units": "N/m",
+                                           "long_name": "load P on the cylinder"}),
+            "deflection": ("record", c["deflection"],
+                           {"units": "m", "long_name": "travel of the cylinder"}),
+            "reaction": ("record", c["reaction"],
+                         {"units": "N/m", "long_name": "total load on the supports"}),
+            "cmod": ("record", c["cmod"], {"units": "m",
+                                           "long_name": "crack-mouth opening displacement"}),
+        }
+
+    def readouts(self, c: dict, rec: dict, catalog: dict, geo: NotchedBeamGeometry,
+                 setup: Setup) -> dict:
+        """The peak (load, CMOD, travel), the tensile and shear micro-cracks at the peak and
+        at the end, and the geometry."""
+        load = c["load"]
+        k = int(np.argmax(load)) if len(load) else 0
+        step_k = int(rec["step"][k]) if len(load) else 0
+        mode = np.asarray(catalog["mode"])
+        at_peak = np.asarray(catalog["step"]) <= step_k
+        return dict(
+            peak_index=k, peak_load_n_per_m=float(load[k]) if len(load) else math.nan,
+            cmod_at_peak_m=float(c["cmod"][k]) if len(load) else math.nan,
+            deflection_at_peak_m=float(c["deflection"][k]) if len(load) else math.nan,
+            n_tensile_at_peak=int(np.sum(at_peak & (mode == 1))),
+            n_shear_at_peak=int(np.sum(at_peak & (mode == 2))),
+            n_tensile=int(np.sum(mode == 1)), n_shear=int(np.sum(mode == 2)),
+            length_m=geo.length, depth_m=geo.depth, thickness_m=geo.thickness,
+            span_m=geo.span, crack_x_m=geo.crack_x, crack_depth_m=geo.crack_depth,
+            nose_radius_m=geo.nose_radius, support_width_m=2.0 * geo.support_half,
+            mean_diameter_m=geo.mean_diameter, grain_m=geo.grain,
+            zone_half_width_m=geo.zone_half, zone_height_m=geo.zone_height)
+
+
+class AEWatch:
+    """The loading stage's chunk hook of :func:`notched_beam`: the first step each bond is
+    seen damaged (:func:`jaxdem.analysis.acoustic_emission.first_softened`) and the AE
+    catalog at the end of the chunk holding the peak record."""
+
+    def __init__(self, test: NotchedBeam, geo: NotchedBeamGeometry) -> None:
+        self.test, self.geo = test, geo
+        self.onset: np.ndarray | None = None
+        self.best = -math.inf
+        self.peak_catalog: dict | None = None
+        self.peak_step = -1
+
+    def __call__(self, end: ChunkEnd) -> None:
+        prm, st = end.scene.params, end.state
+        self.onset = ae.first_softened(self.onset, ae.damaged(prm, st), int(st.step))
+        load = self.test.curves(end.records, self.geo)["load"]
+        if load.size and float(load.max()) > self.best:
+            self.best = float(load.max())
+            self.peak_catalog = ae.ae_catalog(prm, st, self.onset)
+            self.peak_step = int(st.step)
+        return None
+
+
+def fpz_readouts(cat: dict, geo: NotchedBeamGeometry, prefix: str) -> dict:
+    """FPZ length and width of an AE catalog: of all its events and of those with
+    E₁ ≤ E ≤ E₂ (Fig. A.16's FPZ), along the crack line from its mouth; the crack's tip
+    (its furthest broken bond) and the process zone's length ahead of it."""
+    axis, origin = np.array([0.0, 1.0]), np.array([geo.crack_x, float(geo.lo[1])])
+    pos, e = cat["position"], cat["energy"]
+    broken = cat["break_step"] >= 0
+    tip = crack_tip_along(pos[broken], axis, origin)
+    out = {f"{prefix}n_events": int(len(e)), f"{prefix}n_broken": int(broken.sum()),
+           f"{prefix}crack_tip_m": math.nan if tip is None else tip}
+    for tag, keep in (("", np.ones(len(e), bool)), ("e1_e2_", (e >= ae.E1) & (e <= ae.E2))):
+        r = fpz_size(pos[keep], geo.grain, axis=axis, origin=origin, crack_tip=tip)
+        out.update({f"{prefix}fpz_{tag}length_m": r["length"],
+                    f"{prefix}fpz_{tag}width_m": r["width"],
+                    f"{prefix}fpz_{tag}length_ahead_m": r["fpz_length"]})
+    return out
+
+
+def ae_readouts(cat: dict) -> dict:
+    """The energy classes (Table A.9's layout) and the b-value of the events with E ≥ E₁
+    (Aki; magnitudes of the Gutenberg–Richter energy relation)."""
+    out = {}
+    for name, c in ae.energy_classes(cat["energy"]).items():
+        out.update({f"ae_{name}_count": c["count"], f"ae_{name}_energy_j": c["energy"],
+                    f"ae_{name}_energy_fraction": c["energy_fraction"]})
+    e = cat["energy"]
+    b, err, n = ae.b_value(ae.magnitude(e[e >= ae.E1]), float(ae.magnitude(ae.E1))) \
+        if np.any(e >= ae.E1) else (math.nan, math.nan, 0)
+    out.update(ae_b_value=b, ae_b_value_error=err, ae_b_value_events=n)
+    return out
+
+
+def prepare(a: Assembly, test: NotchedBeam, refine_level: int = 0, phi: float = 1.0,
+            seed: int = 0) -> Assembly:
+    """The beam refined around the crack (``refine_level`` > 0, Eqs. 42–43) and cut by the
+    initial crack (the bonds crossing the segment x = x_c, y ≤ y_bottom + a removed)."""
+    lo, hi = a.bounds()
+    depth = float(hi[1] - lo[1])
+    xc = 0.5 * float(lo[0] + hi[0])
+    if refine_level:
+        zh = ZONE_HALF_FRACTION * depth if test.zone_half is None else test.zone_half
+        zt = ZONE_HEIGHT_FRACTION * depth if test.zone_height is None else test.zone_height
+        a = refine(a, zone_mask(a, xc, float(lo[1]), zh, zt), level=refine_level, phi=phi,
+                   seed=seed)
+        lo, hi = a.bounds()
+    crack = CRACK_FRACTION * depth if test.crack_depth is None else test.crack_depth
+    return cut_notches(a, crack, x=xc, faces=("bottom",))
+
+
+def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
+                 crack_depth: float | None = None, nose_radius: float | None = None,
+                 refine_level: int = 0, phi: float = 1.0, material: Material | None = None,
+                 strengths=None, seed: int = 0, loading: Loading | None = None,
+                 dt: float | None = None, dtype=jnp.float64, progress: bool = False):
+    """Appendix A's 2D notched beam of ``a``: refined (optional), cut, run, with its AE
+    catalog and FPZ read-outs.
+
+    Args:
+        a: the beam (2D, along x; e.g. ``jaxdem genesis --dim 2 --width-mm 160
+            --height-mm 60``).
+        beta: softening coefficient β (Section A.2: 0.1 or ∞).
+        span: S [m] (None: 146.8/160 L).
+        crack_depth: a [m] of the initial crack (None: 0.1 H).
+        nose_radius: [m] of the loading cylinder (None: H/6).
+        refine_level: l of Eqs. 42–43 (0: no refined zone).
+        phi: φ of Eq. 42.
+        material: micro-parameters (None: :func:`appendix_a_material`).
+        strengths: (normal, shear) laws (None: :func:`appendix_a_strengths`).
+        seed: seed of the strength draws and of the split directions.
+        loading: default :func:`default_loading`.
+        dt: time step [s].
+        dtype: float64 or float32.
+        progress: show a progress bar.
+
+    Returns:
+        The result Dataset: ``load``, ``deflection``, ``reaction``, ``cmod`` over
+        ``record``; the crack catalog over ``crack``; the AE catalog at the end over
+        ``event`` (``ae_*``, :func:`jaxdem.analysis.acoustic_emission.ae_variables`);
+        attributes: the peak (``peak_load_n_per_m``, ``cmod_at_peak_m``, ...), the FPZ at
+        the peak (``peak_fpz_width_m``, ``peak_fpz_length_m``, ``peak_fpz_e1_e2_width_m``,
+        ``peak_crack_tip_m``, ...) and at the end (``end_...``), the energy classes and the
+        b-value at the end (``ae_*``), ``peak_catalog_step`` and the rest of
+        :func:`jaxdem.labtests.result.result_dataset`.
+    """
+    import time
+
+    check_range("beta", beta, 0.0, math.inf, low_open=True)
+    check_range("refine_level", refine_level, 0, 4)
+    t0 = time.perf_counter()
+    lo, hi = a.bounds()
+    crack = CRACK_FRACTION * float(hi[1] - lo[1]) if crack_depth is None else crack_depth
+    test = NotchedBeam(span=span, crack_depth=crack, nose_radius=nose_radius)
+    b = prepare(a, test, refine_level, phi, seed)
+    setup = Setup(b, beta=beta, material=appendix_a_material() if material is None
+                  else material, strengths=appendix_a_strengths() if strengths is None
+                  else strengths, seed=seed, loading=loading, dtype=str(jnp.dtype(dtype)),
+                  dt=dt)
+    watch: list[AEWatch] = []
+
+    def on_load(geo):
+        watch.append(AEWatch(test, geo))
+        return watch[0]
+
+    ((res, geo, stages),) = run_staged(test, [setup], progress=progress, on_load=on_load)
+    ds = result_dataset(test, setup, res, geo, stages, time.perf_counter() - t0,
+                        call=_call(test, setup))
+    w = watch[0]
+    onset = ae.first_softened(w.onset, ae.damaged(res.scene.params, res.state),
+                              int(res.state.step))
+    end = ae.ae_catalog(res.scene.params, res.state, onset)
+    ds = ds.assign(ae.ae_variables(end))
+    peak = w.peak_catalog if w.peak_catalog is not None else end
+    ds.attrs.update(peak_catalog_step=w.peak_step, **fpz_readouts(peak, geo, "peak_"),
+                    **fpz_readouts(end, geo, "end_"), **ae_readouts(end),
+                    refine_level=int(refine_level), refine_phi=float(phi),
+                    n_refined_children=int(b.info.get("refined_children", 0)),
+                    refined_max_overlap_m=float(b.info.get("refined_max_overlap_m", 0.0)))
+    return ds

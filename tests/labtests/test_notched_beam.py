@@ -1,0 +1,79 @@
+"""Appendix A's 2D notched beam end to end on a tiny beam (the shipped 25 × 50 mm rectangle
+turned on its side: 50 mm long, 25 mm deep, 212 disks), and its geometry."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from helpers import SMALL_2D
+
+from jaxdem.analysis import acoustic_emission as ae
+from jaxdem.labtests.bending import notch_crossings
+from jaxdem.labtests.notched_beam import (
+    NotchedBeam,
+    appendix_a_material,
+    appendix_a_strengths,
+    default_loading,
+    nose_height,
+    notched_beam,
+    prepare,
+)
+from jaxdem.labtests.setup import Setup
+from jaxdem.specimens.assembly import Assembly, load
+
+
+@pytest.fixture(scope="module")
+def beam() -> Assembly:
+    a = load(SMALL_2D)
+    return Assembly(a.position[:, ::-1].copy(), a.radius, a.bonds, a.density, dict(a.info))
+
+
+def test_nose_touches_the_top():
+    """A cylinder of radius 2 mm over two disks: its centre where it first touches the
+    higher reach, √((R + r)² − dx²) above the disk's centre."""
+    a = Assembly(np.array([[0.0, 0.0], [3e-3, 1e-3]]), np.array([1e-3, 1e-3]),
+                 np.zeros((0, 2), int))
+    want = max(0.0 + 3e-3, 1e-3 + math.sqrt(9e-6 - 9e-6))
+    assert nose_height(a, 0.0, 2e-3) == pytest.approx(want)
+    assert nose_height(a, 3e-3, 2e-3) == pytest.approx(4e-3)
+
+
+def test_check_refuses_an_uncut_crack(beam):
+    test = NotchedBeam(span=0.04, crack_depth=0.0025)
+    s = Setup(beam, beta=0.1, material=appendix_a_material(), strengths=appendix_a_strengths())
+    with pytest.raises(ValueError, match="cross the initial crack"):
+        test.check(s)
+    cut = prepare(beam, test)
+    assert cut.info["notch_bonds_removed"] == int(
+        notch_crossings(beam, cut.info["notch_x_m"], 0.0025, ("bottom",)).sum()) > 0
+    NotchedBeam(span=0.04, crack_depth=0.0025).check(Setup(cut, beta=0.1))
+    with pytest.raises(ValueError, match="stripe"):
+        NotchedBeam(crack_depth=0.0025, span=0.049).check(Setup(cut, beta=0.1))
+
+
+def test_tiny_notched_beam_end_to_end(beam):
+    """Load rises and falls; CMOD opens; the peak's AE catalog and the end's: one event per
+    damaged bond, energies summing to the bonds' dissipation (Eq. 40), broken bonds among
+    them, and FPZ read-outs within the beam."""
+    loading = dataclasses.replace(default_loading(), max_steps=20_000)
+    ds = notched_beam(beam, span=0.04, crack_depth=0.0025, loading=loading)
+    at = ds.attrs
+    assert at["unstable"] == 0 and at["peak_load_n_per_m"] > 0
+    k = at["peak_index"]
+    assert float(ds["load"].values[k]) == pytest.approx(float(ds["load"].max()))
+    assert float(ds["load"].values[-1]) < 0.7 * at["peak_load_n_per_m"]
+    assert at["cmod_at_peak_m"] > 0 and float(ds["cmod"].values[-1]) > at["cmod_at_peak_m"]
+    n_ev = ds.sizes["event"]
+    assert n_ev == int(ds.n_damaged.values[-1]) + int(np.sum(ds.crack_damage.values == 0))
+    assert int(np.sum(ds.ae_break_step.values >= 0)) == ds.sizes["crack"]
+    assert set(ds.ae_kind.values) <= {ae.SOFTENING, ae.TENSION, ae.SHEAR}
+    assert np.all(ds.ae_step.values >= 0) and np.all(np.diff(ds.ae_step.values) >= 0)
+    assert at["ae_total_count"] == n_ev
+    assert at["ae_total_energy_j"] == pytest.approx(float(ds.ae_energy.sum()))
+    assert at["peak_n_events"] <= n_ev and at["peak_catalog_step"] >= int(ds.step.values[k])
+    assert 0 < at["peak_fpz_width_m"] <= at["length_m"] + 2 * at["grain_m"]
+    assert 0 < at["end_fpz_length_m"] <= at["depth_m"] + 2 * at["grain_m"]
+    assert at["end_crack_tip_m"] <= at["depth_m"]
