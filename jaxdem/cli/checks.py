@@ -533,11 +533,67 @@ def check_bending(args: argparse.Namespace) -> None:
     _outputs(args, [("--out", args.out), *_states(args)], inputs=reads)
 
 
+def _notched_layout(args: argparse.Namespace, length: float, depth: float, x_lo: float,
+                    dbar: float) -> None:
+    """The supports fit the beam, the cylinder the span, the crack the depth (SI)."""
+    from jaxdem.labtests.bending import default_width, layout_problem
+    from jaxdem.labtests.notched_beam import CRACK_FRACTION, NOSE_FRACTION, SPAN_FRACTION
+
+    span = args.span_mm * 1e-3 if args.span_mm is not None else SPAN_FRACTION * length
+    crack = args.crack_mm * 1e-3 if args.crack_mm is not None else CRACK_FRACTION * depth
+    nose = args.nose_radius_mm * 1e-3 if args.nose_radius_mm is not None else \
+        NOSE_FRACTION * depth
+    if crack >= depth:
+        raise Refusal(f"--crack-mm {number_text(crack * 1e3)} must be below the depth H = "
+                      f"{number_text(round(depth * 1e3, 3))} mm", "--crack-mm")
+    if nose >= 0.5 * span:
+        raise Refusal(f"--nose-radius-mm {number_text(nose * 1e3)} must be below S/2 = "
+                      f"{number_text(round(0.5 * span * 1e3, 3))} mm", "--nose-radius-mm")
+    half = 0.5 * default_width(depth, dbar)
+    xc = x_lo + 0.5 * length
+    why = layout_problem([(xc - 0.5 * span, 1.0, half), (xc + 0.5 * span, 1.0, half)],
+                         x_lo, x_lo + length)
+    if why:
+        name = "--span-mm" if args.span_mm is not None else (
+            "--assembly" if args.assembly is not None else "--length-mm")
+        raise Refusal(f"{name}: {why} (L {number_text(round(length * 1e3, 3))} mm, S "
+                      f"{number_text(round(span * 1e3, 3))} mm)", name)
+
+
+def check_notched_beam(args: argparse.Namespace) -> None:
+    if args.dim == 3:
+        raise Refusal("--dim 3: the centre-notched 3D beam of Section A.3 is not built yet; "
+                      "give --dim 2", "--dim")
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("depth_mm", "length_mm", "assembly_dir"), what="beam")
+    else:
+        _assembly_dir(args)
+    _loading_steps(args)
+    if args.assembly is not None:
+        a = read_assembly(args.assembly)
+        if a.dim != 2:
+            raise Refusal(f"--assembly {args.assembly} is a {a.dim}D specimen: the notched "
+                          f"beam is 2D (a beam along x)", "--assembly")
+        lo, hi = a.bounds()
+        _notched_layout(args, float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(lo[0]),
+                        2.0 * float(a.radius.mean()))
+        args.specimen = a
+    else:
+        _notched_layout(args, args.length_mm * 1e-3, args.depth_mm * 1e-3, 0.0,
+                        GENESIS_MEAN_DIAMETER)
+        _size(args, 2, (args.length_mm * 1e-3, args.depth_mm * 1e-3),
+              "--length-mm x --depth-mm")
+    _outputs(args, [("--out", args.out)],
+             inputs=tuple(p for p in (args.assembly,) if p))
+
+
 CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
           "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
           "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
           "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench,
-          "calibrate": check_calibrate, "bending": check_bending}
+          "calibrate": check_calibrate, "bending": check_bending,
+          "notched-beam": check_notched_beam}
 
 
 def check(args: argparse.Namespace) -> None:

@@ -509,3 +509,38 @@ def cmd_bending(args: argparse.Namespace) -> int:
           f"{at['wall_time_s']:.1f} s")
     _write(ds, args.out)
     return _finished(args, ds)
+
+
+def cmd_notched_beam(args: argparse.Namespace) -> int:
+    """Appendix A's 2D notched beam: a beam of --length-mm x --depth-mm made by the genesis
+    (kept in --assembly-dir) or read from --assembly, refined around the crack, cut, loaded by
+    the cylinder; the force-CMOD curve, the AE catalog and the FPZ at the peak."""
+    import dataclasses
+
+    from jaxdem.labtests.notched_beam import default_loading, notched_beam
+    from jaxdem.specimens.beams import cached_beam
+
+    loading = dataclasses.replace(
+        default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
+        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+        record_every=args.record_every, wall_friction=args.wall_friction)
+    a = args.specimen if args.specimen is not None else cached_beam(
+        args.assembly_dir, args.length_mm * 1e-3, args.depth_mm * 1e-3, args.seed,
+        progress=True)
+    mm = lambda v: None if v is None else v * 1e-3  # noqa: E731
+    ds = notched_beam(a, beta=args.beta, span=mm(args.span_mm), crack_depth=mm(args.crack_mm),
+                      nose_radius=mm(args.nose_radius_mm), refine_level=args.refine_level,
+                      phi=args.phi, seed=args.seed, loading=loading, progress=True)
+    at = ds.attrs
+    print(f"notched beam L={at['length_m'] * 1e3:.1f} H={at['depth_m'] * 1e3:.1f} "
+          f"S={at['span_m'] * 1e3:.1f} a={at['crack_depth_m'] * 1e3:.2f} mm beta={at['beta']} "
+          f"seed={at['seed']}: peak {at['peak_load_n_per_m'] / 1e3:.2f} kN/m at CMOD "
+          f"{at['cmod_at_peak_m'] * 1e3:.4f} mm; at the peak {at['peak_n_events']} AE events "
+          f"({at['peak_n_broken']} broken), FPZ width {at['peak_fpz_width_m'] * 1e3:.2f} mm, "
+          f"length {at['peak_fpz_length_m'] * 1e3:.2f} mm (E1-E2 events: width "
+          f"{at['peak_fpz_e1_e2_width_m'] * 1e3:.2f} mm); at the end {at['ae_total_count']} "
+          f"events, {at['ae_total_energy_j'] * 1e3:.3g} mJ, b = {at['ae_b_value']:.3g}; "
+          f"{at['n_particles']} particles ({at['n_refined_children']} refined), "
+          f"{at['steps']} steps, {at['wall_time_s']:.1f} s")
+    _write(ds, args.out)
+    return _finished(args, ds)

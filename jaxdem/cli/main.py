@@ -1,7 +1,8 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
 ``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem envelope``,
 ``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem merge``,
-``jaxdem plot``, ``jaxdem bench``, ``jaxdem calibrate`` and ``jaxdem bending``.
+``jaxdem plot``, ``jaxdem bench``, ``jaxdem calibrate``, ``jaxdem bending`` and
+``jaxdem notched-beam``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the
 library inside is SI. Every input is checked before any compute: a refused one is reported
@@ -27,6 +28,7 @@ from jaxdem.cli.commands import (
     cmd_export_vtk,
     cmd_genesis,
     cmd_merge,
+    cmd_notched_beam,
     cmd_plot,
     cmd_sweep,
     cmd_uniaxial,
@@ -38,7 +40,8 @@ COMMANDS = {"demo": cmd_demo, "uniaxial": cmd_uniaxial, "triaxial": cmd_uniaxial
             "genesis": cmd_genesis, "beta-sweep": cmd_beta_sweep, "envelope": cmd_envelope,
             "brazilian": cmd_brazilian, "sweep": cmd_sweep, "merge": cmd_merge,
             "plot": cmd_plot, "export-vtk": cmd_export_vtk, "bench": cmd_bench,
-            "calibrate": cmd_calibrate, "bending": cmd_bending}
+            "calibrate": cmd_calibrate, "bending": cmd_bending,
+            "notched-beam": cmd_notched_beam}
 
 __all__ = ["COMMANDS", "Refused", "main", "parser"]
 
@@ -49,7 +52,7 @@ def parser() -> Parser:
 
 
 # commands whose --out is one run's result
-SINGLE_RESULT = ("uniaxial", "triaxial", "brazilian", "bending")
+SINGLE_RESULT = ("uniaxial", "triaxial", "brazilian", "bending", "notched-beam")
 
 
 def _unstable(args, e) -> str:

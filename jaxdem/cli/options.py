@@ -409,6 +409,50 @@ def _bending_parser(sub, func) -> None:
     _out(q, "netCDF result file")
 
 
+CRACK_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D (checks)
+REFINE_LEVEL = Range(0, 4, "levels", integer=True)  # labtests.notched_beam.notched_beam
+PHI = Range(0.0, 1.0)  # specimens.refine.split_radii
+
+
+def _notched_beam_parser(sub, func) -> None:
+    """``jaxdem notched-beam``: Appendix A's notched beam (jaxdem.labtests.notched_beam)."""
+    q = _command(sub, "notched-beam", "Appendix A's notched three-point bending beam: an "
+                                      "initial crack, a loading cylinder, force-CMOD, the AE "
+                                      "catalog and the FPZ", func)
+    flag(q, "--dim", "2: Section A.4's beam of unit thickness (3: the centre-notched beam "
+                     "of Section A.3, not built yet: refused)", 2, type=int, choices=(2, 3))
+    flag(q, "--length-mm", "beam length L (when the genesis makes the beam)", 160.0, rng=SIDE)
+    flag(q, "--depth-mm", "beam depth H (when the genesis makes the beam)", 60.0, rng=SIDE)
+    flag(q, "--span-mm", "span S between the supports", None, rng=STRIPE_MM,
+         default_text="146.8/160 L (Section A.4.1's 146.8 mm on 160 mm)")
+    flag(q, "--crack-mm", "depth a of the initial crack from the bottom face (below H)",
+         None, rng=CRACK_MM, default_text="H/10")
+    flag(q, "--nose-radius-mm", "radius of the loading cylinder (below S/2)", None,
+         rng=STRIPE_MM, default_text="H/6")
+    flag(q, "--refine-level", "l of Eqs. 42-43: each particle of the zone around the crack "
+                              "split l times (0: no refined zone)", 2, rng=REFINE_LEVEL)
+    flag(q, "--phi", "phi of Eq. 42 (1: equal children)", 1.0, rng=PHI, unit=False)
+    flag(q, "--beta", "softening coefficient beta (Section A.2: 0.1 or inf)", 0.1, rng=BETA)
+    flag(q, "--seed", "packing, bond-strength and split seed", 0, rng=SEED)
+    flag(q, "--assembly", "read the beam from this netCDF file (2D, along x); then "
+                          "--depth-mm, --length-mm and --assembly-dir do not apply",
+         default_text="none: the genesis makes the beam")
+    flag(q, "--assembly-dir", "where made beams are kept; a beam not found there is made "
+                              "and saved there", "specimens", default_text="./specimens")
+    flag(q, "--load-speed-m-per-s", "terminal speed of the loading cylinder", 0.04,
+         rng=SPEED)
+    flag(q, "--ramp-steps", "steps over which the cylinder reaches its speed", 2000,
+         rng=RAMP)
+    flag(q, "--stop-fraction", "stop once the load has fallen below this fraction of its "
+                               "peak", 0.7, rng=STOP, unit=False)
+    flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
+         1_000_000, rng=MAX_STEPS)
+    flag(q, "--record-every", "steps between records", 100, rng=RECORD)
+    flag(q, "--wall-friction", "friction coefficient of the cylinder and supports", 0.5,
+         rng=FRICTION)
+    _out(q, "netCDF result file")
+
+
 def build_parser(commands: dict, description: str | None = None) -> Parser:
     """The ``jaxdem`` parser; ``commands`` maps each command name to its function."""
     p = Parser(prog="jaxdem", description=description)
@@ -565,6 +609,8 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
 
     if "bending" in commands:
         _bending_parser(sub, commands["bending"])
+    if "notched-beam" in commands:
+        _notched_beam_parser(sub, commands["notched-beam"])
 
     b = _command(sub, "bench", "engine throughput benchmark", commands["bench"])
     switch(b, "--quick", "a few-minute subset")

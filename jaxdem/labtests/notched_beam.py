@@ -27,6 +27,7 @@ from jaxdem.analysis import acoustic_emission as ae
 from jaxdem.analysis.fpz import crack_tip_along, fpz_size
 from jaxdem.common.validation import check_range
 from jaxdem.engine.loop import ChunkEnd
+from jaxdem.labtests import runner
 from jaxdem.labtests.bending import (
     cut_notches,
     default_width,
@@ -40,7 +41,6 @@ from jaxdem.labtests.energy import cumulative_work
 from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.result import result_dataset
-from jaxdem.labtests.runner import _call, run_staged
 from jaxdem.labtests.setup import Setup
 from jaxdem.physics.materials import Material, Strength
 from jaxdem.physics.walls import Wall
@@ -423,9 +423,10 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
         watch.append(AEWatch(test, geo))
         return watch[0]
 
-    ((res, geo, stages),) = run_staged(test, [setup], progress=progress, on_load=on_load)
+    ((res, geo, stages),) = runner.run_staged(test, [setup], progress=progress,
+                                              on_load=on_load)
     ds = result_dataset(test, setup, res, geo, stages, time.perf_counter() - t0,
-                        call=_call(test, setup))
+                        call=runner._call(test, setup))
     w = watch[0]
     onset = ae.first_softened(w.onset, ae.damaged(res.scene.params, res.state),
                               int(res.state.step))

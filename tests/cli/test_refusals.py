@@ -275,13 +275,29 @@ CASES = [
      "--assembly", ""),
     ("bending-depth-beside-assembly", ["bending", "--assembly", str(RECT), "--depth-mm", "30"],
      "--depth-mm", ""),
+    ("notched-dim-3", ["notched-beam", "--dim", "3"], "--dim", ""),
+    ("notched-crack-deep", ["notched-beam", "--depth-mm", "60", "--crack-mm", "60"],
+     "--crack-mm", "mm"),
+    ("notched-crack-zero", ["notched-beam", "--crack-mm", "0"], "--crack-mm", "mm"),
+    ("notched-nose-wide", ["notched-beam", "--span-mm", "100", "--nose-radius-mm", "50"],
+     "--nose-radius-mm", "mm"),
+    ("notched-span-off-beam", ["notched-beam", "--length-mm", "160", "--span-mm", "170"],
+     "--span-mm", ""),
+    ("notched-refine-level", ["notched-beam", "--refine-level", "5"], "--refine-level",
+     "levels"),
+    ("notched-phi", ["notched-beam", "--phi", "1.5"], "--phi", ""),
+    ("notched-speed-zero", ["notched-beam", "--load-speed-m-per-s", "0"],
+     "--load-speed-m-per-s", "m/s"),
+    ("notched-depth-beside-assembly", ["notched-beam", "--assembly", str(RECT), "--depth-mm",
+                                       "30"], "--depth-mm", ""),
+    ("notched-assembly-narrow", ["notched-beam", "--assembly", str(RECT)], "--assembly", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
 
 
 assert len(CASES) >= 30 and len({c[0] for c in CASES}) == len(CASES)  # many kinds, named once
-assert len({c[1][0] for c in CASES if c[1]}) == 13  # across every command
+assert len({c[1][0] for c in CASES if c[1]}) == 14  # across every command
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -391,7 +407,7 @@ def test_every_flag_has_help_and_shows_its_default():
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subs.choices) == {"demo", "uniaxial", "triaxial", "genesis", "beta-sweep",
                                  "envelope", "brazilian", "sweep", "merge", "plot", "export-vtk",
-                                 "bench", "calibrate", "bending"}
+                                 "bench", "calibrate", "bending", "notched-beam"}
     for name, q in subs.choices.items():
         for a in q._actions:
             if isinstance(a, argparse._HelpAction):
