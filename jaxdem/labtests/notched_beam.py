@@ -364,6 +364,11 @@ def prepare(a: Assembly, test: NotchedBeam, refine_level: int = 0, phi: float = 
         zt = ZONE_HEIGHT_FRACTION * depth if test.zone_height is None else test.zone_height
         a = refine(a, zone_mask(a, xc, float(lo[1]), zh, zt), level=refine_level, phi=phi,
                    seed=seed)
+        if a.info["refined_max_overlap_m"] > a.info["refined_overlap_tolerance_m"]:
+            raise ValueError(f"refine: the split particles still overlap by "
+                             f"{a.info['refined_max_overlap_m']:.3g} m (above "
+                             f"{a.info['refined_overlap_tolerance_m']:.3g} m): a smaller zone "
+                             f"or refine_level")
         lo, hi = a.bounds()
     crack = CRACK_FRACTION * depth if test.crack_depth is None else test.crack_depth
     return cut_notches(a, crack, x=xc, faces=("bottom",))

@@ -84,6 +84,8 @@ def split_positions(centre: np.ndarray, r0: np.ndarray, r1: np.ndarray, r2: np.n
 OVERLAP_TOL = 1e-5  # the largest overlap :func:`refine` leaves, × the children's mean radius
 GROW_FROM = 0.7  # the moving particles' starting size in :func:`separate`, × their radius
 GROW_SWEEPS = 500  # ... grown to their full size over this many sweeps
+MOMENTUM = 0.9  # heavy-ball momentum of the sweeps in :func:`separate`, restarted when the
+# overlaps grow (it speeds up the slow, diffusive escape of the zone's excess area)
 
 
 def _pairs(x: np.ndarray, r: np.ndarray, moving: np.ndarray, reach: float) -> np.ndarray:
@@ -116,7 +118,8 @@ def separate(x: np.ndarray, r: np.ndarray, moving: np.ndarray, lo: np.ndarray | 
              tolerance: float = 0.0) -> np.ndarray:
     """Push overlapping pairs apart, moving only the ``moving`` particles (a Jacobi
     projection: each pair's overlap split between its moving members, the moves of one sweep
-    summed per particle and divided by the square root of their number), the moving ones
+    summed per particle and divided by the square root of their number, with heavy-ball
+    momentum 0.9 restarted whenever the sum of squared overlaps grows), the moving ones
     grown from 0.7 of their radii to their full size over the first 500 sweeps and
     kept inside the box [lo + r, hi − r] when one is given; it stops once every overlap is
     at most ``tolerance``.
@@ -137,6 +140,8 @@ def separate(x: np.ndarray, r: np.ndarray, moving: np.ndarray, lo: np.ndarray | 
     reach = 2.0 * float(r.max())
     grow = min(max(1, iterations // 2), GROW_SWEEPS)
     tol = float(tolerance)
+    vel = np.zeros_like(x)
+    last = math.inf
     for it in range(iterations):
         # the moving particles grow from GROW_FROM of their size over the first half (as a
         # genesis expands its radii), which untangles the overlaps a split leaves
@@ -153,6 +158,10 @@ def separate(x: np.ndarray, r: np.ndarray, moving: np.ndarray, lo: np.ndarray | 
         if not hit.any():
             continue
         p, ov = pairs[hit], ov[hit]
+        energy = float(np.sum(ov**2))
+        if energy > last:  # restart the momentum when the overlaps grew
+            vel[:] = 0.0
+        last = energy
         i, j = p[:, 0], p[:, 1]
         d = x[j] - x[i]
         n = d / np.maximum(np.linalg.norm(d, axis=1), 1e-30)[:, None]
@@ -165,14 +174,17 @@ def separate(x: np.ndarray, r: np.ndarray, moving: np.ndarray, lo: np.ndarray | 
         np.add.at(count, i[mi], 1.0)
         np.add.at(count, j[mj], 1.0)
         move = moving & (count > 0)
-        x[move] += push[move] / np.sqrt(count[move, None])
+        step = np.zeros_like(x)
+        step[move] = push[move] / np.sqrt(count[move, None])
+        vel = MOMENTUM * vel + step
+        x[moving] += vel[moving]
         if lo is not None:
             x[moving] = np.clip(x[moving], lo + rr[moving, None], hi - rr[moving, None])
     return x
 
 
 def refine(a: Assembly, zone: np.ndarray, xi: float | None = None, level: int = 1,
-           phi: float = 1.0, seed: int = 0, iterations: int = 5000,
+           phi: float = 1.0, seed: int = 0, iterations: int = 20_000,
            halo: float = 8.0, bond_tolerance: float | None = None) -> Assembly:
     """The assembly with the particles of ``zone`` split by Eqs. 42–43 (module docstring).
 
@@ -195,7 +207,8 @@ def refine(a: Assembly, zone: np.ndarray, xi: float | None = None, level: int = 
         The refined :class:`Assembly`: the untouched particles first (in their order), then
         the new ones; ``info``: ``refined_level``, ``refined_phi``, ``refined_xi``,
         ``refined_parents``, ``refined_children``, ``refined_max_overlap_m`` (the largest
-        overlap left on a pair with a new particle), ``refined_mean_radius_m``,
+        overlap left on a pair with a new particle; above ``refined_overlap_tolerance_m``
+        the relaxation did not converge in ``iterations``), ``refined_mean_radius_m``,
         ``refined_unbonded`` (new particles left without a bond, floaters in a pore).
     """
     if a.dim != 2:
@@ -229,6 +242,7 @@ def refine(a: Assembly, zone: np.ndarray, xi: float | None = None, level: int = 
     info.update(refined_level=int(level), refined_phi=float(phi), refined_xi=xi,
                 refined_parents=int(zone.sum()), refined_children=int(len(r)),
                 refined_max_overlap_m=float(max(0.0, -gap.min())) if len(gap) else 0.0,
+                refined_overlap_tolerance_m=OVERLAP_TOL * float(r.mean()) if len(r) else 0.0,
                 refined_mean_radius_m=float(r.mean()) if len(r) else math.nan,
                 refined_unbonded=int(len(r) - len(np.intersect1d(
                     np.arange(keep.n_particles, len(rad)), bonds.ravel()))))
