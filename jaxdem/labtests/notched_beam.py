@@ -414,9 +414,15 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
     check_range("beta", beta, 0.0, math.inf, low_open=True)
     check_range("refine_level", refine_level, 0, 4)
     t0 = time.perf_counter()
+    # the sizes the thesis gives as fractions are of the beam as given (a refined zone's
+    # faces bulge a little, refine.py)
     lo, hi = a.bounds()
-    crack = CRACK_FRACTION * float(hi[1] - lo[1]) if crack_depth is None else crack_depth
-    test = NotchedBeam(span=span, crack_depth=crack, nose_radius=nose_radius)
+    length, depth = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    test = NotchedBeam(
+        span=SPAN_FRACTION * length if span is None else span,
+        crack_depth=CRACK_FRACTION * depth if crack_depth is None else crack_depth,
+        nose_radius=NOSE_FRACTION * depth if nose_radius is None else nose_radius,
+        zone_half=ZONE_HALF_FRACTION * depth, zone_height=ZONE_HEIGHT_FRACTION * depth)
     b = prepare(a, test, refine_level, phi, seed)
     setup = Setup(b, beta=beta, material=appendix_a_material() if material is None
                   else material, strengths=appendix_a_strengths() if strengths is None
