@@ -165,7 +165,7 @@ def notch_crossings(a: Assembly, x: float, depth: float, faces: tuple[str, ...] 
     """The bonds that cross the notches of depth ``depth`` on the line x = ``x``.
 
     Args:
-        a: the beam (2D).
+        a: the beam (2D; 3D: the notches are through the thickness, only x and y count).
         x: the notches' line [m].
         depth: a [m]: the top notch spans y ∈ [hi − a, hi], the bottom one [lo, lo + a].
         faces: the faces notched, 'top' and/or 'bottom' (default both: Section 4.5.1's double
@@ -196,7 +196,8 @@ def cut_notches(a: Assembly, depth: float, x: float | None = None, width: float 
     one notch, from the face ``faces`` names (Appendix A's bottom notch and initial crack).
 
     Args:
-        a: the beam (2D).
+        a: the beam (2D; or 3D, the notches then through the thickness along z, as Appendix
+            A's centre notch).
         depth: a [m], less than D/2 (two notches) or D (one).
         x: the notches' line [m] (default the centre of the bounding box).
         width: the notches' width [m]; 0 (default): the bonds crossing them are removed and
@@ -210,8 +211,6 @@ def cut_notches(a: Assembly, depth: float, x: float | None = None, width: float 
         ``notch_particles_removed``).
     """
     lo, hi = a.bounds()
-    if a.dim != 2:
-        raise ValueError("cut_notches: the bending tests are 2D")
     reach = float(hi[1] - lo[1]) / (2.0 if len(set(faces)) == 2 else 1.0)
     check_range("notch depth [m]", depth, 0.0, reach, low_open=True, high_open=True)
     check_range("notch width [m]", width, 0.0, float(hi[0] - lo[0]), high_open=True)

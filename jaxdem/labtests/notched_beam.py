@@ -1,9 +1,12 @@
-"""Appendix A's notched three-point bending beam in 2D (Section A.4; MODEL.md §14.8): a beam
-L × H (160 × 60 mm in the thesis) on two supports a span S apart (146.8 mm), an initial crack
-of no width at the bottom centre (the bonds crossing a vertical segment removed,
-:func:`jaxdem.labtests.bending.cut_notches` with ``faces=('bottom',)``), optionally a refined
-zone around it (:func:`jaxdem.specimens.refine.refine`, Eqs. 42–43), loaded at the top centre
-by a circular rigid wall (``Wall.cylinder``, ``inside=False``) moving down at 0.04 m/s.
+"""Appendix A's notched three-point bending beam (Sections A.3 and A.4; MODEL.md §14.8). In 2D
+(Section A.4) a beam L × H (160 × 60 mm in the thesis) on two supports a span S apart (146.8
+mm), an initial crack of no width at the bottom centre (the bonds crossing a vertical segment
+removed, :func:`jaxdem.labtests.bending.cut_notches` with ``faces=('bottom',)``), optionally a
+refined zone around it (:func:`jaxdem.specimens.refine.refine`, Eqs. 42–43), loaded at the top
+centre by a circular rigid wall (``Wall.cylinder``, ``inside=False``) moving down at 0.04 m/s. In 3D
+(Section A.3) the centre-notched beam L × H × T (104 × 30 × 25 mm): the notch through the
+thickness (width 0: the bonds crossing its plane removed; or a slot of particles removed),
+the cylinder's axis and the support stripes along z, Table A.1's material; no refined zone.
 
 Read-outs over ``record``: the load P (the vertical force of the particles on the loading
 cylinder, N/m), its travel, the supports' reaction and the CMOD
@@ -72,6 +75,20 @@ def appendix_a_strengths() -> tuple[Strength, Strength]:
     return Strength.gaussian(5e6, 0.05e6), Strength.gaussian(320e6, 3.2e6)
 
 
+def table_a1_material() -> Material:
+    """Table A.1's micro-parameters (3D): E = Ē = 5 GPa, k_n/k_s = 2.5, k̄_n/k̄_s = 1, μ = 0.5,
+    ρ = 2630 kg/m³, moment factor 1, α = 1; λ̄ = 1 (the table prints 1.66, MODEL.md A12)."""
+    return Material(contact_modulus=5e9, contact_stiffness_ratio=2.5, friction=0.5,
+                    bond_modulus=5e9, bond_stiffness_ratio=1.0, radius_multiplier=1.0,
+                    density=2630.0, unload_alpha=1.0, moment_factor=1.0)
+
+
+def table_a1_strengths() -> tuple[Strength, Strength]:
+    """Table A.1's bond strengths: σ̄_n = 10 ± 1 MPa, σ̄_s = 100 ± 10 MPa (Gaussian), not
+    scaled by Eq. 10 (Section A.3: "the normal bond strength is not scaled")."""
+    return Strength.gaussian(10e6, 1e6), Strength.gaussian(100e6, 10e6)
+
+
 def default_loading() -> Loading:
     """The cylinder at 0.04 m/s (Section A.4.1), ramped over 2,000 steps; stop when the load
     has fallen below 70 % of its peak (as the bending tests; the thesis follows the post-peak
@@ -138,7 +155,7 @@ def zone_mask(a: Assembly, xc: float, y_bottom: float, half: float, height: floa
 
 @dataclasses.dataclass(frozen=True)
 class NotchedBeam:
-    """Appendix A's notched three-point bending (2D; the module's docstring).
+    """Appendix A's notched three-point bending (2D or 3D; the module's docstring).
 
     Args:
         span: S [m] (None: 146.8/160 of the beam's length).
@@ -176,6 +193,7 @@ class NotchedBeam:
         lo, hi = a.bounds()
         c = 0.5 * (lo + hi)
         length, depth = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+        thickness = float(hi[2] - lo[2]) if a.dim == 3 else 1.0
         dbar = 2.0 * float(a.radius.mean())
         span = SPAN_FRACTION * length if self.span is None else self.span
         crack_x = float(a.info.get("notch_x_m", c[0]))
@@ -190,7 +208,8 @@ class NotchedBeam:
         zone = zone_mask(a, crack_x, float(lo[1]), zh, zt)
         grain = 2.0 * float(a.radius[zone].mean()) if zone.any() else dbar
         return NotchedBeamGeometry(
-            2, lo, hi, c, length, depth, 1.0, float(span), crack_x, float(crack), float(nose),
+            a.dim, lo, hi, c, length, depth, thickness, float(span), crack_x, float(crack),
+            float(nose),
             float(c[0]), nose_height(a, float(c[0]), float(nose)), sx, sy, 0.5 * float(ws),
             dbar, grain, float(zh), float(zt))
 
@@ -198,8 +217,6 @@ class NotchedBeam:
         """Refuse a 3D specimen, supports that do not fit, a cylinder wider than the span, an
         initial crack with bonds still across it, or a crack as deep as the beam."""
         a = setup.specimen
-        if a.dim != 2:
-            raise ValueError("specimen: the notched beam of Section A.4 is 2D (3D: not yet)")
         if setup.ghosts or setup.padded_bonds:
             raise ValueError("specimen: the notched beam runs one unpadded member")
         g = self.geometry(setup)
@@ -229,10 +246,18 @@ class NotchedBeam:
         :data:`CHUNK_RECORDS` records."""
         loading = loading_of(self, setup)
         mu = loading.wall_friction
-        walls = [Wall.cylinder((geo.nose_x, geo.nose_y), geo.nose_radius, inside=False,
-                               velocity=(0.0, -loading.velocity), friction=mu)]
-        walls += [Wall.plane((float(x), float(y)), (0.0, 1.0), velocity=(0.0, 0.0),
-                             half_extent=geo.support_half, friction=mu)
+        if geo.dim == 2:
+            z, axis, down, up, half = (), None, (0.0, -loading.velocity), (0.0, 1.0), \
+                geo.support_half
+        else:  # the cylinder's axis along z; the stripes through the thickness (their first
+            # tangent is z, the second x: walls._tangents of the normal +y)
+            z, axis = (float(geo.centre[2]),), (0.0, 0.0, 1.0)
+            down, up = (0.0, -loading.velocity, 0.0), (0.0, 1.0, 0.0)
+            half = (geo.thickness, geo.support_half)
+        walls = [Wall.cylinder((geo.nose_x, geo.nose_y, *z), geo.nose_radius, axis=axis,
+                               inside=False, velocity=down, friction=mu)]
+        walls += [Wall.plane((float(x), float(y), *z), up, velocity=(0.0,) * geo.dim,
+                             half_extent=half, friction=mu)
                   for x, y in zip(geo.support_x, geo.support_y, strict=True)]
         probe = cmod_probe(setup.specimen, geo.crack_x, 0.0, self.cmod_reach,
                            float(geo.lo[1]))
@@ -263,28 +288,30 @@ class NotchedBeam:
         return cumulative_work(c["load"], c["deflection"])
 
     def variables(self, c: dict, geo: NotchedBeamGeometry) -> dict[str, tuple]:
+        unit = "N/m" if geo.dim == 2 else "N"
         return {
-            "load": ("record", c["load"], {"units": "N/m",
+            "load": ("record", c["load"], {"units": unit,
                                            "long_name": "load P on the cylinder"}),
             "deflection": ("record", c["deflection"],
                            {"units": "m", "long_name": "travel of the cylinder"}),
             "reaction": ("record", c["reaction"],
-                         {"units": "N/m", "long_name": "total load on the supports"}),
+                         {"units": unit, "long_name": "total load on the supports"}),
             "cmod": ("record", c["cmod"], {"units": "m",
                                            "long_name": "crack-mouth opening displacement"}),
         }
 
     def readouts(self, c: dict, rec: dict, catalog: dict, geo: NotchedBeamGeometry,
                  setup: Setup) -> dict:
-        """The peak (load, CMOD, travel), the tensile and shear micro-cracks at the peak and
-        at the end, and the geometry."""
+        """The peak (load: ``peak_load_n_per_m`` in 2D, ``peak_load_n`` in 3D; CMOD, travel),
+        the tensile and shear micro-cracks at the peak and at the end, and the geometry."""
         load = c["load"]
         k = int(np.argmax(load)) if len(load) else 0
         step_k = int(rec["step"][k]) if len(load) else 0
         mode = np.asarray(catalog["mode"])
         at_peak = np.asarray(catalog["step"]) <= step_k
+        key = "peak_load_n_per_m" if geo.dim == 2 else "peak_load_n"
         return dict(
-            peak_index=k, peak_load_n_per_m=float(load[k]) if len(load) else math.nan,
+            peak_index=k, **{key: float(load[k]) if len(load) else math.nan},
             cmod_at_peak_m=float(c["cmod"][k]) if len(load) else math.nan,
             deflection_at_peak_m=float(c["deflection"][k]) if len(load) else math.nan,
             n_tensile_at_peak=int(np.sum(at_peak & (mode == 1))),
@@ -324,14 +351,17 @@ def fpz_readouts(cat: dict, geo: NotchedBeamGeometry, prefix: str) -> dict:
     """FPZ length and width of an AE catalog: of all its events and of those with
     E₁ ≤ E ≤ E₂ (Fig. A.16's FPZ), along the crack line from its mouth; the crack's tip
     (its furthest broken bond) and the process zone's length ahead of it."""
-    axis, origin = np.array([0.0, 1.0]), np.array([geo.crack_x, float(geo.lo[1])])
+    axis = np.eye(geo.dim)[1]
+    origin = np.r_[geo.crack_x, float(geo.lo[1]), np.zeros(geo.dim - 2)]
+    across = np.eye(geo.dim)[0]  # 3D: across the notch plane, not through the thickness
     pos, e = cat["position"], cat["energy"]
     broken = cat["break_step"] >= 0
     tip = crack_tip_along(pos[broken], axis, origin)
     out = {f"{prefix}n_events": int(len(e)), f"{prefix}n_broken": int(broken.sum()),
            f"{prefix}crack_tip_m": math.nan if tip is None else tip}
     for tag, keep in (("", np.ones(len(e), bool)), ("e1_e2_", (e >= ae.E1) & (e <= ae.E2))):
-        r = fpz_size(pos[keep], geo.grain, axis=axis, origin=origin, crack_tip=tip)
+        r = fpz_size(pos[keep], geo.grain, axis=axis, origin=origin, crack_tip=tip,
+                     across=across)
         out.update({f"{prefix}fpz_{tag}length_m": r["length"],
                     f"{prefix}fpz_{tag}width_m": r["width"],
                     f"{prefix}fpz_{tag}length_ahead_m": r["fpz_length"]})
@@ -353,9 +383,11 @@ def ae_readouts(cat: dict) -> dict:
 
 
 def prepare(a: Assembly, test: NotchedBeam, refine_level: int = 0, phi: float = 1.0,
-            seed: int = 0) -> Assembly:
-    """The beam refined around the crack (``refine_level`` > 0, Eqs. 42–43) and cut by the
-    initial crack (the bonds crossing the segment x = x_c, y ≤ y_bottom + a removed)."""
+            seed: int = 0, notch_width: float = 0.0) -> Assembly:
+    """The beam refined around the crack (``refine_level`` > 0, Eqs. 42–43; 2D) and cut by
+    the initial crack (the bonds crossing the segment, 3D the plane, x = x_c,
+    y ≤ y_bottom + a removed; with ``notch_width`` [m] > 0 also the particles reaching into
+    the slot)."""
     lo, hi = a.bounds()
     depth = float(hi[1] - lo[1])
     xc = 0.5 * float(lo[0] + hi[0])
@@ -371,28 +403,32 @@ def prepare(a: Assembly, test: NotchedBeam, refine_level: int = 0, phi: float = 
                              f"or refine_level")
         lo, hi = a.bounds()
     crack = CRACK_FRACTION * depth if test.crack_depth is None else test.crack_depth
-    return cut_notches(a, crack, x=xc, faces=("bottom",))
+    return cut_notches(a, crack, x=xc, width=notch_width, faces=("bottom",))
 
 
 def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
                  crack_depth: float | None = None, nose_radius: float | None = None,
-                 refine_level: int = 0, phi: float = 1.0, material: Material | None = None,
+                 notch_width: float = 0.0, refine_level: int = 0, phi: float = 1.0,
+                 material: Material | None = None,
                  strengths=None, seed: int = 0, loading: Loading | None = None,
                  dt: float | None = None, dtype=jnp.float64, progress: bool = False):
-    """Appendix A's 2D notched beam of ``a``: refined (optional), cut, run, with its AE
+    """Appendix A's notched beam of ``a``: refined (optional, 2D), cut, run, with its AE
     catalog and FPZ read-outs.
 
     Args:
-        a: the beam (2D, along x; e.g. ``jaxdem genesis --dim 2 --width-mm 160
-            --height-mm 60``).
+        a: the beam along x, depth along y (2D, e.g. ``jaxdem genesis --dim 2 --width-mm
+            160 --height-mm 60``; 3D the thickness along z).
         beta: softening coefficient β (Section A.2: 0.1 or ∞).
         span: S [m] (None: 146.8/160 L).
         crack_depth: a [m] of the initial crack (None: 0.1 H).
         nose_radius: [m] of the loading cylinder (None: H/6).
+        notch_width: [m] of the notch (0: the crossing bonds removed, no particle).
         refine_level: l of Eqs. 42–43 (0: no refined zone).
         phi: φ of Eq. 42.
-        material: micro-parameters (None: :func:`appendix_a_material`).
-        strengths: (normal, shear) laws (None: :func:`appendix_a_strengths`).
+        material: micro-parameters (None: 2D :func:`appendix_a_material`, 3D
+            :func:`table_a1_material`).
+        strengths: (normal, shear) laws (None: 2D :func:`appendix_a_strengths`, 3D
+            :func:`table_a1_strengths`).
         seed: seed of the strength draws and of the split directions.
         loading: default :func:`default_loading`.
         dt: time step [s].
@@ -423,11 +459,14 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
         crack_depth=CRACK_FRACTION * depth if crack_depth is None else crack_depth,
         nose_radius=NOSE_FRACTION * depth if nose_radius is None else nose_radius,
         zone_half=ZONE_HALF_FRACTION * depth, zone_height=ZONE_HEIGHT_FRACTION * depth)
-    b = prepare(a, test, refine_level, phi, seed)
-    setup = Setup(b, beta=beta, material=appendix_a_material() if material is None
-                  else material, strengths=appendix_a_strengths() if strengths is None
-                  else strengths, seed=seed, loading=loading, dtype=str(jnp.dtype(dtype)),
-                  dt=dt)
+    if refine_level and a.dim != 2:
+        raise ValueError("refine_level: the refined zone is 2D (Section A.4); give 0 in 3D")
+    b = prepare(a, test, refine_level, phi, seed, notch_width)
+    mat, laws = (appendix_a_material(), appendix_a_strengths()) if a.dim == 2 else \
+        (table_a1_material(), table_a1_strengths())
+    setup = Setup(b, beta=beta, material=mat if material is None else material,
+                  strengths=laws if strengths is None else strengths, seed=seed,
+                  loading=loading, dtype=str(jnp.dtype(dtype)), dt=dt)
     watch: list[AEWatch] = []
 
     def on_load(geo):
@@ -447,6 +486,7 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
     ds.attrs.update(peak_catalog_step=w.peak_step, **fpz_readouts(peak, geo, "peak_"),
                     **fpz_readouts(end, geo, "end_"), **ae_readouts(end),
                     refine_level=int(refine_level), refine_phi=float(phi),
+                    notch_width_m=float(notch_width),
                     n_refined_children=int(b.info.get("refined_children", 0)),
                     refined_max_overlap_m=float(b.info.get("refined_max_overlap_m", 0.0)))
     return ds

@@ -77,3 +77,55 @@ def test_tiny_notched_beam_end_to_end(beam):
     assert 0 < at["peak_fpz_width_m"] <= at["length_m"] + 2 * at["grain_m"]
     assert 0 < at["end_fpz_length_m"] <= at["depth_m"] + 2 * at["grain_m"]
     assert at["end_crack_tip_m"] <= at["depth_m"]
+
+
+def beam3d() -> Assembly:
+    """A 3D beam 25 × 17 × 16.5 mm (x × y × z, 382 spheres) carved from the shipped
+    20 × 25 mm cylinder (its axis turned to x)."""
+    from jaxdem.specimens.assembly import carve_box
+    from jaxdem.specimens.shipped import shipped_path
+
+    c = carve_box(load(shipped_path("cyl3d_20x25mm_seed0.nc")), (0.003, 0.003, -1.0),
+                  (0.017, 0.017, 1.0))
+    return Assembly(c.position[:, [2, 1, 0]].copy(), c.radius, c.bonds, c.density,
+                    dict(c.info))
+
+
+def test_3d_notch_plane_and_walls():
+    """3D: two layers of the 2D grid of test_cmod_crack along z; the notch plane x = 2 mm,
+    2 mm deep, cuts the bonds 0-1 and the diagonal 0-4 of both layers and nothing between
+    the layers. The 3D beam's cylinder lies along z and its supports span the thickness."""
+    x2 = np.array([(1, 1), (3, 1), (5, 1), (1, 3), (3, 3), (5, 3)], float) * 1e-3
+    pos = np.vstack([np.c_[x2, np.full(6, 1e-3)], np.c_[x2, np.full(6, 3e-3)]])
+    b2 = np.array([[0, 1], [1, 2], [3, 4], [4, 5], [0, 3], [1, 4], [2, 5], [0, 4]])
+    bonds = np.vstack([b2, b2 + 6, np.c_[np.arange(6), np.arange(6) + 6]])
+    a = Assembly(pos, np.full(12, 1e-3), bonds)
+    cut = np.flatnonzero(notch_crossings(a, 2e-3, 2e-3, ("bottom",)))
+    assert set(cut) == {0, 7, 8, 15}
+    b = beam3d()
+    test = NotchedBeam(span=0.018, crack_depth=0.004)
+    s = Setup(prepare(b, test), beta=0.1)
+    g = test.geometry(s)
+    lo, hi = b.bounds()
+    assert g.dim == 3 and g.thickness == pytest.approx(float(hi[2] - lo[2]))
+    st = test.stage(s, g, "load", None)
+    nose, left, right = st.walls
+    assert nose.kind == "cylinder" and nose.normal == (0.0, 0.0, 1.0) and not nose.inside
+    assert nose.velocity == (0.0, -0.04, 0.0)
+    assert left.half_extent == (g.thickness, g.support_half)
+    assert st.probes.shape == (1, b.n_particles, 3)
+
+
+@pytest.mark.slow
+def test_tiny_3d_notched_beam_end_to_end():
+    """The 3D beam (weak bonds, 1 MPa, so that it breaks in a few thousand steps): a peak,
+    an opening CMOD, AE events, a load in N."""
+    from jaxdem.physics.materials import Strength
+
+    loading = dataclasses.replace(default_loading(), max_steps=20_000)
+    ds = notched_beam(beam3d(), span=0.018, crack_depth=0.004, loading=loading,
+                      strengths=(Strength.gaussian(1e6, 1e5), Strength.gaussian(1e7, 1e6)))
+    at = ds.attrs
+    assert at["unstable"] == 0 and at["peak_load_n"] > 0 and ds["load"].attrs["units"] == "N"
+    assert at["assembly_notch_bonds_removed"] > 0
+    assert at["cmod_at_peak_m"] > 0 and at["ae_total_count"] >= at["end_n_broken"] > 0
