@@ -561,29 +561,46 @@ def _notched_layout(args: argparse.Namespace, length: float, depth: float, x_lo:
 
 
 def check_notched_beam(args: argparse.Namespace) -> None:
-    if args.dim == 3:
-        raise Refusal("--dim 3: the centre-notched 3D beam of Section A.3 is not built yet; "
-                      "give --dim 2", "--dim")
     args.specimen = None
     if args.assembly is not None:
-        _not_beside_assembly(args, ("depth_mm", "length_mm", "assembly_dir"), what="beam")
+        _not_beside_assembly(args, ("depth_mm", "length_mm", "thickness_mm", "assembly_dir"),
+                             what="beam")
+        a = read_assembly(args.assembly)
+        if given(args, "dim") and a.dim != args.dim:
+            raise Refusal(f"--dim {args.dim} does not match --assembly {args.assembly}, a "
+                          f"{a.dim}D specimen", "--dim")
+        args.dim = a.dim
     else:
         _assembly_dir(args)
+    if args.dim == 2 and given(args, "thickness_mm"):
+        raise Refusal("--thickness-mm applies only to a 3D beam (--dim 3); a 2D beam has "
+                      "unit thickness", "--thickness-mm")
+    if args.dim == 3 and args.refine_level:
+        raise Refusal("--refine-level applies only to the 2D beam (Section A.4's refined "
+                      "zone); give 0 or leave it out with --dim 3", "--refine-level")
+    if args.refine_level is None:
+        args.refine_level = 2 if args.dim == 2 else 0
+    if given(args, "phi") and not args.refine_level:
+        raise Refusal("--phi applies only with a refined zone (--refine-level above 0)",
+                      "--phi")
     _loading_steps(args)
     if args.assembly is not None:
-        a = read_assembly(args.assembly)
-        if a.dim != 2:
-            raise Refusal(f"--assembly {args.assembly} is a {a.dim}D specimen: the notched "
-                          f"beam is 2D (a beam along x)", "--assembly")
         lo, hi = a.bounds()
         _notched_layout(args, float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(lo[0]),
                         2.0 * float(a.radius.mean()))
         args.specimen = a
     else:
+        if args.length_mm is None:
+            args.length_mm = 160.0 if args.dim == 2 else 104.0
+        if args.depth_mm is None:
+            args.depth_mm = 60.0 if args.dim == 2 else 30.0
         _notched_layout(args, args.length_mm * 1e-3, args.depth_mm * 1e-3, 0.0,
                         GENESIS_MEAN_DIAMETER)
-        _size(args, 2, (args.length_mm * 1e-3, args.depth_mm * 1e-3),
-              "--length-mm x --depth-mm")
+        size = (args.length_mm * 1e-3, args.depth_mm * 1e-3)
+        if args.dim == 3:
+            size += (args.thickness_mm * 1e-3,)
+        _size(args, args.dim, size, "--length-mm x --depth-mm" +
+              (" x --thickness-mm" if args.dim == 3 else ""))
     _outputs(args, [("--out", args.out)],
              inputs=tuple(p for p in (args.assembly,) if p))
 

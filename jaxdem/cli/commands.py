@@ -526,15 +526,19 @@ def cmd_notched_beam(args: argparse.Namespace) -> int:
         record_every=args.record_every, wall_friction=args.wall_friction)
     a = args.specimen if args.specimen is not None else cached_beam(
         args.assembly_dir, args.length_mm * 1e-3, args.depth_mm * 1e-3, args.seed,
-        progress=True)
+        progress=True, thickness=args.thickness_mm * 1e-3 if args.dim == 3 else None)
     mm = lambda v: None if v is None else v * 1e-3  # noqa: E731
     ds = notched_beam(a, beta=args.beta, span=mm(args.span_mm), crack_depth=mm(args.crack_mm),
-                      nose_radius=mm(args.nose_radius_mm), refine_level=args.refine_level,
-                      phi=args.phi, seed=args.seed, loading=loading, progress=True)
+                      nose_radius=mm(args.nose_radius_mm), notch_width=args.notch_width_mm
+                      * 1e-3, refine_level=args.refine_level, phi=args.phi, seed=args.seed,
+                      loading=loading, progress=True)
     at = ds.attrs
-    print(f"notched beam L={at['length_m'] * 1e3:.1f} H={at['depth_m'] * 1e3:.1f} "
+    peak = (f"{at['peak_load_n_per_m'] / 1e3:.2f} kN/m" if at["dim"] == 2 else
+            f"{at['peak_load_n']:.1f} N")
+    size = f"T={at['thickness_m'] * 1e3:.1f} " if at["dim"] == 3 else ""
+    print(f"notched beam L={at['length_m'] * 1e3:.1f} H={at['depth_m'] * 1e3:.1f} {size}"
           f"S={at['span_m'] * 1e3:.1f} a={at['crack_depth_m'] * 1e3:.2f} mm beta={at['beta']} "
-          f"seed={at['seed']}: peak {at['peak_load_n_per_m'] / 1e3:.2f} kN/m at CMOD "
+          f"seed={at['seed']}: peak {peak} at CMOD "
           f"{at['cmod_at_peak_m'] * 1e3:.4f} mm; at the peak {at['peak_n_events']} AE events "
           f"({at['peak_n_broken']} broken), FPZ width {at['peak_fpz_width_m'] * 1e3:.2f} mm, "
           f"length {at['peak_fpz_length_m'] * 1e3:.2f} mm (E1-E2 events: width "

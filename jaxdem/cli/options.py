@@ -419,18 +419,25 @@ def _notched_beam_parser(sub, func) -> None:
     q = _command(sub, "notched-beam", "Appendix A's notched three-point bending beam: an "
                                       "initial crack, a loading cylinder, force-CMOD, the AE "
                                       "catalog and the FPZ", func)
-    flag(q, "--dim", "2: Section A.4's beam of unit thickness (3: the centre-notched beam "
-                     "of Section A.3, not built yet: refused)", 2, type=int, choices=(2, 3))
-    flag(q, "--length-mm", "beam length L (when the genesis makes the beam)", 160.0, rng=SIDE)
-    flag(q, "--depth-mm", "beam depth H (when the genesis makes the beam)", 60.0, rng=SIDE)
+    flag(q, "--dim", "2: Section A.4's beam of unit thickness; 3: Section A.3's "
+                     "centre-notched beam of --thickness-mm", 2, type=int, choices=(2, 3))
+    flag(q, "--length-mm", "beam length L (when the genesis makes the beam)", None, rng=SIDE,
+         default_text="160 mm in 2D, 104 mm in 3D")
+    flag(q, "--depth-mm", "beam depth H (when the genesis makes the beam)", None, rng=SIDE,
+         default_text="60 mm in 2D, 30 mm in 3D")
+    flag(q, "--thickness-mm", "3D beam thickness T (when the genesis makes the beam)", 25.0,
+         rng=THICKNESS)
     flag(q, "--span-mm", "span S between the supports", None, rng=STRIPE_MM,
          default_text="146.8/160 L (Section A.4.1's 146.8 mm on 160 mm)")
     flag(q, "--crack-mm", "depth a of the initial crack from the bottom face (below H)",
          None, rng=CRACK_MM, default_text="H/10")
+    flag(q, "--notch-width-mm", "width of the notch (0: the bonds crossing it removed, no "
+                                "particle)", 0.0, rng=NOTCH_WIDTH_MM)
     flag(q, "--nose-radius-mm", "radius of the loading cylinder (below S/2)", None,
          rng=STRIPE_MM, default_text="H/6")
     flag(q, "--refine-level", "l of Eqs. 42-43: each particle of the zone around the crack "
-                              "split l times (0: no refined zone)", 2, rng=REFINE_LEVEL)
+                              "split l times (0: no refined zone; 2D only)", None,
+         rng=REFINE_LEVEL, default_text="2 in 2D, 0 in 3D")
     flag(q, "--phi", "phi of Eq. 42 (1: equal children)", 1.0, rng=PHI, unit=False)
     flag(q, "--beta", "softening coefficient beta (Section A.2: 0.1 or inf)", 0.1, rng=BETA)
     flag(q, "--seed", "packing, bond-strength and split seed", 0, rng=SEED)

@@ -11,14 +11,21 @@ from jaxdem.specimens.assembly import Assembly, load, save
 from jaxdem.specimens.genesis import make_assembly
 
 
-def beam_file(directory: str | os.PathLike, length: float, depth: float, seed: int) -> str:
-    """Where the beam of (L, D, seed) is kept: ``beam2d_L<mm>xD<mm>_seed<k>.nc``."""
-    return os.path.join(os.fspath(directory), f"beam2d_L{round(length * 1e3, 3):g}x"
-                                              f"D{round(depth * 1e3, 3):g}mm_seed{seed}.nc")
+def beam_file(directory: str | os.PathLike, length: float, depth: float, seed: int,
+              thickness: float | None = None) -> str:
+    """Where the beam of (L, D, seed) is kept: ``beam2d_L<mm>xD<mm>_seed<k>.nc``; a 3D beam
+    of thickness T ``beam3d_L<mm>xD<mm>xT<mm>_seed<k>.nc``."""
+    if thickness is None:
+        name = f"beam2d_L{round(length * 1e3, 3):g}xD{round(depth * 1e3, 3):g}mm_seed{seed}.nc"
+    else:
+        name = (f"beam3d_L{round(length * 1e3, 3):g}xD{round(depth * 1e3, 3):g}"
+                f"xT{round(thickness * 1e3, 3):g}mm_seed{seed}.nc")
+    return os.path.join(os.fspath(directory), name)
 
 
 def cached_beam(directory: str | os.PathLike, length: float, depth: float, seed: int,
-                progress: bool = False, **genesis) -> Assembly:
+                progress: bool = False, thickness: float | None = None, **genesis
+                ) -> Assembly:
     """The beam L × D of ``seed`` from ``directory``, else made by the genesis and saved there
     atomically.
 
@@ -28,6 +35,7 @@ def cached_beam(directory: str | os.PathLike, length: float, depth: float, seed:
         depth: D [m] along y.
         seed: the packing seed.
         progress: show the genesis' progress.
+        thickness: T [m] along z of a 3D beam (None: 2D).
         **genesis: further keywords of :func:`jaxdem.specimens.genesis.make_assembly`.
 
     Returns:
@@ -35,11 +43,16 @@ def cached_beam(directory: str | os.PathLike, length: float, depth: float, seed:
     """
     check_range("length [m]", length, 0.0, 100.0, low_open=True)
     check_range("depth [m]", depth, 0.0, 100.0, low_open=True)
-    path = beam_file(directory, length, depth, seed)
+    if thickness is not None:
+        check_range("thickness [m]", thickness, 0.0, 100.0, low_open=True)
+    path = beam_file(directory, length, depth, seed, thickness)
     if os.path.exists(path):
         return load(path)
     os.makedirs(os.fspath(directory), exist_ok=True)
-    a = make_assembly((length, depth), seed=seed, progress=progress, **genesis)
+    size = (length, depth) if thickness is None else (length, depth, thickness)
+    a = make_assembly(size, seed=seed, progress=progress, **genesis)
     a.info.update(length_m=length, depth_m=depth)
+    if thickness is not None:
+        a.info.update(thickness_m=thickness)
     save(a, path)
     return a
