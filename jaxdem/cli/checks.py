@@ -570,11 +570,84 @@ def check_scratch(args: argparse.Namespace) -> None:
     _outputs(args, [("--out", args.out)], inputs=reads)
 
 
+def _notched_layout(args: argparse.Namespace, length: float, depth: float, x_lo: float,
+                    dbar: float) -> None:
+    """The supports fit the beam, the cylinder the span, the crack the depth (SI)."""
+    from jaxdem.labtests.bending import default_width, layout_problem
+    from jaxdem.labtests.notched_beam import CRACK_FRACTION, NOSE_FRACTION, SPAN_FRACTION
+
+    span = args.span_mm * 1e-3 if args.span_mm is not None else SPAN_FRACTION * length
+    crack = args.crack_mm * 1e-3 if args.crack_mm is not None else CRACK_FRACTION * depth
+    nose = args.nose_radius_mm * 1e-3 if args.nose_radius_mm is not None else \
+        NOSE_FRACTION * depth
+    if crack >= depth:
+        raise Refusal(f"--crack-mm {number_text(crack * 1e3)} must be below the depth H = "
+                      f"{number_text(round(depth * 1e3, 3))} mm", "--crack-mm")
+    if nose >= 0.5 * span:
+        raise Refusal(f"--nose-radius-mm {number_text(nose * 1e3)} must be below S/2 = "
+                      f"{number_text(round(0.5 * span * 1e3, 3))} mm", "--nose-radius-mm")
+    half = 0.5 * default_width(depth, dbar)
+    xc = x_lo + 0.5 * length
+    why = layout_problem([(xc - 0.5 * span, 1.0, half), (xc + 0.5 * span, 1.0, half)],
+                         x_lo, x_lo + length)
+    if why:
+        name = "--span-mm" if args.span_mm is not None else (
+            "--assembly" if args.assembly is not None else "--length-mm")
+        raise Refusal(f"{name}: {why} (L {number_text(round(length * 1e3, 3))} mm, S "
+                      f"{number_text(round(span * 1e3, 3))} mm)", name)
+
+
+def check_notched_beam(args: argparse.Namespace) -> None:
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("depth_mm", "length_mm", "thickness_mm", "assembly_dir"),
+                             what="beam")
+        a = read_assembly(args.assembly)
+        if given(args, "dim") and a.dim != args.dim:
+            raise Refusal(f"--dim {args.dim} does not match --assembly {args.assembly}, a "
+                          f"{a.dim}D specimen", "--dim")
+        args.dim = a.dim
+    else:
+        _assembly_dir(args)
+    if args.dim == 2 and given(args, "thickness_mm"):
+        raise Refusal("--thickness-mm applies only to a 3D beam (--dim 3); a 2D beam has "
+                      "unit thickness", "--thickness-mm")
+    if args.dim == 3 and args.refine_level:
+        raise Refusal("--refine-level applies only to the 2D beam (Section A.4's refined "
+                      "zone); give 0 or leave it out with --dim 3", "--refine-level")
+    if args.refine_level is None:
+        args.refine_level = 2 if args.dim == 2 else 0
+    if given(args, "phi") and not args.refine_level:
+        raise Refusal("--phi applies only with a refined zone (--refine-level above 0)",
+                      "--phi")
+    _loading_steps(args)
+    if args.assembly is not None:
+        lo, hi = a.bounds()
+        _notched_layout(args, float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(lo[0]),
+                        2.0 * float(a.radius.mean()))
+        args.specimen = a
+    else:
+        if args.length_mm is None:
+            args.length_mm = 160.0 if args.dim == 2 else 104.0
+        if args.depth_mm is None:
+            args.depth_mm = 60.0 if args.dim == 2 else 30.0
+        _notched_layout(args, args.length_mm * 1e-3, args.depth_mm * 1e-3, 0.0,
+                        GENESIS_MEAN_DIAMETER)
+        size = (args.length_mm * 1e-3, args.depth_mm * 1e-3)
+        if args.dim == 3:
+            size += (args.thickness_mm * 1e-3,)
+        _size(args, args.dim, size, "--length-mm x --depth-mm" +
+              (" x --thickness-mm" if args.dim == 3 else ""))
+    _outputs(args, [("--out", args.out)],
+             inputs=tuple(p for p in (args.assembly,) if p))
+
+
 CHECKS = {"demo": check_demo, "uniaxial": check_uniaxial, "triaxial": check_triaxial,
           "genesis": check_genesis, "beta-sweep": check_beta_sweep, "envelope": check_envelope,
           "brazilian": check_brazilian, "sweep": check_sweep, "merge": check_merge,
           "plot": check_plot, "export-vtk": check_export_vtk, "bench": check_bench,
-          "calibrate": check_calibrate, "bending": check_bending, "scratch": check_scratch}
+          "calibrate": check_calibrate, "bending": check_bending, "scratch": check_scratch,
+          "notched-beam": check_notched_beam}
 
 
 def check(args: argparse.Namespace) -> None:

@@ -285,13 +285,35 @@ CASES = [
     ("scratch-2d-assembly", ["scratch", "--assembly", str(RECT)], "--assembly", ""),
     ("scratch-height-beside-assembly", ["scratch", "--assembly", str(PRISM), "--height-mm",
                                         "30"], "--height-mm", ""),
+    ("notched-thickness-2d", ["notched-beam", "--thickness-mm", "20"], "--thickness-mm", ""),
+    ("notched-refine-3d", ["notched-beam", "--dim", "3", "--refine-level", "1"],
+     "--refine-level", ""),
+    ("notched-phi-unrefined", ["notched-beam", "--refine-level", "0", "--phi", "0.5"],
+     "--phi", ""),
+    ("notched-dim-beside-assembly", ["notched-beam", "--assembly", str(RECT), "--dim", "3"],
+     "--dim", ""),
+    ("notched-crack-deep", ["notched-beam", "--depth-mm", "60", "--crack-mm", "60"],
+     "--crack-mm", "mm"),
+    ("notched-crack-zero", ["notched-beam", "--crack-mm", "0"], "--crack-mm", "mm"),
+    ("notched-nose-wide", ["notched-beam", "--span-mm", "100", "--nose-radius-mm", "50"],
+     "--nose-radius-mm", "mm"),
+    ("notched-span-off-beam", ["notched-beam", "--length-mm", "160", "--span-mm", "170"],
+     "--span-mm", ""),
+    ("notched-refine-level", ["notched-beam", "--refine-level", "5"], "--refine-level",
+     "levels"),
+    ("notched-phi", ["notched-beam", "--phi", "1.5"], "--phi", ""),
+    ("notched-speed-zero", ["notched-beam", "--load-speed-m-per-s", "0"],
+     "--load-speed-m-per-s", "m/s"),
+    ("notched-depth-beside-assembly", ["notched-beam", "--assembly", str(RECT), "--depth-mm",
+                                       "30"], "--depth-mm", ""),
+    ("notched-assembly-narrow", ["notched-beam", "--assembly", str(RECT)], "--assembly", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
 
 
 assert len(CASES) >= 30 and len({c[0] for c in CASES}) == len(CASES)  # many kinds, named once
-assert len({c[1][0] for c in CASES if c[1]}) == 14  # across every command
+assert len({c[1][0] for c in CASES if c[1]}) == 15  # across every command
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -401,7 +423,7 @@ def test_every_flag_has_help_and_shows_its_default():
     subs = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     assert set(subs.choices) == {"demo", "uniaxial", "triaxial", "genesis", "beta-sweep",
                                  "envelope", "brazilian", "sweep", "merge", "plot", "export-vtk",
-                                 "bench", "calibrate", "bending", "scratch"}
+                                 "bench", "calibrate", "bending", "scratch", "notched-beam"}
     for name, q in subs.choices.items():
         for a in q._actions:
             if isinstance(a, argparse._HelpAction):
