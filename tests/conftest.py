@@ -34,5 +34,10 @@ def _release_compiled_programs():
     (segmentation fault, 95 % through the suite); the persistent cache makes a program
     compiled again cheap."""
     yield
+    for name, module in list(sys.modules.items()):  # jaxdem's own caches of jitted functions
+        if name.startswith("jaxdem"):
+            for value in list(vars(module).values()):
+                if callable(getattr(value, "cache_clear", None)):
+                    value.cache_clear()
     jax.clear_caches()
     gc.collect()
