@@ -63,11 +63,14 @@ from jaxdem.common.validation import check_range
 from jaxdem.engine.chunks import compiled_chunk
 from jaxdem.engine.loop import run
 from jaxdem.engine.scene import Scene, build_scene, contact_pairs
+from jaxdem.engine.stability import spectral_time_step
+from jaxdem.labtests.loading import SPECTRAL_SAFETY, SPECTRAL_SAFETY_MAX
 from jaxdem.physics.integrator import critical_time_step, node_stiffness
 from jaxdem.physics.materials import Material, Strength
 from jaxdem.physics.particles import make_particles, prescribe
 
 SCENE = "yade-ucs-cylinder"
+DT_RULES = ("own", "peer", "spectral")  # build_peer_scene's time-step rules
 PEER = "yade 2023.02a JCFpm"
 SCRIPT_NAME = "yade_ucs_jcfpm.py"
 
@@ -382,13 +385,16 @@ def cylinder_assembly(position: np.ndarray, radius: np.ndarray, spec: UcsSpec
 def build_peer_scene(spheres: str | os.PathLike | tuple[np.ndarray, np.ndarray],
                      spec: UcsSpec = FULL, dtype=jnp.float64, bond_share: float = 0.8,
                      contact_share: float = 0.2, dt_rule: str = "own",
-                     peer_dt: float | None = None, bending: float = 1e-9) -> PeerScene:
+                     peer_dt: float | None = None, bending: float = 1e-9,
+                     spectral_safety: float = SPECTRAL_SAFETY) -> PeerScene:
     """The jaxdem twin of the YADE compression test from a ``sample.spheres`` file (or
     (centres, radii)); see the module docstring for the mapping. ``bending`` the bond's
     bending/twist stiffness as a fraction of the parallel bond's (JCFpm has none; a zero
-    would make the failure test's rotation 0/0)."""
-    if dt_rule not in ("own", "peer"):
-        raise ValueError(f"dt_rule must be 'own' or 'peer', got {dt_rule!r}")
+    would make the failure test's rotation 0/0). ``dt_rule`` 'own' (the spec's safety × PFC's
+    estimate), 'peer' (``peer_dt``) or 'spectral' (``spectral_safety`` × the spectral limit
+    2/ω_max of these springs, :func:`jaxdem.engine.stability.spectral_time_step`)."""
+    if dt_rule not in DT_RULES:
+        raise ValueError(f"dt_rule must be one of {DT_RULES}, got {dt_rule!r}")
     check_range("bond_share", bond_share, 0.0, math.inf, low_open=True)
     check_range("contact_share", contact_share, 0.0, math.inf)
     check_range("bending", bending, 0.0, 1.0, low_open=True)
@@ -452,14 +458,21 @@ def build_peer_scene(spheres: str | os.PathLike | tuple[np.ndarray, np.ndarray],
     m = np.asarray(sc.state.particles.mass, np.float64)
     inert = np.asarray(sc.state.particles.inertia, np.float64)
     dt_crit = critical_time_step(m, inert, kt, kr)
-    dt = spec.dt_safety * dt_crit if dt_rule == "own" else float(peer_dt)
-    if dt > math.sqrt(2.0) * dt_crit:
-        raise ValueError(f"dt = {dt!r} s is above √2 × the critical step {dt_crit!r} s, the "
-                         "bound that is guaranteed stable")
     f = lambda v: jnp.asarray(v, dtype)  # noqa: E731
     bp = bp.set(kn_c=f(kn_c), ks_c=f(ks_c), kn_a=f(kn_a), ks_a=f(ks_a), kn_i=f(kn_i),
                 ks_j=f(ks_j), d1=f(d1))
-    prm = sc.params.set(bonds=bp, dt=f(dt), kn_self=f(kself), ks_self=f(spec.kskn * kself))
+    prm = sc.params.set(bonds=bp, kn_self=f(kself), ks_self=f(spec.kskn * kself))
+    if dt_rule == "spectral":
+        check_range("spectral_safety", spectral_safety, 0.0, SPECTRAL_SAFETY_MAX,
+                    low_open=True)
+        dt_crit = spectral_time_step(sc.config, prm, sc.state)
+        dt = spectral_safety * dt_crit
+    else:
+        dt = spec.dt_safety * dt_crit if dt_rule == "own" else float(peer_dt)
+        if dt > math.sqrt(2.0) * dt_crit:
+            raise ValueError(f"dt = {dt!r} s is above √2 × the critical step {dt_crit!r} s, "
+                             "the bound that is guaranteed stable")
+    prm = prm.set(dt=f(dt))
     info = dict(sc.info, dt=dt, dt_crit=dt_crit, dt_rule=dt_rule, bond_share=bond_share,
                 contact_share=contact_share, mapping="JCFpm per-pair stiffness")
     sc = dataclasses.replace(sc, params=prm, dt_crit=dt_crit, info=info)
@@ -594,6 +607,7 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
                         script: str | os.PathLike | None = None,
                         cache: str | os.PathLike | None = None,
                         dtypes: tuple = (jnp.float64, jnp.float32), dt_rule: str = "own",
+                        dt_rules: tuple[str, ...] | None = None,
                         bond_share: float = 0.8, contact_share: float = 0.2,
                         pack_stress_tol: float | None = None,
                         json_path: str | None = None) -> list[dict]:
@@ -606,6 +620,8 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
     ``pack_stress_tol`` see :class:`UcsSpec` (1e-3 stops the packing where the script means
     it to stop; None, the default, runs the script as it is, which can take hours). Returns one
     record per dtype: jaxdem's figures, YADE's under ``peer_*`` and their ratios
+    ``dt_rules`` runs jaxdem once per time-step rule (:func:`build_peer_scene`) against the
+    one YADE run (default: ``dt_rule`` alone).
     (``speedup``: particle-steps/s over YADE's; ``time_to_peak_speedup``: YADE's time to
     the peak over jaxdem's; ``peak_stress_ratio``: jaxdem's peak over YADE's).
     """
@@ -623,9 +639,10 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
     peer_steps_to_peak = int(peer["iter_at_peak"]) - 1  # O.iter counts the bonding step
     peer_time_to_peak = peer["wall_s"] * peer_steps_to_peak / peer["steps"]
     out = []
-    for dtype in dtypes:
+    rules = dt_rules or (dt_rule,)
+    for dtype, rule in ((d, r) for r in rules for d in dtypes):
         ps = build_peer_scene(packfile, spec, dtype=dtype, bond_share=bond_share,
-                              contact_share=contact_share, dt_rule=dt_rule,
+                              contact_share=contact_share, dt_rule=rule,
                               peer_dt=peer["dt"])
         res = run_jaxdem_ucs(ps, spec)
         rec = dict(
@@ -636,7 +653,7 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
             particle_steps_per_s_median=res["particle_steps_per_s"],
             bond_steps_per_s=res["bond_steps_per_s"], compile_s=res["compile_s"],
             free_contacts=res["free_contacts"], neighbor_builds=res["neighbor_builds"],
-            step_ms=res["step_ms"], dt_s=res["dt_s"], dt_rule=dt_rule,
+            step_ms=res["step_ms"], dt_s=res["dt_s"], dt_rule=rule,
             dt_crit_s=res["dt_crit_s"], steps_to_peak=res["steps_to_peak"],
             time_to_peak_s=res["time_to_peak_s"], peak_stress_pa=res["peak_stress_pa"],
             strain_at_peak=res["strain_at_peak"], e50_pa=res["e50_pa"],
@@ -668,7 +685,8 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
             machine=_machine(), packfile=f"{packfile.parent.name}/{packfile.name}",
             pack_stress_tol=pack_stress_tol)
         out.append(rec)
-        print(f"{SCENE} {rec['dtype']:8s} n={rec['n_particles']} bonds={rec['n_bonds']} "
+        print(f"{SCENE} {rec['dtype']:8s} dt {rule} {rec['dt_s']:.4g} s "
+              f"n={rec['n_particles']} bonds={rec['n_bonds']} "
               f"jaxdem {rec['particle_steps_per_s']:.3e} p-steps/s, peak "
               f"{rec['peak_stress_pa'] / 1e6:.1f} MPa at step {rec['steps_to_peak']} "
               f"({rec['time_to_peak_s']:.1f} s) | yade {rec['peer_particle_steps_per_s']:.3e}"

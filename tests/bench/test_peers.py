@@ -96,3 +96,22 @@ def test_result_line_parser_and_stop_rule():
     assert first_stop(s, e, broken, 1000, 0.8) == (5, 3)
     assert first_stop(s, e, broken, 4000, 0.8) == (7, 3)  # needs more than 40 broken
     assert first_stop(s, e, np.zeros_like(broken), 1000, 0.8) == (None, 3)
+
+
+def test_the_twin_steps_at_half_its_spectral_limit_with_the_spectral_rule():
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    from jaxdem.bench.peers import build_peer_scene
+
+    r = 1e-3  # a simple-cubic stack of touching spheres, 3 x 3 x 6, inside R = 10, H = 12 mm
+    g = np.arange(3) * 2 * r - 2 * r
+    x = np.array([(a, b, r + 2 * r * k) for a in g for b in g for k in range(6)])
+    spec = UcsSpec(radius_cyl=0.010, height=0.012)
+    own = build_peer_scene((x, np.full(len(x), r)), spec, dt_rule="own")
+    spectral = build_peer_scene((x, np.full(len(x), r)), spec, dt_rule="spectral")
+    assert spectral.scene.dt_crit > own.scene.dt_crit  # PFC's estimate is a lower bound
+    assert float(spectral.scene.params.dt) == pytest.approx(0.5 * spectral.scene.dt_crit,
+                                                            rel=1e-12)
+    with pytest.raises(ValueError, match="dt_rule must be one of"):
+        build_peer_scene((x, np.full(len(x), r)), spec, dt_rule="yade")
