@@ -325,7 +325,31 @@ def check_brazilian(args: argparse.Namespace) -> None:
     _outputs(args, [("--out", args.out), *_states(args)], inputs=reads)
 
 
+BRAZILIAN_SWEEP_ONLY = ("dim", "thickness_mm", "wall_speed_m_per_s", "loading", "packing",
+                        "seating_stress_mpa", "seating_max_steps", "diameter_mm", "workers",
+                        "scheduler")
+BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_per_s")
+
+
 def check_sweep(args: argparse.Namespace) -> None:
+    """``sweep brazilian`` or ``sweep bending``: the other test's flags refused when given."""
+    mine, other = ((BENDING_SWEEP_ONLY, BRAZILIAN_SWEEP_ONLY) if args.test == "bending"
+                   else (BRAZILIAN_SWEEP_ONLY, BENDING_SWEEP_ONLY))
+    for dest in other:
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test} (it is a flag "
+                          f"of sweep {'brazilian' if args.test == 'bending' else 'bending'})",
+                          _flag(dest))
+    if args.test != "bending" and args.no_outer_supports:
+        raise Refusal("--no-outer-supports does not apply to sweep brazilian (it is a flag "
+                      "of sweep bending)", "--no-outer-supports")
+    if args.beta is None:
+        import math
+
+        args.beta = [math.inf] if args.test == "bending" else [0.015, 0.1, math.inf]
+    if args.test == "bending":
+        _check_bending_sweep(args)
+        return
     _rate(args)
     if given(args, "thickness_mm"):
         raise Refusal("--thickness-mm does not apply to a sweep: its 3D disks are made 10 mm "
@@ -346,6 +370,37 @@ def check_sweep(args: argparse.Namespace) -> None:
     _assembly_dir(args)
     _disk_size(args, max(args.diameter_mm))
     _seating(args)
+    _outputs(args, [("--out", args.out)])
+
+
+def _check_bending_sweep(args: argparse.Namespace) -> None:
+    """The layout fits at every kind and depth, --lambda and --load-width-mm and
+    --no-outer-supports only beside the kinds they apply to, the largest beam fits in memory,
+    the files."""
+    from jaxdem.studies.bending_sweep import Layout, beam_length, layout_problem_at
+
+    kinds = args.kind
+    if given(args, "lam") and "3pb-rebar" not in kinds:
+        raise Refusal(f"--lambda applies only to --kind 3pb-rebar (S = 2 lambda D), not "
+                      f"{','.join(kinds)}", "--lambda")
+    if given(args, "load_width_mm") and not any(k.startswith("4pb") for k in kinds):
+        raise Refusal(f"--load-width-mm applies only to the 4pb kinds, not "
+                      f"{','.join(kinds)}", "--load-width-mm")
+    if args.no_outer_supports and not any(k.startswith("4pb") for k in kinds):
+        raise Refusal("--no-outer-supports applies only to the 4pb kinds (4pb, 4pb-notched)",
+                      "--no-outer-supports")
+    layout = Layout(lam=args.lam, load_width=None if args.load_width_mm is None else
+                    args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports)
+    for kind in kinds:
+        for d_mm in args.depth_mm:
+            why = layout_problem_at(kind, d_mm * 1e-3, layout)
+            if why:
+                name = "--load-width-mm" if given(args, "load_width_mm") else "--depth-mm"
+                raise Refusal(f"{name}: {kind} at D {number_text(d_mm)} mm: {why}", name)
+    big = max(args.depth_mm) * 1e-3
+    _size(args, 2, (max(beam_length(k, big, layout) for k in kinds), big), "--depth-mm")
+    _loading_steps(args)
+    _assembly_dir(args)
     _outputs(args, [("--out", args.out)])
 
 

@@ -278,7 +278,8 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
-    Dask workers with --workers/--scheduler)."""
+    Dask workers with --workers/--scheduler); ``sweep bending`` a kind × D × β size series of
+    the bending tests (:func:`_sweep_bending`)."""
     if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
         import jax
 
@@ -289,6 +290,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             print(f"jaxdem: JAX is already running; the batch is sharded over its "
                   f"{jax.local_device_count()} device(s), not {args.cpu_devices}",
                   file=sys.stderr)
+    if args.test == "bending":
+        return _sweep_bending(args)
     from jaxdem.studies.maps import plan, sweep
 
     diameters = [d * 1e-3 for d in args.diameter_mm]
@@ -303,6 +306,44 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   f"{float(sel.bts_peak.mean()) / 1e6:.2f} MPa (mean of {ds.sizes['seed']}), "
                   f"initiation {float(sel.bts_initiation.mean()) / 1e6:.2f} MPa, scenarios "
                   f"{' '.join(str(v) for v in sel.scenario.values)}")
+    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
+          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
+def _sweep_bending(args: argparse.Namespace) -> int:
+    """``sweep bending``: kind x D x beta x seed of the bending tests as batched calls, one
+    dataset (jaxdem.studies.bending_sweep); prints the nominal strength per cell."""
+    import dataclasses
+
+    import numpy as np
+
+    from jaxdem.labtests.bending import default_loading
+    from jaxdem.studies import bending_sweep
+
+    loading = dataclasses.replace(
+        default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
+        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+        record_every=args.record_every, wall_friction=args.wall_friction,
+        rigid_restraint=bool(args.rigid_restraint), **_time_step(args))
+    layout = bending_sweep.Layout(
+        lam=args.lam, load_width=None if args.load_width_mm is None else
+        args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports)
+    members = bending_sweep.plan(args.kind, [d * 1e-3 for d in args.depth_mm], args.beta,
+                                 args.seeds)
+    ds = bending_sweep.sweep(members, args.out, args.assembly_dir, layout=layout,
+                             loading=loading, batch_size=args.batch_size, progress=True)
+    for k in ds.kind.values:
+        for b in ds.beta.values:
+            for d in ds.depth.values:
+                sel = ds.sel(kind=k, beta=b, depth=d)
+                s = sel.nominal_strength.values / 1e6
+                print(f"{k} beta={b:g} D={d * 1e3:g} mm S={float(np.nanmean(sel.span)) * 1e3:.4g}"
+                      f" mm: nominal strength {np.nanmean(s):.3f} MPa (seeds "
+                      f"{' '.join(f'{v:.3f}' for v in s)}), peak load "
+                      f"{float(np.nanmean(sel.peak_load)) / 1e3:.1f} kN/m, broken at the peak "
+                      f"{' '.join(str(int(v)) for v in sel.n_broken_at_peak.values)}, "
+                      f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
     print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
           f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
     return 0

@@ -1,6 +1,7 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
 ``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem envelope``,
-``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem merge``,
+``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem sweep bending``
+(a bending size series), ``jaxdem merge``,
 ``jaxdem plot``, ``jaxdem bench``, ``jaxdem calibrate``, ``jaxdem bending`` and ``jaxdem scratch``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the

@@ -420,6 +420,34 @@ def _bending_parser(sub, func) -> None:
     _out(q, "netCDF result file")
 
 
+def bending_kinds(text: str) -> list[str]:
+    """``sweep bending --kind``: distinct names among :data:`BENDING_KINDS`."""
+    names = [k.strip() for k in str(text).split(",") if k.strip()]
+    if not names or any(k not in BENDING_KINDS for k in names):
+        bad = next((k for k in names if k not in BENDING_KINDS), text)
+        raise Refusal(f"FLAG must list kinds among {', '.join(BENDING_KINDS)}, got {bad!r}")
+    return distinct("FLAG", names, show=str)
+
+
+def _bending_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The flags of ``sweep bending`` beside the Brazilian map's (jaxdem.studies
+    .bending_sweep); each is refused with ``sweep brazilian``."""
+    flag(q, "--kind", "bending: comma-separated kinds among 3pb-rebar, 4pb-notched, 4pb",
+         ["3pb-rebar"], type=_type(bending_kinds, "kinds"))
+    flag(q, "--depth-mm", "bending: comma-separated beam depths D (each beam made by the "
+                          "genesis, L from labtests.bending.default_length)", [25.0, 50.0],
+         rng=SIDE, type=numbers(SIDE))
+    flag(q, "--lambda", "bending, 3pb-rebar: lambda = S/(2D) at every depth", 0.8, rng=LAMBDA,
+         dest="lam", unit=False)
+    flag(q, "--load-width-mm", "bending, 4pb kinds: width w of the inner stripe and support "
+                               "at every depth", None, rng=STRIPE_MM,
+         default_text="4pb 20 mm, 4pb-notched D/10 and two mean diameters")
+    switch(q, "--no-outer-supports", "bending, 4pb kinds: without the bottom-left and "
+                                     "top-right supports")
+    flag(q, "--load-speed-m-per-s", "bending: terminal speed of the load stripe", 0.04,
+         rng=SPEED)
+
+
 SCRATCH_CUTTERS = ("box", "L")  # labtests.cutter.CUTTERS
 SCRATCH_MATERIALS = ("S1", "M1", "M2")  # labtests.scratch.scratch_material
 CUT_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below the prism's sides (checks)
@@ -532,27 +560,30 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     _state_flags(bz)
     _out(bz, "netCDF result file")
 
-    sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D",
-                  commands["sweep"])
-    sw.add_argument("test", choices=("brazilian",), help="the test of the map (required)")
+    sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D of the "
+                                "Brazilian test; 'sweep bending' kind x D x beta of the "
+                                "bending tests (Chapter IV)", commands["sweep"])
+    sw.add_argument("test", choices=("brazilian", "bending"),
+                    help="the test of the map: brazilian or bending (required)")
     _brazilian_flags(sw, sweep=True)
-    flag(sw, "--beta", "comma-separated softening coefficients", [0.015, 0.1, math.inf],
-         rng=BETA, type=numbers(BETA))
-    flag(sw, "--diameter-mm", "comma-separated disk diameters", [40.0, 80.0], rng=SIDE,
-         type=numbers(SIDE))
+    flag(sw, "--beta", "comma-separated softening coefficients", None, rng=BETA,
+         type=numbers(BETA), default_text="brazilian 0.015,0.1,inf; bending inf")
+    flag(sw, "--diameter-mm", "brazilian: comma-separated disk diameters", [40.0, 80.0],
+         rng=SIDE, type=numbers(SIDE))
     flag(sw, "--seeds", "packings per cell: a count N (seeds 0 ... N-1) or a comma list "
                         "(3,4) to split a map across jobs", [0], type=SEEDS,
          default_text="1 (seed 0)")
-    flag(sw, "--workers", "Dask LocalCluster worker processes (0: run in this process)", 0,
-         rng=WORKERS)
+    flag(sw, "--workers", "brazilian: Dask LocalCluster worker processes (0: run in this "
+                          "process)", 0, rng=WORKERS)
     cores = usable_cores()
     flag(sw, "--cpu-devices", "in this process on a CPU: XLA CPU devices the batch is "
                               "sharded over", cores, rng=CPU_DEVICES,
          default_text=f"one per usable core, here {cores}")
-    flag(sw, "--scheduler", "address of a running Dask scheduler",
+    flag(sw, "--scheduler", "brazilian: address of a running Dask scheduler",
          default_text="none: run in this process, or on --workers")
     flag(sw, "--batch-size", "members per batched call", None, rng=BATCH,
          default_text="one per CPU device, 64 on a GPU")
+    _bending_sweep_flags(sw)
     _out(sw, "netCDF map file", required=True)
 
     mg = _command(sub, "merge", "merge maps run separately into one map file",

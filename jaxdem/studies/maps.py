@@ -223,17 +223,20 @@ def _part(parts: str, m: Member) -> str:
     return os.path.join(parts, m.key + ".nc")
 
 
-def _readable(path: str) -> tuple[bool, object]:
-    """Whether a member file opens and holds a member's variables and read-outs, and the
-    settings it records (None: none)."""
+def _readable(path: str, variables: tuple[str, ...] | None = None,
+              attributes: tuple[str, ...] | None = None) -> tuple[bool, object]:
+    """Whether a member file opens and holds a member's ``variables`` and ``attributes``
+    (default a Brazilian member's), and the settings it records (None: none)."""
     import netCDF4  # noqa: F401  (a missing library must not read as broken files)
     import xarray as xr
 
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
             ds.load()
-            ok = (all(v in ds.variables for v in ("step",) + HISTORIES + CRACKS)
-                  and all(k in ds.attrs for k in (*SCALARS, "scenario", "stopped_by")))
+            want_v = ("step",) + HISTORIES + CRACKS if variables is None else variables
+            want_a = (*SCALARS, "scenario", "stopped_by") if attributes is None else attributes
+            ok = (all(v in ds.variables for v in want_v)
+                  and all(k in ds.attrs for k in want_a))
             return ok, ds.attrs.get(SETTINGS_ATTR)
     except Exception:  # noqa: BLE001 (any failure to read it means it is not a result)
         return False, None
@@ -342,14 +345,39 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
     loading = default_loading() if loading is None else loading
     want = json.loads(json.dumps(settings(members[0].dim, loading, packing)))  # as saved
     parts = out + ".parts"
+    return interruptible(
+        lambda: _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading,
+                       batch_size, progress, devices, packing), members, out, parts)
+
+
+def interruptible(body, members: list, out: str, parts: str):
+    """Run a resumable sweep's ``body()`` (which writes ``out`` from the member files in
+    ``parts``) so that Ctrl-C or SIGTERM stop it as :class:`SweepInterrupted`, and remove
+    ``parts`` once it has returned.
+
+    A SIGTERM handler is installed for the call's duration when called from the main thread
+    and SIGTERM is not ignored (the previous one is restored after). On an interruption the
+    stray ``.partial`` files are removed and the members kept in ``parts`` counted.
+
+    Args:
+        body: the sweep, returning its Dataset.
+        members: the sweep's members (each with a ``key``: its file in ``parts``).
+        out: the sweep's output file.
+        parts: its folder of member files.
+
+    Returns:
+        What ``body()`` returns.
+
+    Raises:
+        SweepInterrupted: on Ctrl-C or SIGTERM, its message one line saying how to resume.
+    """
     # signals are handled in the main thread only; a SIGTERM the caller ignores stays ignored
     main = (threading.current_thread() is threading.main_thread()
             and signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN)
     previous = signal.signal(signal.SIGTERM, _on_sigterm()) if main else None
     try:
         try:
-            ds = _sweep(members, out, parts, want, assembly_dir, workers, scheduler,
-                        loading, batch_size, progress, devices, packing)
+            ds = body()
         except KeyboardInterrupt as e:
             signum = e.signum if isinstance(e, SweepInterrupted) else signal.SIGINT
             _remove_partials(out, parts)
@@ -366,18 +394,34 @@ def sweep(members: list[Member], out: str, assembly_dir: str, workers: int = 0,
     return ds
 
 
-def _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading, batch_size,
-           progress, devices, packing):
-    """:func:`sweep` up to the map written; the parts are left for the caller to remove."""
-    import jax
+def saved_members(members: list, out: str, parts: str, want: dict, readable=None) -> set:
+    """The members a resumed sweep skips: those whose file in ``parts`` opens, holds a
+    member's read-outs and records the settings ``want``. Every saved member is checked
+    before anything is deleted or written; then ``parts`` is made, this sweep's stray
+    ``.partial`` files are removed and so are the unreadable member files (to be run again).
 
-    # every saved member is checked before anything is run, deleted or written
+    Args:
+        members: the sweep's members (each with a ``key``).
+        out: the sweep's output file.
+        parts: its folder of member files.
+        want: the settings asked for (JSON-able, as saved: :func:`settings`).
+        readable: ``readable(path) -> (ok, settings JSON or None)``; default the Brazilian
+            map's member check.
+
+    Returns:
+        The set of members kept.
+
+    Raises:
+        ValueError: a saved member was run with other settings (one line naming the first
+            differing setting, both values and what to do).
+    """
+    readable = _readable if readable is None else readable
     done, broken = set(), []
     for m in members:
         path = _part(parts, m)
         if not os.path.lexists(path):
             continue
-        ok, got = _readable(path)
+        ok, got = readable(path)
         if not ok:
             broken.append(path)
             continue
@@ -392,6 +436,15 @@ def _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading,
             shutil.rmtree(path)
         else:
             os.remove(path)
+    return done
+
+
+def _sweep(members, out, parts, want, assembly_dir, workers, scheduler, loading, batch_size,
+           progress, devices, packing):
+    """:func:`sweep` up to the map written; the parts are left for the caller to remove."""
+    import jax
+
+    done = saved_members(members, out, parts, want)
     todo = [m for m in members if m not in done]
     t0 = time.perf_counter()
 

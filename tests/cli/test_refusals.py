@@ -39,7 +39,8 @@ COMPUTE = [("jaxdem.labtests.runner", "run_staged"), ("jaxdem.engine.loop", "run
            ("jaxdem.studies.envelope", "failure_envelope"),
            ("jaxdem.studies.calibrate", "calibrate"),
            ("jaxdem.bench.throughput", "run_bench"), ("jaxdem.plots.figures", "save_figure"),
-           ("jaxdem.specimens.beams", "cached_beam")]
+           ("jaxdem.specimens.beams", "cached_beam"),
+           ("jaxdem.studies.bending_sweep", "sweep")]
 
 
 @pytest.fixture
@@ -285,6 +286,40 @@ CASES = [
     ("scratch-2d-assembly", ["scratch", "--assembly", str(RECT)], "--assembly", ""),
     ("scratch-height-beside-assembly", ["scratch", "--assembly", str(PRISM), "--height-mm",
                                         "30"], "--height-mm", ""),
+    # sweep bending (issue 20): its numbers in their units, its kinds, the other test's flags
+    ("sweep-bending-depth-small", ["sweep", "bending", "--depth-mm", "25,5", "--out",
+                                   f"{T}/m.nc"], "--depth-mm", "mm"),
+    ("sweep-bending-depth-huge", ["sweep", "bending", "--depth-mm", "9000", "--out",
+                                  f"{T}/m.nc"], "--depth-mm", ""),  # past the memory
+    ("sweep-bending-depth-duplicate", ["sweep", "bending", "--depth-mm", "50,50", "--out",
+                                       f"{T}/m.nc"], "--depth-mm", "mm"),
+    ("sweep-bending-kind-unknown", ["sweep", "bending", "--kind", "3pb,4pb", "--out",
+                                    f"{T}/m.nc"], "--kind", ""),
+    ("sweep-bending-lambda-zero", ["sweep", "bending", "--lambda", "0", "--out", f"{T}/m.nc"],
+     "--lambda", ""),
+    ("sweep-bending-lambda-beside-4pb", ["sweep", "bending", "--kind", "4pb", "--lambda",
+                                         "1.6", "--out", f"{T}/m.nc"], "--lambda", ""),
+    ("sweep-bending-load-width-zero", ["sweep", "bending", "--kind", "4pb",
+                                       "--load-width-mm", "0", "--out", f"{T}/m.nc"],
+     "--load-width-mm", "mm"),
+    ("sweep-bending-load-width-3pb", ["sweep", "bending", "--load-width-mm", "20", "--out",
+                                      f"{T}/m.nc"], "--load-width-mm", ""),
+    ("sweep-bending-speed-high", ["sweep", "bending", "--load-speed-m-per-s", "60", "--out",
+                                  f"{T}/m.nc"], "--load-speed-m-per-s", "m/s"),
+    ("sweep-bending-beta-zero", ["sweep", "bending", "--beta", "inf,0", "--out", f"{T}/m.nc"],
+     "--beta", ""),
+    ("sweep-bending-diameter", ["sweep", "bending", "--diameter-mm", "40", "--out",
+                                f"{T}/m.nc"], "--diameter-mm", ""),
+    ("sweep-bending-workers", ["sweep", "bending", "--workers", "2", "--out", f"{T}/m.nc"],
+     "--workers", ""),
+    ("sweep-bending-max-steps-off-record", ["sweep", "bending", "--max-steps", "150",
+                                            "--out", f"{T}/m.nc"], "--max-steps", "steps"),
+    ("sweep-bending-out-exists", ["sweep", "bending", "--out", f"{T}/exists.nc"], "--force",
+     ""),
+    ("sweep-brazilian-depth", ["sweep", "brazilian", "--depth-mm", "40", "--out",
+                               f"{T}/m.nc"], "--depth-mm", ""),
+    ("sweep-brazilian-outer-supports", ["sweep", "brazilian", "--no-outer-supports",
+                                        "--out", f"{T}/m.nc"], "--no-outer-supports", ""),
     ("unknown-flag", ["uniaxial", "--no-such-flag"], "--no-such-flag", ""),
     ("no-command", [], "COMMAND", ""),
 ]
