@@ -126,3 +126,23 @@ def test_tiny_sweep_is_stopped_refused_with_other_settings_and_resumed(beams, tm
     load = s["load"].values
     assert np.all(np.nanmax(load, axis=1) == s.peak_load.values)
     shutil.rmtree(beams)
+
+
+def test_bazant_fit_of_the_size_series_script():
+    """sweeps/bending_size_effect_fit.py recovers the law's parameters from exact points,
+    and says when D0 runs to a bound (no size effect; faster than LEFM's D^-1/2)."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "sweeps" / \
+        "bending_size_effect_fit.py"
+    spec = importlib.util.spec_from_file_location("bending_size_effect_fit", path)
+    fit = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fit)
+    d = np.array([0.025, 0.05, 0.1, 0.2])
+    f = fit.fit_bazant(d, fit.bazant(d, 10e6, 0.08))
+    assert f["bft_pa"] == pytest.approx(10e6, rel=1e-4)
+    assert f["d0_m"] == pytest.approx(0.08, rel=1e-4) and f["bounded"] == 0
+    assert fit.fit_bazant(d, np.full(4, 5e6))["bounded"] == 1  # no size effect
+    assert fit.fit_bazant(d, 5e6 * (0.025 / d))["bounded"] == -1  # D^-1: past LEFM
+    assert math.isnan(fit.fit_bazant(d[:2], np.ones(2))["d0_m"])  # two points: no fit
