@@ -5,11 +5,10 @@
 # lambda = S/(2D) = 0.8 and 1.6, on depths this machine runs on one core: D = 25, 50, 100 mm
 # (the thesis: 60-160 mm at lambda = 0.8, 50-94 mm at lambda = 1.6). Seed 0 at both lambdas,
 # then seeds 1 and 2 at lambda = 0.8 (the thesis tests at least three per size). Here, on one
-# busy core: 329 s (lambda 0.8, seed 0), 546 s (lambda 1.6, seed 0), and the seeds 1, 2 run
-# in the time its line in results/README.md gives. sweeps/bending_size_effect_fit.py prints
-# sigma_n against D, the fit of Bazant's law and the thesis' stated decreases
-# (docs/bending.md). Beams are read from (or made into) $BEAMS; rerunning a command resumes
-# a stopped sweep (its .parts folder).
+# busy core: 329 s (lambda 0.8, seed 0), 546 s (lambda 1.6, seed 0), 411 s (seeds 1, 2).
+# sweeps/bending_size_effect_fit.py prints sigma_n against D, the fit of Bazant's law and
+# the thesis' stated decreases (docs/bending.md). Beams are read from (or made into)
+# $BEAMS; rerunning a command resumes a stopped sweep (its .parts folder).
 set -euo pipefail
 BEAMS=${BEAMS:-specimens}
 OUT=${OUT:-results}
@@ -26,3 +25,15 @@ python sweeps/bending_size_effect_fit.py "$OUT"/bending_3pb_lambda0.8_D25-50-100
     "$OUT"/bending_3pb_lambda0.8_D25-50-100_seeds12.nc \
     "$OUT"/bending_3pb_lambda1.6_D25-50-100.nc \
     --json "$OUT/bending_3pb_size_series.json" --png "$OUT/bending_3pb_size_series.png"
+# The same series read to a 30 % fall (--stop-fraction 0.3): with an unbreakable rebar the
+# load drops at a crack and rises again, and the default 70 % rule can read such a kink as
+# P_u (docs/bending.md). 292 s (lambda 0.8, seeds 0-2) and 414 s (lambda 1.6) here.
+$JAXDEM sweep bending "${common[@]}" --lambda 0.8 --seeds 3 --stop-fraction 0.3 \
+    --out "$OUT/bending_3pb_lambda0.8_D25-50-100_seeds012_stop0.3.nc"
+$JAXDEM sweep bending "${common[@]}" --lambda 1.6 --seeds 1 --stop-fraction 0.3 \
+    --out "$OUT/bending_3pb_lambda1.6_D25-50-100_stop0.3.nc"
+python sweeps/bending_size_effect_fit.py \
+    "$OUT"/bending_3pb_lambda0.8_D25-50-100_seeds012_stop0.3.nc \
+    "$OUT"/bending_3pb_lambda1.6_D25-50-100_stop0.3.nc \
+    --json "$OUT/bending_3pb_size_series_stop0.3.json" \
+    --png "$OUT/bending_3pb_size_series_stop0.3.png"
