@@ -5,7 +5,8 @@ side by side in one process pinned to one core (:func:`jaxdem.bench.peers.run_pe
     python sweeps/peer_time_steps.py --core 1 --json results/peer_time_steps.json
 
 ``--quick`` uses the 20 × 40 mm cylinder instead of the 38 × 76 mm one; ``--float32`` adds
-float32 runs.
+float32 runs; ``--rules``, ``--spectral-safety`` and ``--own-safety`` pick jaxdem's time-step
+rules and factors (``--rules own --own-safety 0.2``: a converged reference of the twin).
 """
 
 from __future__ import annotations
@@ -19,6 +20,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--core", type=int, default=None)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--float32", action="store_true")
+    ap.add_argument("--rules", default="own,spectral", help="jaxdem's time-step rules")
+    ap.add_argument("--spectral-safety", type=float, default=None,
+                    help="the spectral rule's safety factor (default 0.5)")
+    ap.add_argument("--own-safety", type=float, default=None,
+                    help="PFC's rule's safety factor for jaxdem (default 0.8, YADE's)")
     args = ap.parse_args(argv)
     import jax
 
@@ -26,10 +32,13 @@ def main(argv: list[str] | None = None) -> int:
     import jax.numpy as jnp
 
     from jaxdem.bench.peers import run_peer_comparison
+    from jaxdem.labtests.loading import SPECTRAL_SAFETY
 
     dtypes = (jnp.float64, jnp.float32) if args.float32 else (jnp.float64,)
     run_peer_comparison(quick=args.quick, core=args.core, dtypes=dtypes,
-                        dt_rules=("own", "spectral"),
+                        dt_rules=tuple(args.rules.split(",")),
+                        spectral_safety=args.spectral_safety or SPECTRAL_SAFETY,
+                        own_safety=args.own_safety,
                         pack_stress_tol=None if args.quick else 1e-3, json_path=args.json)
     return 0
 

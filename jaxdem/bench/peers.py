@@ -608,6 +608,8 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
                         cache: str | os.PathLike | None = None,
                         dtypes: tuple = (jnp.float64, jnp.float32), dt_rule: str = "own",
                         dt_rules: tuple[str, ...] | None = None,
+                        spectral_safety: float = SPECTRAL_SAFETY,
+                        own_safety: float | None = None,
                         bond_share: float = 0.8, contact_share: float = 0.2,
                         pack_stress_tol: float | None = None,
                         json_path: str | None = None) -> list[dict]:
@@ -621,11 +623,16 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
     it to stop; None, the default, runs the script as it is, which can take hours). Returns one
     record per dtype: jaxdem's figures, YADE's under ``peer_*`` and their ratios
     ``dt_rules`` runs jaxdem once per time-step rule (:func:`build_peer_scene`) against the
-    one YADE run (default: ``dt_rule`` alone).
+    one YADE run (default: ``dt_rule`` alone), the spectral one at ``spectral_safety`` and
+    PFC's ('own') at ``own_safety`` (default: the spec's 0.8).
     (``speedup``: particle-steps/s over YADE's; ``time_to_peak_speedup``: YADE's time to
     the peak over jaxdem's; ``peak_stress_ratio``: jaxdem's peak over YADE's).
     """
     spec = dataclasses.replace(QUICK if quick else FULL, pack_stress_tol=pack_stress_tol)
+    # jaxdem's own settings: YADE keeps the spec's safety factor and step limit
+    jspec = spec if own_safety is None else dataclasses.replace(
+        spec, dt_safety=own_safety,
+        maxsteps=int(math.ceil(spec.maxsteps * max(1.0, spec.dt_safety / own_safety))))
     if core is None:
         core = min(os.sched_getaffinity(0))
     _pin_process(core)
@@ -641,10 +648,11 @@ def run_peer_comparison(quick: bool = False, core: int | None = None,
     out = []
     rules = dt_rules or (dt_rule,)
     for dtype, rule in ((d, r) for r in rules for d in dtypes):
-        ps = build_peer_scene(packfile, spec, dtype=dtype, bond_share=bond_share,
+        ps = build_peer_scene(packfile, jspec, dtype=dtype, bond_share=bond_share,
                               contact_share=contact_share, dt_rule=rule,
+                              spectral_safety=spectral_safety,
                               peer_dt=peer["dt"])
-        res = run_jaxdem_ucs(ps, spec)
+        res = run_jaxdem_ucs(ps, jspec)
         rec = dict(
             scene=SCENE, dim=3, dtype=jnp.dtype(dtype).name, beta=math.inf, batch=1,
             quick=quick, n_particles=ps.n_particles, n_bonds=ps.n_bonds,
