@@ -37,6 +37,7 @@ import numpy as np
 from jaxdem.common.validation import check_range
 from jaxdem.labtests.energy import cumulative_work
 from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.post_peak import POST_PEAK_WINDOW, post_peak
 from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
 from jaxdem.labtests.setup import Setup, thesis_strengths
@@ -448,7 +449,6 @@ def _real(setup: Setup) -> Assembly:
     return a
 
 
-POST_PEAK_WINDOW = 0.1  # the deflection a fall must last, as a fraction of that at the peak
 
 
 def stop_condition(test: Bending, g: BeamGeometry, fraction: float, n_bonds: int,
@@ -462,25 +462,8 @@ def stop_condition(test: Bending, g: BeamGeometry, fraction: float, n_bonds: int
 
     def cond(rec: dict) -> bool:
         c = test.curves(rec, g)
-        s, u = c["load"], c["deflection"]
-        if len(s) <= persist:
-            return False
-        k = int(np.argmax(s))
-        top = s[k]
-        if top <= 0:
-            return False
-        span = max(window * float(u[k]), 0.0)
-
-        def fallen(level: float) -> bool:
-            below = s < level * top
-            if not np.all(below[-persist:]):
-                return False
-            run = len(below) - (np.flatnonzero(~below)[-1] + 1 if np.any(~below) else 0)
-            return bool(u[-1] - u[len(s) - run] >= span)
-
-        if fallen(0.5 * fraction):
-            return True
-        return bool(rec["bond_counts"][-1, 2] >= least and fallen(fraction))
+        return post_peak(c["load"], c["deflection"], int(rec["bond_counts"][-1, 2]), least,
+                         fraction, persist, window)
 
     return cond
 

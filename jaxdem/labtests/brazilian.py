@@ -23,6 +23,7 @@ from jaxdem.common.validation import check_range
 from jaxdem.engine.scene import Scene
 from jaxdem.labtests.energy import cumulative_work
 from jaxdem.labtests.loading import Loading
+from jaxdem.labtests.post_peak import POST_PEAK_WINDOW, post_peak
 from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
 from jaxdem.labtests.setup import Setup
@@ -305,9 +306,6 @@ def curves(rec: dict, g: DiskGeometry) -> dict[str, np.ndarray]:
             "nb_over_nd": counts[:, 2] / np.maximum(counts[:, 1], 1)}
 
 
-POST_PEAK_WINDOW = 0.1  # the approach a fall must last, as a fraction of the approach at the peak
-
-
 def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int = 3,
                    window: float = POST_PEAK_WINDOW):
     """Past the peak: the load has stayed below ``fraction`` of its peak for ``persist``
@@ -327,26 +325,8 @@ def stop_condition(g: DiskGeometry, fraction: float, n_bonds: int, persist: int 
 
     def cond(rec: dict) -> bool:
         c = curves(rec, g)
-        s, u = c["load"], c["displacement"]
-        if len(s) <= persist:
-            return False
-        k = int(np.argmax(s))
-        top = s[k]
-        if top <= 0:
-            return False
-        span = max(window * float(u[k]), 0.0)
-
-        def fallen(level: float) -> bool:
-            below = s < level * top
-            if not np.all(below[-persist:]):
-                return False
-            # the records at the end that are all below the level, and the approach they span
-            run = len(below) - (np.flatnonzero(~below)[-1] + 1 if np.any(~below) else 0)
-            return bool(u[-1] - u[len(s) - run] >= span)
-
-        if fallen(0.5 * fraction):
-            return True
-        return bool(rec["bond_counts"][-1, 2] >= least and fallen(fraction))
+        return post_peak(c["load"], c["displacement"], int(rec["bond_counts"][-1, 2]), least,
+                         fraction, persist, window)
 
     return cond
 
