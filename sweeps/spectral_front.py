@@ -13,16 +13,10 @@ import argparse
 import json
 import os
 
+from jaxdem.bench.throughput import write_json
+
 GRID = (("pfc", 0.8), ("pfc", 1.0), ("spectral", 0.3), ("spectral", 0.4), ("spectral", 0.5),
         ("spectral", 0.6), ("spectral", 0.7))
-
-
-def write_json(records: list[dict], path: str) -> None:
-    """Write ``records`` as a JSON list atomically (a temporary file renamed into place)."""
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(records, f, indent=1, default=float)
-    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,16 +15,10 @@ import json
 import os
 import time
 
+from jaxdem.bench.throughput import write_json
+
 RUNS = (("reference", "pfc", 0.2, 0.25), ("pfc 0.8", "pfc", 0.8, 1.0),
         ("spectral 0.5", "spectral", 0.5, 1.0), ("spectral 0.7", "spectral", 0.7, 1.0))
-
-
-def write_json(records: list[dict], path: str) -> None:
-    """Write ``records`` as a JSON list atomically (a temporary file renamed into place)."""
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(records, f, indent=1, default=float)
-    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> int:
