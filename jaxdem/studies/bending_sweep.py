@@ -63,6 +63,7 @@ from jaxdem.studies.maps import (
     _readable,
     default_batch_size,
     interruptible,
+    padded_records,
     saved_members,
     settings,
 )
@@ -457,27 +458,8 @@ def combine(datasets: list, members: list[BendingMember]):
         data["orientation_" + name] = (dims + ("angle",), v, {
             "long_name": f"{mode} micro-cracks {when} by crack-line direction (Section 4.6, "
                          f"20 bins over 0-180 deg)"})
-    n_rec = max(ds.sizes["record"] for ds in datasets)
-    n_crack = max(max(ds.sizes.get("crack", 0) for ds in datasets), 1)
-    step = np.full(shape + (n_rec,), -1, np.int64)
-    for m, ds in zip(members, datasets, strict=True):
-        step[ix[m] + (slice(0, ds.sizes["record"]),)] = ds["step"].values
-    data["step"] = (dims + ("record",), step, {"long_name": "step of the record (-1: none)"})
-    for h in HISTORIES:
-        v = np.full(shape + (n_rec,), np.nan)
-        for m, ds in zip(members, datasets, strict=True):
-            v[ix[m] + (slice(0, ds.sizes["record"]),)] = ds[h].values
-        data[h] = (dims + ("record",), v, dict(datasets[0][h].attrs))
-    for c in CRACKS:
-        tail = (2,) if c in ("crack_position", "crack_normal") else ()
-        fill = -1 if c in ("crack_step", "crack_mode") else np.nan
-        v = np.full(shape + (n_crack,) + tail, fill,
-                    dtype=np.int64 if fill == -1 else np.float64)
-        for m, ds in zip(members, datasets, strict=True):
-            if ds.sizes.get("crack", 0):
-                v[ix[m] + (slice(0, ds.sizes["crack"]),)] = ds[c].values
-        data[c] = (dims + ("crack",) + (("axis",) if tail else ()), v,
-                   dict(datasets[0][c].attrs))
+    data.update(padded_records(members, datasets, ix, shape, dims, HISTORIES, CRACKS,
+                               {"crack_position": 2, "crack_normal": 2}))
     first = datasets[0].attrs
     attrs = {k: first[k] for k in ("dim", "record_every", "max_steps", "stop_fraction",
                                    "wall_friction", "ramp_steps", "load_velocity_m_s",

@@ -527,6 +527,49 @@ HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken",
 CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
 
 
+def padded_records(members: list, datasets: list, ix: dict, shape: tuple, dims: tuple,
+                   histories: tuple[str, ...], cracks: tuple[str, ...],
+                   vectors: dict[str, int]) -> dict:
+    """The members' records and crack catalogs as sweep variables, each member's padded to
+    the longest (step −1, NaN; crack step and mode −1).
+
+    Args:
+        members: the sweep's members, in the order of ``datasets``.
+        datasets: each member's result Dataset.
+        ix: member → its index tuple in the sweep's grid.
+        shape: the grid's shape; ``dims`` its dimension names.
+        histories: the record variables to gather (besides ``step``).
+        cracks: the crack-catalog variables to gather.
+        vectors: crack variables with a trailing ``axis`` dimension → its length.
+
+    Returns:
+        name → (dims, values, attrs) for ``step``, ``histories`` and ``cracks``.
+    """
+    n_rec = max(ds.sizes["record"] for ds in datasets)
+    n_crack = max(max(ds.sizes.get("crack", 0) for ds in datasets), 1)
+    data = {}
+    step = np.full(shape + (n_rec,), -1, np.int64)
+    for m, ds in zip(members, datasets, strict=True):
+        step[ix[m] + (slice(0, ds.sizes["record"]),)] = ds["step"].values
+    data["step"] = (dims + ("record",), step, {"long_name": "step of the record (-1: none)"})
+    for h in histories:
+        v = np.full(shape + (n_rec,), np.nan)
+        for m, ds in zip(members, datasets, strict=True):
+            v[ix[m] + (slice(0, ds.sizes["record"]),)] = ds[h].values
+        data[h] = (dims + ("record",), v, dict(datasets[0][h].attrs))
+    for c in cracks:
+        tail = (vectors[c],) if c in vectors else ()
+        fill = -1 if c in ("crack_step", "crack_mode") else np.nan
+        v = np.full(shape + (n_crack,) + tail, fill,
+                    dtype=np.int64 if fill == -1 else np.float64)
+        for m, ds in zip(members, datasets, strict=True):
+            if ds.sizes.get("crack", 0):
+                v[ix[m] + (slice(0, ds.sizes["crack"]),)] = ds[c].values
+        data[c] = (dims + ("crack",) + (("axis",) if tail else ()), v,
+                   dict(datasets[0][c].attrs))
+    return data
+
+
 def combine(datasets: list, members: list[Member]):
     """One Dataset for the map: dimensions ``beta``, ``diameter``, ``seed`` (and ``record``
     for the histories, ``crack`` for the crack catalogs, padded with NaN / −1).
@@ -547,8 +590,6 @@ def combine(datasets: list, members: list[Member]):
     dims = ("beta", "diameter", "seed")
     ix = {m: (betas.index(m.beta), diams.index(m.diameter), seeds.index(m.seed))
           for m in members}
-    n_rec = max(ds.sizes["record"] for ds in datasets)
-    n_crack = max(max(ds.sizes.get("crack", 0) for ds in datasets), 1)
     dim = members[0].dim
     data = {}
     recomputed = 0
@@ -582,25 +623,8 @@ def combine(datasets: list, members: list[Member]):
     data["stopped_by"] = (dims, stopped, {"long_name": "what ended the member's run: "
                                                        "'stop condition' or 'steps' (its "
                                                        "max_steps)"})
-    step = np.full(shape + (n_rec,), -1, np.int64)
-    for m, ds in zip(members, datasets, strict=True):
-        step[ix[m] + (slice(0, ds.sizes["record"]),)] = ds["step"].values
-    data["step"] = (dims + ("record",), step, {"long_name": "step of the record (-1: none)"})
-    for h in HISTORIES:
-        v = np.full(shape + (n_rec,), np.nan)
-        for m, ds in zip(members, datasets, strict=True):
-            v[ix[m] + (slice(0, ds.sizes["record"]),)] = ds[h].values
-        data[h] = (dims + ("record",), v, dict(datasets[0][h].attrs))
-    for c in CRACKS:
-        tail = (dim,) if c == "crack_position" else ()
-        fill = -1 if c in ("crack_step", "crack_mode") else np.nan
-        v = np.full(shape + (n_crack,) + tail, fill,
-                    dtype=np.int64 if fill == -1 else np.float64)
-        for m, ds in zip(members, datasets, strict=True):
-            if ds.sizes.get("crack", 0):
-                v[ix[m] + (slice(0, ds.sizes["crack"]),)] = ds[c].values
-        extra = ("axis",) if tail else ()
-        data[c] = (dims + ("crack",) + extra, v, dict(datasets[0][c].attrs))
+    data.update(padded_records(members, datasets, ix, shape, dims, HISTORIES, CRACKS,
+                               {"crack_position": dim}))
     first = datasets[0].attrs
     attrs = {k: first[k] for k in MERGE_KEYS + ("dt_s", "max_steps") if k in first}
     attrs.update(provenance(), n_members=len(members), stages_recomputed=recomputed,
