@@ -146,6 +146,15 @@ def nose_height(a: Assembly, x: float, radius: float) -> float:
                                                         - dx[reach] ** 2)))
 
 
+def real_specimen(setup: Setup) -> Assembly:
+    """The specimen of ``setup`` without the ghost particles of batch padding (their bonds,
+    the padding bonds, go with them)."""
+    a = setup.specimen
+    if not setup.ghosts:
+        return a
+    return a.subset(np.arange(a.n_particles) < a.n_particles - setup.ghosts)
+
+
 def zone_mask(a: Assembly, xc: float, y_bottom: float, half: float, height: float
               ) -> np.ndarray:
     """[n] bool: particles whose centres lie in the zone |x − x_c| ≤ ``half``,
@@ -189,7 +198,7 @@ class NotchedBeam:
         return default_loading()
 
     def geometry(self, setup: Setup) -> NotchedBeamGeometry:
-        a = setup.specimen
+        a = real_specimen(setup)
         lo, hi = a.bounds()
         c = 0.5 * (lo + hi)
         length, depth = float(hi[0] - lo[0]), float(hi[1] - lo[1])
@@ -214,11 +223,10 @@ class NotchedBeam:
             dbar, grain, float(zh), float(zt))
 
     def check(self, setup: Setup) -> None:
-        """Refuse a 3D specimen, supports that do not fit, a cylinder wider than the span, an
-        initial crack with bonds still across it, or a crack as deep as the beam."""
-        a = setup.specimen
-        if setup.ghosts or setup.padded_bonds:
-            raise ValueError("specimen: the notched beam runs one unpadded member")
+        """Refuse supports that do not fit, a cylinder wider than the span, an initial crack
+        with bonds still across it, or a crack as deep as the beam (of the real particles of
+        a padded batch member)."""
+        a = real_specimen(setup)
         g = self.geometry(setup)
         walls = [(float(x), 1.0, g.support_half) for x in g.support_x]
         why = layout_problem(walls, float(g.lo[0]), float(g.hi[0]))
@@ -259,8 +267,10 @@ class NotchedBeam:
         walls += [Wall.plane((float(x), float(y), *z), up, velocity=(0.0,) * geo.dim,
                              half_extent=half, friction=mu)
                   for x, y in zip(geo.support_x, geo.support_y, strict=True)]
-        probe = cmod_probe(setup.specimen, geo.crack_x, 0.0, self.cmod_reach,
+        probe = cmod_probe(real_specimen(setup), geo.crack_x, 0.0, self.cmod_reach,
                            float(geo.lo[1]))
+        if setup.ghosts:  # a padded batch member: its ghosts are not read
+            probe = np.concatenate([probe, np.zeros((1, setup.ghosts, geo.dim))], 1)
         restrain = ((0,), False) if loading.rigid_restraint else ((), False)
         return Stage(name, tuple(walls), RECORDS, probes=probe, restrain=restrain,
                      chunk_records=CHUNK_RECORDS)
@@ -270,7 +280,7 @@ class NotchedBeam:
 
     def stop(self, setup: Setup, geo: NotchedBeamGeometry):
         return stop_condition(self, geo, loading_of(self, setup).stop_fraction,
-                              setup.specimen.n_bonds)
+                              setup.specimen.n_bonds - setup.padded_bonds)
 
     def curves(self, rec: dict, geo: NotchedBeamGeometry) -> dict[str, np.ndarray]:
         """The load P [N/m] (the particles' upward force on the cylinder), its travel down
@@ -327,10 +337,12 @@ class NotchedBeam:
 class AEWatch:
     """The loading stage's chunk hook of :func:`notched_beam`: the first step each bond is
     seen damaged (:func:`jaxdem.analysis.acoustic_emission.first_softened`) and the AE
-    catalog at the end of the chunk holding the peak record."""
+    catalog at the end of the chunk holding the peak record (of the ``bonds`` [m] bool that
+    may be sources, the real ones of a padded batch member; None: all)."""
 
-    def __init__(self, test: NotchedBeam, geo: NotchedBeamGeometry) -> None:
-        self.test, self.geo = test, geo
+    def __init__(self, test: NotchedBeam, geo: NotchedBeamGeometry,
+                 bonds: np.ndarray | None = None) -> None:
+        self.test, self.geo, self.bonds = test, geo, bonds
         self.onset: np.ndarray | None = None
         self.best = -math.inf
         self.peak_catalog: dict | None = None
@@ -342,7 +354,7 @@ class AEWatch:
         load = self.test.curves(end.records, self.geo)["load"]
         if load.size and float(load.max()) > self.best:
             self.best = float(load.max())
-            self.peak_catalog = ae.ae_catalog(prm, st, self.onset)
+            self.peak_catalog = ae.ae_catalog(prm, st, self.onset, self.bonds)
             self.peak_step = int(st.step)
         return None
 
@@ -406,6 +418,38 @@ def prepare(a: Assembly, test: NotchedBeam, refine_level: int = 0, phi: float = 
     return cut_notches(a, crack, x=xc, width=notch_width, faces=("bottom",))
 
 
+def beam_test(a: Assembly, span: float | None = None, crack_depth: float | None = None,
+              nose_radius: float | None = None) -> NotchedBeam:
+    """The :class:`NotchedBeam` of the beam ``a`` as given (before refinement: a refined
+    zone's faces bulge a little, :mod:`jaxdem.specimens.refine`), every size the thesis gives
+    as a fraction taken of it.
+
+    Args:
+        a: the beam (x along its length, y up).
+        span: S [m] (None: 146.8/160 L).
+        crack_depth: a [m] (None: 0.1 H).
+        nose_radius: [m] (None: H/6).
+
+    Returns:
+        The test, its zone H/4 either side of the crack and H/2 high.
+    """
+    lo, hi = a.bounds()
+    length, depth = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    return NotchedBeam(
+        span=SPAN_FRACTION * length if span is None else span,
+        crack_depth=CRACK_FRACTION * depth if crack_depth is None else crack_depth,
+        nose_radius=NOSE_FRACTION * depth if nose_radius is None else nose_radius,
+        zone_half=ZONE_HALF_FRACTION * depth, zone_height=ZONE_HEIGHT_FRACTION * depth)
+
+
+def default_laws(dim: int) -> tuple[Material, tuple[Strength, Strength]]:
+    """The material and (normal, shear) strength laws of a beam of ``dim``: 2D Table A.7
+    (:func:`appendix_a_material`, :func:`appendix_a_strengths`), 3D Table A.1."""
+    if dim == 2:
+        return appendix_a_material(), appendix_a_strengths()
+    return table_a1_material(), table_a1_strengths()
+
+
 def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
                  crack_depth: float | None = None, nose_radius: float | None = None,
                  notch_width: float = 0.0, refine_level: int = 0, phi: float = 1.0,
@@ -450,20 +494,11 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
     check_range("beta", beta, 0.0, math.inf, low_open=True)
     check_range("refine_level", refine_level, 0, 4)
     t0 = time.perf_counter()
-    # the sizes the thesis gives as fractions are of the beam as given (a refined zone's
-    # faces bulge a little, refine.py)
-    lo, hi = a.bounds()
-    length, depth = float(hi[0] - lo[0]), float(hi[1] - lo[1])
-    test = NotchedBeam(
-        span=SPAN_FRACTION * length if span is None else span,
-        crack_depth=CRACK_FRACTION * depth if crack_depth is None else crack_depth,
-        nose_radius=NOSE_FRACTION * depth if nose_radius is None else nose_radius,
-        zone_half=ZONE_HALF_FRACTION * depth, zone_height=ZONE_HEIGHT_FRACTION * depth)
+    test = beam_test(a, span, crack_depth, nose_radius)
     if refine_level and a.dim != 2:
         raise ValueError("refine_level: the refined zone is 2D (Section A.4); give 0 in 3D")
     b = prepare(a, test, refine_level, phi, seed, notch_width)
-    mat, laws = (appendix_a_material(), appendix_a_strengths()) if a.dim == 2 else \
-        (table_a1_material(), table_a1_strengths())
+    mat, laws = default_laws(a.dim)
     setup = Setup(b, beta=beta, material=mat if material is None else material,
                   strengths=laws if strengths is None else strengths, seed=seed,
                   loading=loading, dtype=str(jnp.dtype(dtype)), dt=dt)
@@ -477,16 +512,39 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
                                               on_load=on_load)
     ds = result_dataset(test, setup, res, geo, stages, time.perf_counter() - t0,
                         call=runner._call(test, setup))
-    w = watch[0]
-    onset = ae.first_softened(w.onset, ae.damaged(res.scene.params, res.state),
-                              int(res.state.step))
-    end = ae.ae_catalog(res.scene.params, res.state, onset)
-    ds = ds.assign(ae.ae_variables(end))
-    peak = w.peak_catalog if w.peak_catalog is not None else end
-    ds.attrs.update(peak_catalog_step=w.peak_step, **fpz_readouts(peak, geo, "peak_"),
-                    **fpz_readouts(end, geo, "end_"), **ae_readouts(end),
-                    refine_level=int(refine_level), refine_phi=float(phi),
-                    notch_width_m=float(notch_width),
-                    n_refined_children=int(b.info.get("refined_children", 0)),
-                    refined_max_overlap_m=float(b.info.get("refined_max_overlap_m", 0.0)))
+    ds = with_ae(ds, res, geo, watch[0])
+    ds.attrs.update(prepared_attrs(b, refine_level, phi, notch_width))
     return ds
+
+
+def with_ae(ds, res, geo: NotchedBeamGeometry, watch: AEWatch):
+    """A notched beam's result Dataset with its AE catalog at the end over ``event`` and the
+    AE and FPZ read-outs at the peak and at the end (what :func:`notched_beam` adds).
+
+    Args:
+        ds: the result Dataset of the run (:func:`jaxdem.labtests.result.result_dataset`).
+        res: the loading stage's RunResult (its final state).
+        geo: the beam's geometry.
+        watch: the run's :class:`AEWatch` (the onsets seen, the catalog at the peak).
+
+    Returns:
+        ``ds`` with the ``ae_*`` variables and the attributes ``peak_catalog_step``,
+        ``peak_*`` and ``end_*`` (:func:`fpz_readouts`) and ``ae_*`` (:func:`ae_readouts`).
+    """
+    onset = ae.first_softened(watch.onset, ae.damaged(res.scene.params, res.state),
+                              int(res.state.step))
+    end = ae.ae_catalog(res.scene.params, res.state, onset, watch.bonds)
+    ds = ds.assign(ae.ae_variables(end))
+    peak = watch.peak_catalog if watch.peak_catalog is not None else end
+    ds.attrs.update(peak_catalog_step=watch.peak_step, **fpz_readouts(peak, geo, "peak_"),
+                    **fpz_readouts(end, geo, "end_"), **ae_readouts(end))
+    return ds
+
+
+def prepared_attrs(b: Assembly, refine_level: int, phi: float, notch_width: float) -> dict:
+    """The attributes of a beam made by :func:`prepare`: ``refine_level``, ``refine_phi``,
+    ``notch_width_m`` [m], ``n_refined_children`` and ``refined_max_overlap_m`` [m]."""
+    return dict(refine_level=int(refine_level), refine_phi=float(phi),
+                notch_width_m=float(notch_width),
+                n_refined_children=int(b.info.get("refined_children", 0)),
+                refined_max_overlap_m=float(b.info.get("refined_max_overlap_m", 0.0)))
