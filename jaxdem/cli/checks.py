@@ -329,26 +329,37 @@ BRAZILIAN_SWEEP_ONLY = ("dim", "thickness_mm", "wall_speed_m_per_s", "loading", 
                         "seating_stress_mpa", "seating_max_steps", "diameter_mm", "workers",
                         "scheduler")
 BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_per_s")
+NOTCHED_SWEEP_ONLY = ("notch_depth_mm", "notch_width_mm", "normal_strength_mpa",
+                      "strength_ratio", "length_mm", "span_mm", "nose_radius_mm",
+                      "refine_level", "phi", "assembly")
+# the flags each sweep reads among those of another: the notched beam's H, dim and thickness
+SWEEP_FLAGS = {"brazilian": BRAZILIAN_SWEEP_ONLY, "bending": BENDING_SWEEP_ONLY,
+               "notched-beam": NOTCHED_SWEEP_ONLY + ("dim", "thickness_mm", "depth_mm",
+                                                     "load_speed_m_per_s")}
 
 
 def check_sweep(args: argparse.Namespace) -> None:
-    """``sweep brazilian`` or ``sweep bending``: the other test's flags refused when given."""
-    mine, other = ((BENDING_SWEEP_ONLY, BRAZILIAN_SWEEP_ONLY) if args.test == "bending"
-                   else (BRAZILIAN_SWEEP_ONLY, BENDING_SWEEP_ONLY))
-    for dest in other:
-        if given(args, dest):
-            raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test} (it is a flag "
-                          f"of sweep {'brazilian' if args.test == 'bending' else 'bending'})",
-                          _flag(dest))
+    """``sweep brazilian``, ``sweep bending`` or ``sweep notched-beam``: the other tests'
+    flags refused when given."""
+    mine = SWEEP_FLAGS[args.test]
+    for owner, flags in SWEEP_FLAGS.items():
+        for dest in flags:
+            if owner != args.test and dest not in mine and given(args, dest):
+                raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test} (it is a "
+                              f"flag of sweep {owner})", _flag(dest))
     if args.test != "bending" and args.no_outer_supports:
-        raise Refusal("--no-outer-supports does not apply to sweep brazilian (it is a flag "
-                      "of sweep bending)", "--no-outer-supports")
+        raise Refusal(f"--no-outer-supports does not apply to sweep {args.test} (it is a flag "
+                      f"of sweep bending)", "--no-outer-supports")
     if args.beta is None:
         import math
 
-        args.beta = [math.inf] if args.test == "bending" else [0.015, 0.1, math.inf]
+        args.beta = {"bending": [math.inf], "notched-beam": [0.1]}.get(
+            args.test, [0.015, 0.1, math.inf])
     if args.test == "bending":
         _check_bending_sweep(args)
+        return
+    if args.test == "notched-beam":
+        _check_notched_sweep(args)
         return
     _rate(args)
     if given(args, "thickness_mm"):
@@ -402,6 +413,69 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     _loading_steps(args)
     _assembly_dir(args)
     _outputs(args, [("--out", args.out)])
+
+
+def _check_notched_sweep(args: argparse.Namespace) -> None:
+    """The beam (read or made), its dim's defaults (H, L, refined zone, bond strengths), every
+    notch below H, the supports and cylinder on the beam, the largest beam in memory, the
+    files."""
+    if args.rigid_restraint:
+        raise Refusal("--rigid-restraint does not apply to sweep notched-beam (the cylinder "
+                      "and the supports have friction)", "--rigid-restraint")
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("depth_mm", "length_mm", "thickness_mm", "assembly_dir"),
+                             what="beam")
+        a = read_assembly(args.assembly)
+        if given(args, "dim") and a.dim != args.dim:
+            raise Refusal(f"--dim {args.dim} does not match --assembly {args.assembly}, a "
+                          f"{a.dim}D specimen", "--dim")
+        args.dim = a.dim
+        lo, hi = a.bounds()
+        length, depth, x_lo, dbar = (float(hi[0] - lo[0]), float(hi[1] - lo[1]),
+                                     float(lo[0]), 2.0 * float(a.radius.mean()))
+        args.specimen = a
+    else:
+        _assembly_dir(args)
+        if args.dim == 2 and given(args, "thickness_mm"):
+            raise Refusal("--thickness-mm applies only to a 3D beam (--dim 3); a 2D beam has "
+                          "unit thickness", "--thickness-mm")
+        if given(args, "depth_mm") and len(args.depth_mm) != 1:
+            raise Refusal(f"--depth-mm: sweep notched-beam takes one beam depth H, got "
+                          f"{len(args.depth_mm)}", "--depth-mm")
+        if args.length_mm is None:
+            args.length_mm = 160.0 if args.dim == 2 else 104.0
+        args.depth_mm = list(args.depth_mm) if given(args, "depth_mm") else \
+            [60.0 if args.dim == 2 else 30.0]
+        length, depth, x_lo, dbar = (args.length_mm * 1e-3, args.depth_mm[0] * 1e-3, 0.0,
+                                     GENESIS_MEAN_DIAMETER)
+    if args.dim == 3 and args.refine_level:
+        raise Refusal("--refine-level applies only to the 2D beam (Section A.4's refined "
+                      "zone); give 0 or leave it out with --dim 3", "--refine-level")
+    if args.refine_level is None:
+        args.refine_level = 2 if args.dim == 2 else 0
+    if given(args, "phi") and not args.refine_level:
+        raise Refusal("--phi applies only with a refined zone (--refine-level above 0)",
+                      "--phi")
+    if args.normal_strength_mpa is None:
+        args.normal_strength_mpa = [5.0 if args.dim == 2 else 10.0]
+    if args.strength_ratio is None:
+        args.strength_ratio = [64.0 if args.dim == 2 else 10.0]
+    if args.notch_depth_mm is None:
+        args.notch_depth_mm = [round(0.1 * depth * 1e3, 6)]
+    for a_mm in args.notch_depth_mm:
+        if not a_mm * 1e-3 < depth:
+            raise Refusal(f"--notch-depth-mm {number_text(a_mm)} must be below the depth H = "
+                          f"{number_text(round(depth * 1e3, 3))} mm", "--notch-depth-mm")
+    args.crack_mm = None  # the notches are checked above
+    _notched_layout(args, length, depth, x_lo, dbar)
+    _loading_steps(args)
+    if args.specimen is None:
+        size = (length, depth) + ((args.thickness_mm * 1e-3,) if args.dim == 3 else ())
+        _size(args, args.dim, size, "--length-mm x --depth-mm" +
+              (" x --thickness-mm" if args.dim == 3 else ""))
+    _outputs(args, [("--out", args.out)],
+             inputs=tuple(p for p in (args.assembly,) if p))
 
 
 def check_merge(args: argparse.Namespace) -> None:

@@ -292,6 +292,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   file=sys.stderr)
     if args.test == "bending":
         return _sweep_bending(args)
+    if args.test == "notched-beam":
+        return _sweep_notched_beam(args)
     from jaxdem.studies.maps import plan, sweep
 
     diameters = [d * 1e-3 for d in args.diameter_mm]
@@ -344,6 +346,56 @@ def _sweep_bending(args: argparse.Namespace) -> int:
                       f"{float(np.nanmean(sel.peak_load)) / 1e3:.1f} kN/m, broken at the peak "
                       f"{' '.join(str(int(v)) for v in sel.n_broken_at_peak.values)}, "
                       f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
+    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
+          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
+def _sweep_notched_beam(args: argparse.Namespace) -> int:
+    """``sweep notched-beam``: notch x beta x bond strengths x seed of Appendix A's notched
+    beam as batched calls, one dataset (jaxdem.studies.notched_beam_sweep); prints the peak
+    and the FPZ at the peak per cell."""
+    import dataclasses
+
+    import numpy as np
+
+    from jaxdem.labtests.notched_beam import default_loading
+    from jaxdem.studies import notched_beam_sweep as nbs
+
+    loading = dataclasses.replace(
+        default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
+        stop_fraction=args.stop_fraction, max_steps=args.max_steps,
+        record_every=args.record_every, wall_friction=args.wall_friction, **_time_step(args))
+    mm = lambda v: None if v is None else v * 1e-3  # noqa: E731
+    layout = nbs.Layout(span=mm(args.span_mm), nose_radius=mm(args.nose_radius_mm),
+                        refine_level=args.refine_level, phi=args.phi)
+    beams = nbs.Beams(assembly=args.specimen) if args.specimen is not None else nbs.Beams(
+        assembly_dir=args.assembly_dir, length=args.length_mm * 1e-3,
+        depth=args.depth_mm[0] * 1e-3,
+        thickness=args.thickness_mm * 1e-3 if args.dim == 3 else None)
+    members = nbs.plan([v * 1e-3 for v in args.notch_depth_mm],
+                       [v * 1e-3 for v in args.notch_width_mm], args.beta,
+                       [v * 1e6 for v in args.normal_strength_mpa], args.strength_ratio,
+                       args.seeds)
+    ds = nbs.sweep(members, args.out, beams, layout=layout, loading=loading,
+                   batch_size=args.batch_size, progress=True)
+    unit, scale = ("kN/m", 1e-3) if ds.attrs["dim"] == 2 else ("N", 1.0)
+    for a in ds.notch_depth.values:
+        for w in ds.notch_width.values:
+            for b in ds.beta.values:
+                for sn in ds.normal_strength.values:
+                    for r in ds.strength_ratio.values:
+                        sel = ds.sel(notch_depth=a, notch_width=w, beta=b,
+                                     normal_strength=sn, strength_ratio=r)
+                        f = lambda v: " ".join(f"{x:.2f}" for x in np.ravel(v))  # noqa: E731
+                        print(f"a={a * 1e3:g} w={w * 1e3:g} mm beta={b:g} sigma_c="
+                              f"{sn / 1e6:g} MPa ratio={r:g}: peak "
+                              f"{f(sel.peak_load.values * scale)} {unit}, CMOD at the peak "
+                              f"{f(sel.cmod_at_peak.values * 1e6)} um, FPZ at the peak width "
+                              f"{f(sel.peak_fpz_width.values * 1e3)} mm, length "
+                              f"{f(sel.peak_fpz_length.values * 1e3)} mm, AE events "
+                              f"{' '.join(str(int(v)) for v in sel.ae_total_count.values)}, "
+                              f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
     print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
           f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
     return 0

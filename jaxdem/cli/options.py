@@ -489,6 +489,46 @@ REFINE_LEVEL = Range(0, 4, "levels", integer=True)  # labtests.notched_beam.notc
 PHI = Range(0.0, 1.0)  # specimens.refine.split_radii
 
 
+NOTCH_DEPTH_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below H (checks)
+BOND_STRENGTH_MPA = Range(0.0, 10_000.0, "MPa", low_open=True)  # notched_beam_sweep.plan
+BOND_STRENGTH_RATIO = Range(0.0, 10_000.0, low_open=True)  # notched_beam_sweep.plan
+
+
+def _notched_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The flags of ``sweep notched-beam`` beside the others (jaxdem.studies
+    .notched_beam_sweep); each is refused with the other sweeps. It also reads --dim,
+    --thickness-mm, --depth-mm (the beam's H, one value), --load-speed-m-per-s, --beta,
+    --seeds and the loading's step flags."""
+    flag(q, "--notch-depth-mm", "notched-beam: comma-separated depths a of the initial "
+                                "crack from the bottom face (each below H)", None,
+         rng=NOTCH_DEPTH_MM, type=numbers(NOTCH_DEPTH_MM), default_text="H/10")
+    flag(q, "--notch-width-mm", "notched-beam: comma-separated notch widths (0: the bonds "
+                                "crossing it removed, no particle)", [0.0],
+         rng=NOTCH_WIDTH_MM, type=numbers(NOTCH_WIDTH_MM))
+    flag(q, "--normal-strength-mpa", "notched-beam: comma-separated mean normal bond "
+                                     "strengths", None, rng=BOND_STRENGTH_MPA,
+         type=numbers(BOND_STRENGTH_MPA), default_text="5 MPa in 2D (Table A.7), 10 MPa in "
+                                                       "3D (Table A.1)")
+    flag(q, "--strength-ratio", "notched-beam: comma-separated ratios of the mean shear to "
+                                "the mean normal bond strength", None,
+         rng=BOND_STRENGTH_RATIO, type=numbers(BOND_STRENGTH_RATIO),
+         default_text="64 in 2D (Table A.7), 10 in 3D (Table A.1)")
+    flag(q, "--length-mm", "notched-beam: beam length L (when the genesis makes the beams)",
+         None, rng=SIDE, default_text="160 mm in 2D, 104 mm in 3D")
+    flag(q, "--span-mm", "notched-beam: span S between the supports", None, rng=STRIPE_MM,
+         default_text="146.8/160 L")
+    flag(q, "--nose-radius-mm", "notched-beam: radius of the loading cylinder (below S/2)",
+         None, rng=STRIPE_MM, default_text="H/6")
+    flag(q, "--refine-level", "notched-beam: l of Eqs. 42-43 (0: no refined zone; 2D only)",
+         None, rng=REFINE_LEVEL, default_text="2 in 2D, 0 in 3D")
+    flag(q, "--phi", "notched-beam: phi of Eq. 42 (1: equal children)", 1.0, rng=PHI,
+         unit=False)
+    flag(q, "--assembly", "notched-beam: read the beam of every seed from this netCDF file "
+                          "(x along the beam, y up); then --length-mm, --depth-mm, "
+                          "--thickness-mm and --assembly-dir do not apply",
+         default_text="none: the genesis makes one beam per seed")
+
+
 def _notched_beam_parser(sub, func) -> None:
     """``jaxdem notched-beam``: Appendix A's notched beam (jaxdem.labtests.notched_beam)."""
     q = _command(sub, "notched-beam", "Appendix A's notched three-point bending beam: an "
@@ -612,9 +652,11 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
 
     sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D of the "
                                 "Brazilian test; 'sweep bending' kind x D x beta of the "
-                                "bending tests (Chapter IV)", commands["sweep"])
-    sw.add_argument("test", choices=("brazilian", "bending"),
-                    help="the test of the map: brazilian or bending (required)")
+                                "bending tests (Chapter IV); 'sweep notched-beam' notch x "
+                                "beta x bond strengths of Appendix A's notched beam",
+                  commands["sweep"])
+    sw.add_argument("test", choices=("brazilian", "bending", "notched-beam"),
+                    help="the test of the map: brazilian, bending or notched-beam (required)")
     _brazilian_flags(sw, sweep=True)
     flag(sw, "--beta", "comma-separated softening coefficients", None, rng=BETA,
          type=numbers(BETA), default_text="brazilian 0.015,0.1,inf; bending inf")
@@ -634,6 +676,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(sw, "--batch-size", "members per batched call", None, rng=BATCH,
          default_text="one per CPU device, 64 on a GPU")
     _bending_sweep_flags(sw)
+    _notched_sweep_flags(sw)
     _out(sw, "netCDF map file", required=True)
 
     mg = _command(sub, "merge", "merge maps run separately into one map file",
