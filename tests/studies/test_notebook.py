@@ -23,3 +23,20 @@ def test_failure_mechanism_notebook_executes():
     images = [o for o in outputs if o.get("output_type") == "display_data"
               and "image/png" in o.get("data", {})]
     assert len(images) >= 3
+
+
+def test_appendix_a_fpz_notebook_executes():
+    """The Appendix A notebook (issue 22) on the small notched-beam sweep in results/: its
+    stage and FPZ tables printed, its three figures drawn."""
+    path = os.path.join(NOTEBOOKS, "appendix_a_fpz.ipynb")
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=300, kernel_name="python3",
+                   resources={"metadata": {"path": NOTEBOOKS}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
+    assert "FPZ width at the peak (mm)" in text and "FPZ length" in text
+    assert text.count("stage ") >= 2 and "low/intermediate/high" in text
+    images = [o for o in outputs if o.get("output_type") == "display_data"
+              and "image/png" in o.get("data", {})]
+    assert len(images) >= 3
