@@ -146,6 +146,22 @@ def _grips(a: Assembly, g: Specimen) -> tuple[np.ndarray, np.ndarray]:
     return z <= g.lo[-1] + depth, z >= g.hi[-1] - depth
 
 
+def _real(setup: Setup) -> Assembly:
+    """The specimen without its batch padding (:func:`jaxdem.specimens.disks.pad`'s ghosts,
+    the last ``setup.ghosts`` particles): the geometry, grips and probes are its own."""
+    a = setup.specimen
+    if setup.ghosts:
+        a = a.subset(np.arange(a.n_particles) < a.n_particles - setup.ghosts)
+    return a
+
+
+def _padded(v: np.ndarray, ghosts: int) -> np.ndarray:
+    """A per-particle mask or weight array [n, ...] extended by zeros for ``ghosts`` ghosts."""
+    if not ghosts:
+        return v
+    return np.concatenate([v, np.zeros((ghosts,) + v.shape[1:], v.dtype)])
+
+
 def _servo_gain(kn: float, face: float, rmean: float, dim: int, dt: float) -> float:
     """Servo gain [m/(s·N)]: the wall moves at most half of what its contacts absorb in a step
     (PFC's relaxation factor 0.5)."""
@@ -183,7 +199,7 @@ class Uniaxial:
         check_precision(self.mode, setup.dtype)
 
     def geometry(self, setup: Setup) -> Specimen:
-        a = setup.specimen
+        a = _real(setup)
         g = specimen_geometry(a)
         if self.mode != "tension":
             return dataclasses.replace(g, gauge=g.height)
@@ -197,8 +213,10 @@ class Uniaxial:
     def stage(self, setup: Setup, geo: Specimen, name: str, dt: float | None) -> Stage:
         """Stage 'confinement' brings the specimen to the confining stress (platens or held
         grips and the lateral servos); 'load' moves the platens or grips at the loading
-        speed while the lateral servos hold the confining stress."""
-        a = setup.specimen
+        speed while the lateral servos hold the confining stress. A padded batch member's
+        ghosts are in no grip and no probe."""
+        a = _real(setup)
+        gh = setup.ghosts
         loading = loading_of(self, setup)
         d = a.dim
         load = name == "load"
@@ -208,7 +226,7 @@ class Uniaxial:
         rmean = float(a.radius.mean())
         kn = float(np.max(contact_stiffness(setup.material, a.radius, a.radius, d)[0]))
         walls: list[Wall] = []
-        probes = [_lateral_probe(a, geo)]
+        probes = [_padded(_lateral_probe(a, geo), gh)]
         prescribed = []
         dt_guess = dt if dt is not None else 1e-7
         if self.mode == "compression":
@@ -223,15 +241,16 @@ class Uniaxial:
                           Wall.plane(tuple(geo.hi), tuple(-ax), velocity=tuple(-v * ax))]
         else:
             bottom, top = _grips(a, geo)
-            prescribed = [(bottom, tuple(np.where(ax > 0, -v, np.nan))),
-                          (top, tuple(np.where(ax > 0, v, np.nan)))]
             grip = np.zeros_like(a.position)
             grip[bottom, -1] = 0.5
             grip[top, -1] = -0.5
             disp = np.zeros_like(a.position)
             disp[top, -1] = 1.0 / top.sum()
             disp[bottom, -1] = -1.0 / bottom.sum()
-            probes += [grip, disp]
+            bottom, top = _padded(bottom, gh), _padded(top, gh)
+            prescribed = [(bottom, tuple(np.where(ax > 0, -v, np.nan))),
+                          (top, tuple(np.where(ax > 0, v, np.nan)))]
+            probes += [_padded(grip, gh), _padded(disp, gh)]
         if self.confining > 0:
             if d == 2:
                 face = geo.height * 1.0
