@@ -329,10 +329,26 @@ BRAZILIAN_SWEEP_ONLY = ("dim", "thickness_mm", "wall_speed_m_per_s", "loading", 
                         "seating_stress_mpa", "seating_max_steps", "diameter_mm", "workers",
                         "scheduler")
 BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_per_s")
+WEIBULL_SWEEP_ONLY = ("widths_mm", "samples", "parent_width_mm", "parent_height_mm",
+                      "parent_seed", "sample_seed", "weibull_scale_mpa", "weibull_shape",
+                      "grip_speed_m_per_s")
+# the flags of the other sweeps that sweep weibull-tension has no use for, and why
+NOT_WEIBULL = {"beta": "Section 3.7.3 runs beta = inf",
+               "seeds": "give --samples (and --sample-seed, --parent-seed)",
+               "wall_friction": "the samples are pulled by grips, not walls",
+               "rigid_restraint": "the samples are held by their grips"}
 
 
 def check_sweep(args: argparse.Namespace) -> None:
-    """``sweep brazilian`` or ``sweep bending``: the other test's flags refused when given."""
+    """``sweep brazilian``, ``sweep bending`` or ``sweep weibull-tension``: the other tests'
+    flags refused when given."""
+    if args.test == "weibull-tension":
+        _check_weibull_sweep(args)
+        return
+    for dest in WEIBULL_SWEEP_ONLY:
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test} (it is a flag "
+                          f"of sweep weibull-tension)", _flag(dest))
     mine, other = ((BENDING_SWEEP_ONLY, BRAZILIAN_SWEEP_ONLY) if args.test == "bending"
                    else (BRAZILIAN_SWEEP_ONLY, BENDING_SWEEP_ONLY))
     for dest in other:
@@ -399,6 +415,34 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
                 raise Refusal(f"{name}: {kind} at D {number_text(d_mm)} mm: {why}", name)
     big = max(args.depth_mm) * 1e-3
     _size(args, 2, (max(beam_length(k, big, layout) for k in kinds), big), "--depth-mm")
+    _loading_steps(args)
+    _assembly_dir(args)
+    _outputs(args, [("--out", args.out)])
+
+
+def _check_weibull_sweep(args: argparse.Namespace) -> None:
+    """``sweep weibull-tension``: the other sweeps' flags refused; every window fits the
+    parent; the parent fits in memory; the steps, the folder and the files."""
+    from jaxdem.studies.weibull_tension import window_problem
+
+    for dest in BRAZILIAN_SWEEP_ONLY + BENDING_SWEEP_ONLY:
+        if given(args, dest):
+            owner = "bending" if dest in BENDING_SWEEP_ONLY else "brazilian"
+            raise Refusal(f"{_flag(dest)} does not apply to sweep weibull-tension (it is a "
+                          f"flag of sweep {owner})", _flag(dest))
+    for dest, why in NOT_WEIBULL.items():
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep weibull-tension: {why}",
+                          _flag(dest))
+    if args.no_outer_supports:
+        raise Refusal("--no-outer-supports does not apply to sweep weibull-tension (it is a "
+                      "flag of sweep bending)", "--no-outer-supports")
+    parent = (args.parent_width_mm * 1e-3, args.parent_height_mm * 1e-3)
+    for w in args.widths_mm:
+        why = window_problem(parent, w * 1e-3)
+        if why:
+            raise Refusal(f"--widths-mm {number_text(w)} mm: {why}", "--widths-mm")
+    _size(args, 2, parent, "--parent-width-mm x --parent-height-mm")
     _loading_steps(args)
     _assembly_dir(args)
     _outputs(args, [("--out", args.out)])

@@ -292,6 +292,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   file=sys.stderr)
     if args.test == "bending":
         return _sweep_bending(args)
+    if args.test == "weibull-tension":
+        return _sweep_weibull(args)
     from jaxdem.studies.maps import plan, sweep
 
     diameters = [d * 1e-3 for d in args.diameter_mm]
@@ -346,6 +348,45 @@ def _sweep_bending(args: argparse.Namespace) -> int:
                       f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
     print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
           f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
+def _sweep_weibull(args: argparse.Namespace) -> int:
+    """``sweep weibull-tension``: Section 3.7.3's direct-tension size series, W x sample, one
+    batched call per width (jaxdem.studies.weibull_tension); prints the UTS per width and
+    the size-effect tests."""
+    import dataclasses
+
+    from jaxdem.labtests.uniaxial import default_loading
+    from jaxdem.studies import weibull_tension as wt
+
+    loading = dataclasses.replace(
+        default_loading("tension"), velocity=args.grip_speed_m_per_s,
+        ramp_steps=args.ramp_steps, stop_fraction=args.stop_fraction,
+        max_steps=args.max_steps, record_every=args.record_every, **_time_step(args))
+    members = wt.plan([w * 1e-3 for w in args.widths_mm], args.samples)
+    parent = wt.cached_parent(args.assembly_dir, args.parent_width_mm * 1e-3,
+                              args.parent_height_mm * 1e-3, args.parent_seed, progress=True)
+    print(f"parent {parent.info['file']}: {parent.n_particles} particles, "
+          f"{parent.n_bonds} bonds")
+    ds = wt.sweep(members, args.out, parent, scale=args.weibull_scale_mpa * 1e6,
+                  shape=args.weibull_shape, seed=args.sample_seed, loading=loading,
+                  batch_size=args.batch_size, progress=True)
+    for k, w in enumerate(ds.width.values):
+        s = ds.uts.values[k] / 1e6
+        print(f"W={w * 1e3:g} mm: UTS {ds.uts_mean.values[k] / 1e6:.3f} +- "
+              f"{ds.uts_std.values[k] / 1e6:.3f} MPa (CV {ds.uts_cv.values[k]:.3f}; samples "
+              f"{' '.join(f'{v:.3f}' for v in s)}), "
+              f"{int(ds.n_particles.values[k].mean())} particles, stopped by "
+              f"{' / '.join(sorted(set(str(v) for v in ds.stopped_by.values[k])))}")
+    at = ds.attrs
+    print(f"size effect: slope of log UTS on log W {at['size_effect_slope']:.3f} (95 % CI "
+          f"{at['size_effect_slope_ci95_low']:.3f} to {at['size_effect_slope_ci95_high']:.3f}, "
+          f"p = {at['size_effect_slope_p']:.3g}); ANOVA across widths F = "
+          f"{at['size_effect_anova_f']:.3g}, p = {at['size_effect_anova_p']:.3g}: "
+          f"{at['size_effect']} at the {at['size_effect_level']:g} level")
+    print(f"{at['n_members']} members in {at['wall_time_s']:.0f} s "
+          f"({at['members_resumed']} resumed); wrote {args.out}")
     return 0
 
 

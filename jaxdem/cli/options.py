@@ -448,6 +448,33 @@ def _bending_sweep_flags(q: argparse.ArgumentParser) -> None:
          rng=SPEED)
 
 
+WEIBULL_WIDTH = Range(10.0, 10_000.0, "mm")  # studies.weibull_tension.plan: [0.01, 10] m
+SAMPLES = Range(1, 10_000, "samples", integer=True)  # studies.weibull_tension.plan
+WEIBULL_SHAPE = Range(0.1, 100.0)  # Eq. 29's m
+
+
+def _weibull_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The flags of ``sweep weibull-tension`` (jaxdem.studies.weibull_tension, Section 3.7.3);
+    each is refused with the other sweeps."""
+    flag(q, "--widths-mm", "weibull-tension: comma-separated sample widths W (H = 2W), each "
+                           "cropped from the parent", [float(w) for w in range(40, 181, 20)],
+         rng=WEIBULL_WIDTH, type=numbers(WEIBULL_WIDTH))
+    flag(q, "--samples", "weibull-tension: samples per width, each at a random position",
+         5, rng=SAMPLES)
+    flag(q, "--parent-width-mm", "weibull-tension: width of the parent rectangle (made by "
+                                 "the genesis, or shipped)", 200.0, rng=SIDE)
+    flag(q, "--parent-height-mm", "weibull-tension: height of the parent rectangle", 400.0,
+         rng=SIDE)
+    flag(q, "--parent-seed", "weibull-tension: packing seed of the parent", 0, rng=SEED)
+    flag(q, "--sample-seed", "weibull-tension: seed of the crop positions and of the bond "
+                             "strengths drawn per sample", 0, rng=SEED)
+    flag(q, "--weibull-scale-mpa", "weibull-tension: Eq. 29's scale of the normal bond "
+                                   "strength", 110.0, rng=STRENGTH_MPA)
+    flag(q, "--weibull-shape", "weibull-tension: Eq. 29's shape m", 1.5, rng=WEIBULL_SHAPE)
+    flag(q, "--grip-speed-m-per-s", "weibull-tension: terminal speed of each grip", 0.0125,
+         rng=SPEED)
+
+
 SCRATCH_CUTTERS = ("box", "L")  # labtests.cutter.CUTTERS
 SCRATCH_MATERIALS = ("S1", "M1", "M2")  # labtests.scratch.scratch_material
 CUT_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below the prism's sides (checks)
@@ -612,9 +639,12 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
 
     sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D of the "
                                 "Brazilian test; 'sweep bending' kind x D x beta of the "
-                                "bending tests (Chapter IV)", commands["sweep"])
-    sw.add_argument("test", choices=("brazilian", "bending"),
-                    help="the test of the map: brazilian or bending (required)")
+                                "bending tests (Chapter IV); 'sweep weibull-tension' the "
+                                "direct-tension size series of Section 3.7.3",
+                  commands["sweep"])
+    sw.add_argument("test", choices=("brazilian", "bending", "weibull-tension"),
+                    help="the test of the map: brazilian, bending or weibull-tension "
+                         "(required)")
     _brazilian_flags(sw, sweep=True)
     flag(sw, "--beta", "comma-separated softening coefficients", None, rng=BETA,
          type=numbers(BETA), default_text="brazilian 0.015,0.1,inf; bending inf")
@@ -634,6 +664,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(sw, "--batch-size", "members per batched call", None, rng=BATCH,
          default_text="one per CPU device, 64 on a GPU")
     _bending_sweep_flags(sw)
+    _weibull_sweep_flags(sw)
     _out(sw, "netCDF map file", required=True)
 
     mg = _command(sub, "merge", "merge maps run separately into one map file",
