@@ -332,34 +332,51 @@ BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_
 NOTCHED_SWEEP_ONLY = ("notch_depth_mm", "notch_width_mm", "normal_strength_mpa",
                       "strength_ratio", "length_mm", "span_mm", "nose_radius_mm",
                       "refine_level", "phi", "assembly")
-# the flags each sweep reads among those of another: the notched beam's H, dim and thickness
+WEIBULL_SWEEP_ONLY = ("widths_mm", "samples", "parent_width_mm", "parent_height_mm",
+                      "parent_seed", "sample_seed", "weibull_scale_mpa", "weibull_shape",
+                      "grip_speed_m_per_s")
+# the flags each sweep reads among those of the others (the notched beam's H, dim, thickness)
 SWEEP_FLAGS = {"brazilian": BRAZILIAN_SWEEP_ONLY, "bending": BENDING_SWEEP_ONLY,
                "notched-beam": NOTCHED_SWEEP_ONLY + ("dim", "thickness_mm", "depth_mm",
-                                                     "load_speed_m_per_s")}
+                                                     "load_speed_m_per_s"),
+               "weibull-tension": WEIBULL_SWEEP_ONLY}
+# the common sweep flags a sweep has no use for, and why
+NOT_SWEEP = {"weibull-tension": {"beta": "Section 3.7.3 runs beta = inf",
+                                 "seeds": "give --samples (and --sample-seed, --parent-seed)",
+                                 "wall_friction": "the samples are pulled by grips, not walls",
+                                 "rigid_restraint": "the samples are held by their grips"}}
 
 
 def check_sweep(args: argparse.Namespace) -> None:
-    """``sweep brazilian``, ``sweep bending`` or ``sweep notched-beam``: the other tests'
-    flags refused when given."""
+    """``sweep brazilian``, ``bending``, ``notched-beam`` or ``weibull-tension``: the other
+    sweeps' flags, and the common ones a sweep has no use for, refused when given."""
     mine = SWEEP_FLAGS[args.test]
     for owner, flags in SWEEP_FLAGS.items():
         for dest in flags:
             if owner != args.test and dest not in mine and given(args, dest):
                 raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test} (it is a "
                               f"flag of sweep {owner})", _flag(dest))
+    for dest, why in NOT_SWEEP.get(args.test, {}).items():
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test}: {why}",
+                          _flag(dest))
     if args.test != "bending" and args.no_outer_supports:
         raise Refusal(f"--no-outer-supports does not apply to sweep {args.test} (it is a flag "
                       f"of sweep bending)", "--no-outer-supports")
     if args.beta is None:
         import math
 
-        args.beta = {"bending": [math.inf], "notched-beam": [0.1]}.get(
+        args.beta = {"bending": [math.inf], "notched-beam": [0.1],
+                     "weibull-tension": [math.inf]}.get(
             args.test, [0.015, 0.1, math.inf])
     if args.test == "bending":
         _check_bending_sweep(args)
         return
     if args.test == "notched-beam":
         _check_notched_sweep(args)
+        return
+    if args.test == "weibull-tension":
+        _check_weibull_sweep(args)
         return
     _rate(args)
     if given(args, "thickness_mm"):
@@ -476,6 +493,20 @@ def _check_notched_sweep(args: argparse.Namespace) -> None:
               (" x --thickness-mm" if args.dim == 3 else ""))
     _outputs(args, [("--out", args.out)],
              inputs=tuple(p for p in (args.assembly,) if p))
+def _check_weibull_sweep(args: argparse.Namespace) -> None:
+    """``sweep weibull-tension`` (the other sweeps' flags refused by check_sweep): every
+    window fits the parent; the parent fits in memory; the steps, the folder and the files."""
+    from jaxdem.studies.weibull_tension import window_problem
+
+    parent = (args.parent_width_mm * 1e-3, args.parent_height_mm * 1e-3)
+    for w in args.widths_mm:
+        why = window_problem(parent, w * 1e-3)
+        if why:
+            raise Refusal(f"--widths-mm {number_text(w)} mm: {why}", "--widths-mm")
+    _size(args, 2, parent, "--parent-width-mm x --parent-height-mm")
+    _loading_steps(args)
+    _assembly_dir(args)
+    _outputs(args, [("--out", args.out)])
 
 
 def check_merge(args: argparse.Namespace) -> None:

@@ -364,6 +364,7 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
     _time_step_flag(q)
 
 
+SWEEP_TESTS = ("brazilian", "bending", "notched-beam", "weibull-tension")  # cli.checks
 BENDING_KINDS = ("3pb-rebar", "4pb-notched", "4pb")  # labtests.bending.KINDS
 LAMBDA = Range(0.0, 100.0, low_open=True)  # labtests.bending.Bending.lam
 NOTCH_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D/2 (checks)
@@ -445,6 +446,33 @@ def _bending_sweep_flags(q: argparse.ArgumentParser) -> None:
     switch(q, "--no-outer-supports", "bending, 4pb kinds: without the bottom-left and "
                                      "top-right supports")
     flag(q, "--load-speed-m-per-s", "bending: terminal speed of the load stripe", 0.04,
+         rng=SPEED)
+
+
+WEIBULL_WIDTH = Range(10.0, 10_000.0, "mm")  # studies.weibull_tension.plan: [0.01, 10] m
+SAMPLES = Range(1, 10_000, "samples", integer=True)  # studies.weibull_tension.plan
+WEIBULL_SHAPE = Range(0.1, 100.0)  # Eq. 29's m
+
+
+def _weibull_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The flags of ``sweep weibull-tension`` (jaxdem.studies.weibull_tension, Section 3.7.3);
+    each is refused with the other sweeps."""
+    flag(q, "--widths-mm", "weibull-tension: comma-separated sample widths W (H = 2W), each "
+                           "cropped from the parent", [float(w) for w in range(40, 181, 20)],
+         rng=WEIBULL_WIDTH, type=numbers(WEIBULL_WIDTH))
+    flag(q, "--samples", "weibull-tension: samples per width, each at a random position",
+         5, rng=SAMPLES)
+    flag(q, "--parent-width-mm", "weibull-tension: width of the parent rectangle (made by "
+                                 "the genesis, or shipped)", 200.0, rng=SIDE)
+    flag(q, "--parent-height-mm", "weibull-tension: height of the parent rectangle", 400.0,
+         rng=SIDE)
+    flag(q, "--parent-seed", "weibull-tension: packing seed of the parent", 0, rng=SEED)
+    flag(q, "--sample-seed", "weibull-tension: seed of the crop positions and of the bond "
+                             "strengths drawn per sample", 0, rng=SEED)
+    flag(q, "--weibull-scale-mpa", "weibull-tension: Eq. 29's scale of the normal bond "
+                                   "strength", 110.0, rng=STRENGTH_MPA)
+    flag(q, "--weibull-shape", "weibull-tension: Eq. 29's shape m", 1.5, rng=WEIBULL_SHAPE)
+    flag(q, "--grip-speed-m-per-s", "weibull-tension: terminal speed of each grip", 0.0125,
          rng=SPEED)
 
 
@@ -653,10 +681,11 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D of the "
                                 "Brazilian test; 'sweep bending' kind x D x beta of the "
                                 "bending tests (Chapter IV); 'sweep notched-beam' notch x "
-                                "beta x bond strengths of Appendix A's notched beam",
-                  commands["sweep"])
-    sw.add_argument("test", choices=("brazilian", "bending", "notched-beam"),
-                    help="the test of the map: brazilian, bending or notched-beam (required)")
+                                "beta x bond strengths of Appendix A's notched beam; 'sweep "
+                                "weibull-tension' the direct-tension size series of Section "
+                                "3.7.3", commands["sweep"])
+    sw.add_argument("test", choices=SWEEP_TESTS,
+                    help=f"the test of the map: {', '.join(SWEEP_TESTS)} (required)")
     _brazilian_flags(sw, sweep=True)
     flag(sw, "--beta", "comma-separated softening coefficients", None, rng=BETA,
          type=numbers(BETA), default_text="brazilian 0.015,0.1,inf; bending inf")
@@ -677,6 +706,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
          default_text="one per CPU device, 64 on a GPU")
     _bending_sweep_flags(sw)
     _notched_sweep_flags(sw)
+    _weibull_sweep_flags(sw)
     _out(sw, "netCDF map file", required=True)
 
     mg = _command(sub, "merge", "merge maps run separately into one map file",
