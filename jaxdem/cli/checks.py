@@ -329,10 +329,26 @@ BRAZILIAN_SWEEP_ONLY = ("dim", "thickness_mm", "wall_speed_m_per_s", "loading", 
                         "seating_stress_mpa", "seating_max_steps", "diameter_mm", "workers",
                         "scheduler")
 BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_per_s")
+SCRATCH_SWEEP_ONLY = ("cutter", "width_mm", "material", "speed_m_per_s", "distance_mm",
+                      "window_mm", "length_mm", "height_mm", "prism_width_mm", "assembly")
+# the flags of the other sweeps that sweep scratch has no use for, and why
+NOT_SCRATCH = {"beta": "the scratch materials are brittle (beta = inf)",
+               "stop_fraction": "a cut ends at --distance-mm",
+               "wall_friction": "the cutter's friction is Section 5.2's 0.5, the held faces "
+                                "are frictionless",
+               "rigid_restraint": "the prism is held by its faces"}
 
 
 def check_sweep(args: argparse.Namespace) -> None:
-    """``sweep brazilian`` or ``sweep bending``: the other test's flags refused when given."""
+    """``sweep brazilian``, ``sweep bending`` or ``sweep scratch``: the other tests' flags
+    refused when given."""
+    if args.test == "scratch":
+        _check_scratch_sweep(args)
+        return
+    for dest in SCRATCH_SWEEP_ONLY:
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep {args.test} (it is a flag "
+                          f"of sweep scratch)", _flag(dest))
     mine, other = ((BENDING_SWEEP_ONLY, BRAZILIAN_SWEEP_ONLY) if args.test == "bending"
                    else (BRAZILIAN_SWEEP_ONLY, BENDING_SWEEP_ONLY))
     for dest in other:
@@ -377,8 +393,16 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     """The layout fits at every kind and depth, --lambda and --load-width-mm and
     --no-outer-supports only beside the kinds they apply to, the largest beam fits in memory,
     the files."""
+    from jaxdem.cli.options import SIDE
     from jaxdem.studies.bending_sweep import Layout, beam_length, layout_problem_at
 
+    if args.depth_mm is None:
+        args.depth_mm = [25.0, 50.0]
+    for d in args.depth_mm:  # the flag's parse range is wider: it holds depths of cut too
+        if d not in SIDE:
+            raise Refusal(f"--depth-mm {SIDE.must()} for sweep bending (a beam depth D), got "
+                          f"{number_text(d)} (in {','.join(map(number_text, args.depth_mm))})",
+                          "--depth-mm")
     kinds = args.kind
     if given(args, "lam") and "3pb-rebar" not in kinds:
         raise Refusal(f"--lambda applies only to --kind 3pb-rebar (S = 2 lambda D), not "
@@ -402,6 +426,80 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     _loading_steps(args)
     _assembly_dir(args)
     _outputs(args, [("--out", args.out)])
+
+
+def _check_scratch_sweep(args: argparse.Namespace) -> None:
+    """``sweep scratch``: the other sweeps' flags refused; the loading's step flags default
+    to the scratch test's (labtests.scratch.default_loading); the prism (read, or its size
+    when made) and every cut inside it; the window within the cut; the files."""
+    from jaxdem.labtests.scratch import default_loading
+    from jaxdem.studies.scratch_sweep import Cut, cut_problem, plan, prism_box
+
+    others = {**{d: "sweep brazilian" for d in BRAZILIAN_SWEEP_ONLY},
+              **{d: "sweep bending" for d in BENDING_SWEEP_ONLY if d != "depth_mm"}}
+    for dest, whose in others.items():
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep scratch (it is a flag of "
+                          f"{whose})", _flag(dest))
+    if args.no_outer_supports:
+        raise Refusal("--no-outer-supports does not apply to sweep scratch (it is a flag of "
+                      "sweep bending)", "--no-outer-supports")
+    for dest, why in NOT_SCRATCH.items():
+        if given(args, dest):
+            raise Refusal(f"{_flag(dest)} does not apply to sweep scratch: {why}",
+                          _flag(dest))
+    base = default_loading()
+    for dest, v in (("ramp_steps", base.ramp_steps), ("record_every", base.record_every),
+                    ("max_steps", base.max_steps)):
+        if not given(args, dest):
+            setattr(args, dest, v)
+    if args.depth_mm is None:
+        args.depth_mm = [5.0, 10.0]
+    _loading_steps(args)
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("length_mm", "height_mm", "prism_width_mm",
+                                    "assembly_dir"), what="prism")
+        a = read_assembly(args.assembly)
+        if a.dim != 3:
+            raise Refusal(f"--assembly {args.assembly} is a {a.dim}D specimen: the scratch "
+                          f"test is 3D (a prism, x along the cut, z up)", "--assembly")
+        args.specimen = a
+        box = prism_box(a)
+    else:
+        _assembly_dir(args)
+        box = (args.length_mm * 1e-3, args.prism_width_mm * 1e-3, args.height_mm * 1e-3)
+        _size(args, 3, box, "--length-mm x --prism-width-mm x --height-mm")
+    mm = lambda v: v * 1e-3  # noqa: E731
+    members = plan([mm(d) for d in args.depth_mm], [mm(w) for w in args.width_mm],
+                   args.material, args.seeds)
+    length, width, height = (1e3 * v for v in box)
+    for name, values, limit, what in (("--depth-mm", args.depth_mm, height, "below the "
+                                       "prism's height"),
+                                      ("--width-mm", args.width_mm, width, "at most the "
+                                       "prism's width")):
+        for v in values:
+            if (v >= limit) if name == "--depth-mm" else (v > limit + 1e-9):
+                raise Refusal(f"{name} {number_text(v)} is out of range: {what} "
+                              f"{number_text(round(limit, 4))} mm", name)
+    distance = args.distance_mm if args.distance_mm is not None else 0.8 * length
+    if not distance < length:
+        raise Refusal(f"--distance-mm {number_text(distance)} is out of range: below the "
+                      f"prism's length {number_text(round(length, 4))} mm", "--distance-mm")
+    if args.window_mm[1] > distance + 1e-9:
+        name = "--window-mm" if given(args, "window_mm") else "--distance-mm"
+        raise Refusal(f"{name}: the window {number_text(args.window_mm[0])},"
+                      f"{number_text(args.window_mm[1])} mm must end within the cut "
+                      f"(distance {number_text(round(distance, 4))} mm)", name)
+    cut = Cut(args.cutter, None if args.distance_mm is None else mm(args.distance_mm),
+              (mm(args.window_mm[0]), mm(args.window_mm[1])))
+    why = cut_problem(members, cut, box)
+    if why:  # the same cuts, checked as the library checks them
+        raise Refusal(f"--depth-mm, --width-mm, --distance-mm or --window-mm: {why}",
+                      "--depth-mm")
+    args.scratch_members, args.scratch_cut = members, cut
+    reads = tuple(p for p in (args.assembly,) if p)
+    _outputs(args, [("--out", args.out)], inputs=reads)
 
 
 def check_merge(args: argparse.Namespace) -> None:

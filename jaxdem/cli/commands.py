@@ -279,7 +279,8 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
     Dask workers with --workers/--scheduler); ``sweep bending`` a kind × D × β size series of
-    the bending tests (:func:`_sweep_bending`)."""
+    the bending tests (:func:`_sweep_bending`); ``sweep scratch`` depth × width × material
+    of the scratch test (:func:`_sweep_scratch`)."""
     if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
         import jax
 
@@ -292,6 +293,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   file=sys.stderr)
     if args.test == "bending":
         return _sweep_bending(args)
+    if args.test == "scratch":
+        return _sweep_scratch(args)
     from jaxdem.studies.maps import plan, sweep
 
     diameters = [d * 1e-3 for d in args.diameter_mm]
@@ -344,6 +347,55 @@ def _sweep_bending(args: argparse.Namespace) -> int:
                       f"{float(np.nanmean(sel.peak_load)) / 1e3:.1f} kN/m, broken at the peak "
                       f"{' '.join(str(int(v)) for v in sel.n_broken_at_peak.values)}, "
                       f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
+    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
+          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
+def _sweep_scratch(args: argparse.Namespace) -> int:
+    """``sweep scratch``: depth x width x material x seed of the scratch test as batched
+    calls, one dataset (jaxdem.studies.scratch_sweep); prints the window means per cell and
+    each material's E-S cutting point."""
+    import dataclasses
+    import json
+
+    import numpy as np
+
+    from jaxdem.labtests.scratch import default_loading
+    from jaxdem.studies import scratch_sweep
+
+    loading = dataclasses.replace(default_loading(args.speed_m_per_s),
+                                  ramp_steps=args.ramp_steps, max_steps=args.max_steps,
+                                  record_every=args.record_every, **_time_step(args))
+    box = (args.length_mm * 1e-3, args.prism_width_mm * 1e-3, args.height_mm * 1e-3)
+    ds = scratch_sweep.sweep(args.scratch_members, args.out, prism=args.specimen,
+                             assembly_dir=args.assembly_dir, size=box, cut=args.scratch_cut,
+                             loading=loading, batch_size=args.batch_size, progress=True)
+    lo, hi = ds.attrs["window_start_m"] * 1e3, ds.attrs["window_end_m"] * 1e3
+
+    def mean(v) -> float:  # over the seeds; NaN where no seed has a value
+        x = np.asarray(v.values, float)
+        return float(np.nanmean(x)) if np.isfinite(x).any() else float("nan")
+
+    for mat in ds.material.values:
+        for d in ds.depth.values:
+            for w in ds.width.values:
+                sel = ds.sel(material=mat, depth=d, width=w)
+                print(f"scratch {ds.attrs['cutter']} {mat} d={d * 1e3:g} mm w={w * 1e3:g} mm: "
+                      f"over {lo:g}-{hi:g} mm F_h {mean(sel.mean_force_h) / 1e3:.3f} kN, F_v "
+                      f"{mean(sel.mean_force_v) / 1e3:.3f} kN, E "
+                      f"{mean(sel.specific_energy) / 1e6:.2f} MPa, S "
+                      f"{mean(sel.drilling_strength) / 1e6:.2f} MPa, F_h std/mean "
+                      f"{mean(sel.force_h_cv):.3f} (mean of {ds.sizes['seed']} seeds); broken "
+                      f"{' '.join(str(int(v)) for v in sel.n_broken_end.values)}, stopped by "
+                      f"{' / '.join(str(v) for v in sel.stopped_by.values)}")
+    for mat, fit in json.loads(ds.attrs["es_fit_json"]).items():
+        if "error" in fit:
+            print(f"E-S diagram {mat}: no cutting point ({fit['error']})")
+        else:
+            print(f"E-S diagram {mat}: cutting point S* {fit['S_star'] / 1e6:.2f} MPa, "
+                  f"E* = epsilon {fit['E_star'] / 1e6:.2f} MPa, zeta {fit['zeta']:.3f} "
+                  f"({len(fit['lines'])} friction lines)")
     print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
           f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
     return 0

@@ -1,7 +1,8 @@
 """Command line: ``jaxdem demo`` (a small bonded compression run), ``jaxdem genesis``,
 ``jaxdem uniaxial``, ``jaxdem triaxial``, ``jaxdem beta-sweep``, ``jaxdem envelope``,
 ``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem sweep bending``
-(a bending size series), ``jaxdem merge``, ``jaxdem plot``, ``jaxdem bench``,
+(a bending size series), ``jaxdem sweep scratch`` (depth × width × material of the scratch
+test), ``jaxdem merge``, ``jaxdem plot``, ``jaxdem bench``,
 ``jaxdem calibrate``, ``jaxdem bending``, ``jaxdem scratch`` and ``jaxdem notched-beam``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the

@@ -365,6 +365,8 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
 
 
 BENDING_KINDS = ("3pb-rebar", "4pb-notched", "4pb")  # labtests.bending.KINDS
+# sweep --depth-mm: bending's beam depths (SIDE, checks) and scratch's depths of cut
+SWEEP_DEPTH = Range(0.0, 10_000.0, "mm", low_open=True)
 LAMBDA = Range(0.0, 100.0, low_open=True)  # labtests.bending.Bending.lam
 NOTCH_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D/2 (checks)
 NOTCH_WIDTH_MM = Range(0.0, 10_000.0, "mm")
@@ -435,8 +437,10 @@ def _bending_sweep_flags(q: argparse.ArgumentParser) -> None:
     flag(q, "--kind", "bending: comma-separated kinds among 3pb-rebar, 4pb-notched, 4pb",
          ["3pb-rebar"], type=_type(bending_kinds, "kinds"))
     flag(q, "--depth-mm", "bending: comma-separated beam depths D (each beam made by the "
-                          "genesis, L from labtests.bending.default_length)", [25.0, 50.0],
-         rng=SIDE, type=numbers(SIDE))
+                          "genesis, L from labtests.bending.default_length; each in "
+                          f"{SIDE.text()}); scratch: comma-separated depths of cut d (each "
+                          "below the prism's height)", None, rng=SWEEP_DEPTH,
+         type=numbers(SWEEP_DEPTH), default_text="bending 25,50 mm; scratch 5,10 mm")
     flag(q, "--lambda", "bending, 3pb-rebar: lambda = S/(2D) at every depth", 0.8, rng=LAMBDA,
          dest="lam", unit=False)
     flag(q, "--load-width-mm", "bending, 4pb kinds: width w of the inner stripe and support "
@@ -482,6 +486,62 @@ def _scratch_parser(sub, func) -> None:
     flag(q, "--max-steps", "the most steps of the cut (a multiple of --record-every)",
          10_000_000, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 50, rng=RECORD)
+
+
+def scratch_materials(text: str) -> list[str]:
+    """``sweep scratch --material``: distinct names among :data:`SCRATCH_MATERIALS`."""
+    names = [k.strip() for k in str(text).split(",") if k.strip()]
+    if not names or any(k not in SCRATCH_MATERIALS for k in names):
+        bad = next((k for k in names if k not in SCRATCH_MATERIALS), text)
+        raise Refusal(f"FLAG must list materials among {', '.join(SCRATCH_MATERIALS)}, got "
+                      f"{bad!r}")
+    return distinct("FLAG", names, show=str)
+
+
+WINDOW_MM = Range(0.0, 10_000.0, "mm")  # studies.scratch_sweep.Cut.window
+
+
+def window_mm(text: str) -> list[float]:
+    """``sweep scratch --window-mm``: two cutting distances LO,HI [mm], 0 <= LO < HI."""
+    items = [t.strip() for t in str(text).split(",")]
+    if len(items) != 2 or "" in items:
+        raise Refusal(f"FLAG must be two cutting distances LO,HI in {WINDOW_MM.text()} "
+                      f"(e.g. 10,70), got {text!r}")
+    lo, hi = _each(items, WINDOW_MM, f"in {text}")
+    if not hi > lo:
+        raise Refusal(f"FLAG must be LO,HI with HI > LO (mm), got {text!r}")
+    return [lo, hi]
+
+
+def _scratch_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The flags of ``sweep scratch`` beside the others (jaxdem.studies.scratch_sweep); each
+    is refused with the other sweeps. It also reads --depth-mm (the depths of cut),
+    --seeds, --assembly-dir and the loading's step flags."""
+    flag(q, "--cutter", "scratch: L (rake face and bottom, debris removed; its members run "
+                        "one at a time) or box (six walls, pile-up kept; batched)", "L",
+         choices=SCRATCH_CUTTERS)
+    flag(q, "--width-mm", "scratch: comma-separated cutter widths w (each at most the prism's "
+                          "width)", [10.0, 25.0], rng=CUT_MM, type=numbers(CUT_MM))
+    flag(q, "--material", "scratch: comma-separated materials among S1 (Table 5.7), M1, M2 "
+                          "(Table 5.1)", ["S1"], type=_type(scratch_materials, "materials"))
+    flag(q, "--speed-m-per-s", "scratch: cutter speed V_x", 5.0, rng=CUT_SPEED)
+    flag(q, "--distance-mm", "scratch: cutting distance every cut runs to (below the prism's "
+                             "length)", None, rng=CUT_MM, default_text="0.8 L")
+    flag(q, "--window-mm", "scratch: the averaging window LO,HI of the cutting distance for "
+                           "the mean forces, E, S and the signal's statistics (HI at most "
+                           "the cutting distance)", [10.0, 70.0],
+         type=_type(window_mm, "window"), default_text="10,70 mm (Section 5.3)")
+    flag(q, "--length-mm", "scratch: prism length L along the cut (when the genesis makes "
+                           "the prisms)", 100.0, rng=SIDE)
+    flag(q, "--height-mm", "scratch: prism height H (when the genesis makes the prisms)",
+         50.0, rng=SIDE)
+    flag(q, "--prism-width-mm", "scratch: prism width W (when the genesis makes the prisms)",
+         25.0, rng=SIDE)
+    flag(q, "--assembly", "scratch: read the prism of every member from this netCDF file "
+                          "(3D, x along the cut, z up; the seeds then draw the bond "
+                          "strengths only); then --length-mm, --height-mm, --prism-width-mm "
+                          "and --assembly-dir do not apply",
+         default_text="none: the genesis makes one prism per seed")
 
 
 CRACK_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D (checks)
@@ -612,9 +672,10 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
 
     sw = _command(sub, "sweep", "batched maps: 'sweep brazilian' runs beta x D of the "
                                 "Brazilian test; 'sweep bending' kind x D x beta of the "
-                                "bending tests (Chapter IV)", commands["sweep"])
-    sw.add_argument("test", choices=("brazilian", "bending"),
-                    help="the test of the map: brazilian or bending (required)")
+                                "bending tests (Chapter IV); 'sweep scratch' depth x width x "
+                                "material of the scratch test (Chapter V)", commands["sweep"])
+    sw.add_argument("test", choices=("brazilian", "bending", "scratch"),
+                    help="the test of the map: brazilian, bending or scratch (required)")
     _brazilian_flags(sw, sweep=True)
     flag(sw, "--beta", "comma-separated softening coefficients", None, rng=BETA,
          type=numbers(BETA), default_text="brazilian 0.015,0.1,inf; bending inf")
@@ -634,6 +695,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(sw, "--batch-size", "members per batched call", None, rng=BATCH,
          default_text="one per CPU device, 64 on a GPU")
     _bending_sweep_flags(sw)
+    _scratch_sweep_flags(sw)
     _out(sw, "netCDF map file", required=True)
 
     mg = _command(sub, "merge", "merge maps run separately into one map file",
