@@ -509,7 +509,7 @@ def window_mm(text: str) -> list[float]:
                       f"(e.g. 10,70), got {text!r}")
     lo, hi = _each(items, WINDOW_MM, f"in {text}")
     if not hi > lo:
-        raise Refusal(f"FLAG must be LO,HI with HI > LO (mm), got {text!r}")
+        raise Refusal(f"FLAG must be LO,HI with HI > LO, in mm, got {text!r}")
     return [lo, hi]
 
 
