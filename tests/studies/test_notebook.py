@@ -1,4 +1,5 @@
-"""The failure-mechanism notebook runs on the small map shipped in results/ (issue 4)."""
+"""The notebooks run on the small datasets shipped in results/: the failure-mechanism map
+(issue 4) and the scratch test's E-S diagram (issue 21)."""
 
 import os
 
@@ -20,6 +21,23 @@ def test_failure_mechanism_notebook_executes():
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
     assert "BTS peak" in text and "scenarios" in text
     # the figures show in the notebook (inline), not only in files: one per figure cell
+    images = [o for o in outputs if o.get("output_type") == "display_data"
+              and "image/png" in o.get("data", {})]
+    assert len(images) >= 3
+
+
+def test_scratch_es_diagram_notebook_executes():
+    """The E-S notebook (issue 21) runs on the small scratch sweep shipped in results/: its
+    table, the E-S diagram with each material's cutting point, the forces against depth."""
+    path = os.path.join(NOTEBOOKS, "scratch_es_diagram.ipynb")
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=300, kernel_name="python3",
+                   resources={"metadata": {"path": NOTEBOOKS}}
+                   ).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
+    assert "F_h" in text and "cutting point S*" in text
     images = [o for o in outputs if o.get("output_type") == "display_data"
               and "image/png" in o.get("data", {})]
     assert len(images) >= 3
