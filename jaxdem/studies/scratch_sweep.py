@@ -149,14 +149,32 @@ def plan(depths: Iterable[float], widths: Iterable[float], materials: Iterable[s
 
 
 def member_test(m: ScratchMember, cut: Cut) -> Scratch:
-    """The :class:`~jaxdem.labtests.scratch.Scratch` test of member ``m``."""
+    """The :class:`~jaxdem.labtests.scratch.Scratch` test of member ``m``.
+
+    Args:
+        m: the member (its depth d [m] and width w [m]).
+        cut: the sweep's cut (cutter, distance [m]).
+
+    Returns:
+        The test.
+    """
     return Scratch(cut.cutter, m.depth, m.width, distance=cut.distance)
 
 
 def member_setup(m: ScratchMember, prism, loading: Loading, dt: float | None = None
                  ) -> Setup:
     """The :class:`~jaxdem.labtests.setup.Setup` of member ``m`` on ``prism``, as
-    :func:`jaxdem.labtests.scratch.scratch` builds it (β = ∞, the named material)."""
+    :func:`jaxdem.labtests.scratch.scratch` builds it (β = ∞, the named material).
+
+    Args:
+        m: the member (its material and seed).
+        prism: the prism assembly.
+        loading: the loading.
+        dt: time step [s] (None: the loading's safety × the critical step).
+
+    Returns:
+        The set-up.
+    """
     mat, strengths = scratch_material(m.material)
     return Setup(prism, beta=math.inf, material=mat, strengths=strengths, seed=m.seed,
                  loading=loading, dt=dt)
@@ -165,7 +183,14 @@ def member_setup(m: ScratchMember, prism, loading: Loading, dt: float | None = N
 def prism_text(prism) -> str:
     """The prism a sweep runs on, for its settings: its box [m] (the genesis box, else its
     particles' bounds), its particle and bond counts and a SHA-1 of its positions, radii and
-    bonds (so a part run on another prism of the same size is not mixed in)."""
+    bonds (so a part run on another prism of the same size is not mixed in).
+
+    Args:
+        prism: the prism assembly.
+
+    Returns:
+        One line of text.
+    """
     info = prism.info
     keys = ("length_m", "width_m", "height_m")
     box = [float(info[k]) for k in keys] if set(keys) <= set(info) else \
@@ -180,8 +205,13 @@ def prism_text(prism) -> str:
 def sweep_settings(loading: Loading, cut: Cut, prism: str) -> dict:
     """Every setting that defines a member's run besides its key: the Brazilian map's
     (:func:`jaxdem.studies.maps.settings`: dim 3, every loading knob), the test ('scratch'),
-    the cut's knobs and the prism (``prism``: :func:`prism_text` of a given prism, or
-    'genesis L W H' of made ones).
+    the cut's knobs and the prism (``prism``: :func:`prism_text` of a given prism, or the
+    genesis box of made ones).
+
+    Args:
+        loading: the loading.
+        cut: the cut's knobs.
+        prism: the prism's description.
 
     Returns:
         A JSON-able dict.
@@ -195,7 +225,14 @@ def sweep_settings(loading: Loading, cut: Cut, prism: str) -> dict:
 
 def prism_box(prism) -> tuple[float, float, float]:
     """The prism's box L, W, H [m]: the genesis box it records, else its particles' upper
-    bounds (as :meth:`jaxdem.labtests.scratch.Scratch.geometry` reads it)."""
+    bounds (as :meth:`jaxdem.labtests.scratch.Scratch.geometry` reads it).
+
+    Args:
+        prism: the prism assembly.
+
+    Returns:
+        (L, W, H) [m].
+    """
     info = prism.info
     keys = ("length_m", "width_m", "height_m")
     box = [info[k] for k in keys] if set(keys) <= set(info) else prism.bounds()[1]
@@ -206,7 +243,16 @@ def cut_problem(members: list[ScratchMember], cut: Cut, box: tuple[float, float,
                 ) -> str | None:
     """Why the members' cuts would not fit a prism of ``box`` (L, W, H) [m], or None: a
     depth not below H, a width past W, a distance not below L, a window ending past the
-    distance (its mean would be over a shorter stretch than asked)."""
+    distance (its mean would be over a shorter stretch than asked).
+
+    Args:
+        members: the sweep's members.
+        cut: the sweep's cut.
+        box: the prism's (L, W, H) [m].
+
+    Returns:
+        One line saying what does not fit (lengths in mm), or None.
+    """
     length, width, height = box
     distance = 0.8 * length if cut.distance is None else cut.distance
     mm = lambda v: f"{round(v * 1e3, 4):g} mm"  # noqa: E731
