@@ -335,21 +335,30 @@ NOTCHED_SWEEP_ONLY = ("notch_depth_mm", "notch_width_mm", "normal_strength_mpa",
 WEIBULL_SWEEP_ONLY = ("widths_mm", "samples", "parent_width_mm", "parent_height_mm",
                       "parent_seed", "sample_seed", "weibull_scale_mpa", "weibull_shape",
                       "grip_speed_m_per_s")
+SCRATCH_SWEEP_ONLY = ("cutter", "width_mm", "material", "speed_m_per_s", "distance_mm",
+                      "window_mm", "length_mm", "height_mm", "prism_width_mm", "assembly")
 # the flags each sweep reads among those of the others (the notched beam's H, dim, thickness)
 SWEEP_FLAGS = {"brazilian": BRAZILIAN_SWEEP_ONLY, "bending": BENDING_SWEEP_ONLY,
                "notched-beam": NOTCHED_SWEEP_ONLY + ("dim", "thickness_mm", "depth_mm",
                                                      "load_speed_m_per_s"),
-               "weibull-tension": WEIBULL_SWEEP_ONLY}
+               "weibull-tension": WEIBULL_SWEEP_ONLY,
+               "scratch": SCRATCH_SWEEP_ONLY + ("depth_mm",)}
 # the common sweep flags a sweep has no use for, and why
 NOT_SWEEP = {"weibull-tension": {"beta": "Section 3.7.3 runs beta = inf",
                                  "seeds": "give --samples (and --sample-seed, --parent-seed)",
                                  "wall_friction": "the samples are pulled by grips, not walls",
-                                 "rigid_restraint": "the samples are held by their grips"}}
+                                 "rigid_restraint": "the samples are held by their grips"},
+             "scratch": {"beta": "the scratch materials are brittle (beta = inf)",
+                         "stop_fraction": "a cut ends at --distance-mm",
+                         "wall_friction": "the cutter's friction is Section 5.2's 0.5, the "
+                                          "held faces are frictionless",
+                         "rigid_restraint": "the prism is held by its faces"}}
 
 
 def check_sweep(args: argparse.Namespace) -> None:
-    """``sweep brazilian``, ``bending``, ``notched-beam`` or ``weibull-tension``: the other
-    sweeps' flags, and the common ones a sweep has no use for, refused when given."""
+    """``sweep brazilian``, ``bending``, ``notched-beam``, ``weibull-tension`` or ``scratch``:
+    the other sweeps' flags, and the common ones a sweep has no use for, refused when
+    given."""
     mine = SWEEP_FLAGS[args.test]
     for owner, flags in SWEEP_FLAGS.items():
         for dest in flags:
@@ -378,6 +387,9 @@ def check_sweep(args: argparse.Namespace) -> None:
     if args.test == "weibull-tension":
         _check_weibull_sweep(args)
         return
+    if args.test == "scratch":
+        _check_scratch_sweep(args)
+        return
     _rate(args)
     if given(args, "thickness_mm"):
         raise Refusal("--thickness-mm does not apply to a sweep: its 3D disks are made 10 mm "
@@ -405,8 +417,16 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     """The layout fits at every kind and depth, --lambda and --load-width-mm and
     --no-outer-supports only beside the kinds they apply to, the largest beam fits in memory,
     the files."""
+    from jaxdem.cli.options import SIDE
     from jaxdem.studies.bending_sweep import Layout, beam_length, layout_problem_at
 
+    if args.depth_mm is None:
+        args.depth_mm = [25.0, 50.0]
+    for d in args.depth_mm:  # the flag's parse range is wider: it holds depths of cut too
+        if d not in SIDE:
+            raise Refusal(f"--depth-mm {SIDE.must()} for sweep bending (a beam depth D), got "
+                          f"{number_text(d)} (in {','.join(map(number_text, args.depth_mm))})",
+                          "--depth-mm")
     kinds = args.kind
     if given(args, "lam") and "3pb-rebar" not in kinds:
         raise Refusal(f"--lambda applies only to --kind 3pb-rebar (S = 2 lambda D), not "
@@ -464,6 +484,11 @@ def _check_notched_sweep(args: argparse.Namespace) -> None:
             args.length_mm = 160.0 if args.dim == 2 else 104.0
         args.depth_mm = list(args.depth_mm) if given(args, "depth_mm") else \
             [60.0 if args.dim == 2 else 30.0]
+        from jaxdem.cli.options import SIDE
+
+        if args.depth_mm[0] not in SIDE:  # the flag's parse range holds depths of cut too
+            raise Refusal(f"--depth-mm {SIDE.must()} for sweep notched-beam (the beam's depth "
+                          f"H), got {number_text(args.depth_mm[0])}", "--depth-mm")
         length, depth, x_lo, dbar = (args.length_mm * 1e-3, args.depth_mm[0] * 1e-3, 0.0,
                                      GENESIS_MEAN_DIAMETER)
     if args.dim == 3 and args.refine_level:
@@ -493,6 +518,8 @@ def _check_notched_sweep(args: argparse.Namespace) -> None:
               (" x --thickness-mm" if args.dim == 3 else ""))
     _outputs(args, [("--out", args.out)],
              inputs=tuple(p for p in (args.assembly,) if p))
+
+
 def _check_weibull_sweep(args: argparse.Namespace) -> None:
     """``sweep weibull-tension`` (the other sweeps' flags refused by check_sweep): every
     window fits the parent; the parent fits in memory; the steps, the folder and the files."""
@@ -507,6 +534,69 @@ def _check_weibull_sweep(args: argparse.Namespace) -> None:
     _loading_steps(args)
     _assembly_dir(args)
     _outputs(args, [("--out", args.out)])
+
+
+def _check_scratch_sweep(args: argparse.Namespace) -> None:
+    """``sweep scratch`` (the other sweeps' flags refused by check_sweep): the loading's step
+    flags default to the scratch test's (labtests.scratch.default_loading); the prism (read,
+    or its size when made) and every cut inside it; the window within the cut; the files."""
+    from jaxdem.labtests.scratch import default_loading
+    from jaxdem.studies.scratch_sweep import Cut, cut_problem, plan, prism_box
+
+    base = default_loading()
+    for dest, v in (("ramp_steps", base.ramp_steps), ("record_every", base.record_every),
+                    ("max_steps", base.max_steps)):
+        if not given(args, dest):
+            setattr(args, dest, v)
+    if args.depth_mm is None:
+        args.depth_mm = [5.0, 10.0]
+    _loading_steps(args)
+    args.specimen = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("length_mm", "height_mm", "prism_width_mm",
+                                    "assembly_dir"), what="prism")
+        a = read_assembly(args.assembly)
+        if a.dim != 3:
+            raise Refusal(f"--assembly {args.assembly} is a {a.dim}D specimen: the scratch "
+                          f"test is 3D (a prism, x along the cut, z up)", "--assembly")
+        args.specimen = a
+        box = prism_box(a)
+    else:
+        _assembly_dir(args)
+        if args.length_mm is None:
+            args.length_mm = 100.0
+        box = (args.length_mm * 1e-3, args.prism_width_mm * 1e-3, args.height_mm * 1e-3)
+        _size(args, 3, box, "--length-mm x --prism-width-mm x --height-mm")
+    mm = lambda v: v * 1e-3  # noqa: E731
+    members = plan([mm(d) for d in args.depth_mm], [mm(w) for w in args.width_mm],
+                   args.material, args.seeds)
+    length, width, height = (1e3 * v for v in box)
+    for name, values, limit, what in (("--depth-mm", args.depth_mm, height, "below the "
+                                       "prism's height"),
+                                      ("--width-mm", args.width_mm, width, "at most the "
+                                       "prism's width")):
+        for v in values:
+            if (v >= limit) if name == "--depth-mm" else (v > limit + 1e-9):
+                raise Refusal(f"{name} {number_text(v)} is out of range: {what} "
+                              f"{number_text(round(limit, 4))} mm", name)
+    distance = args.distance_mm if args.distance_mm is not None else 0.8 * length
+    if not distance < length:
+        raise Refusal(f"--distance-mm {number_text(distance)} is out of range: below the "
+                      f"prism's length {number_text(round(length, 4))} mm", "--distance-mm")
+    if args.window_mm[1] > distance + 1e-9:
+        name = "--window-mm" if given(args, "window_mm") else "--distance-mm"
+        raise Refusal(f"{name}: the window {number_text(args.window_mm[0])},"
+                      f"{number_text(args.window_mm[1])} mm must end within the cut "
+                      f"(distance {number_text(round(distance, 4))} mm)", name)
+    cut = Cut(args.cutter, None if args.distance_mm is None else mm(args.distance_mm),
+              (mm(args.window_mm[0]), mm(args.window_mm[1])))
+    why = cut_problem(members, cut, box)
+    if why:  # the same cuts, checked as the library checks them
+        raise Refusal(f"--depth-mm, --width-mm, --distance-mm or --window-mm: {why}",
+                      "--depth-mm")
+    args.scratch_members, args.scratch_cut = members, cut
+    reads = tuple(p for p in (args.assembly,) if p)
+    _outputs(args, [("--out", args.out)], inputs=reads)
 
 
 def check_merge(args: argparse.Namespace) -> None:

@@ -279,7 +279,9 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
     Dask workers with --workers/--scheduler); ``sweep bending`` a kind × D × β size series of
-    the bending tests (:func:`_sweep_bending`)."""
+    the bending tests (:func:`_sweep_bending`); ``sweep notched-beam``, ``sweep
+    weibull-tension`` and ``sweep scratch`` their studies (:func:`_sweep_notched_beam`,
+    :func:`_sweep_weibull`, :func:`_sweep_scratch`)."""
     if args.workers == 0 and args.scheduler is None and args.cpu_devices > 1:
         import jax
 
@@ -296,6 +298,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return _sweep_notched_beam(args)
     if args.test == "weibull-tension":
         return _sweep_weibull(args)
+    if args.test == "scratch":
+        return _sweep_scratch(args)
     from jaxdem.studies.maps import plan, sweep
 
     diameters = [d * 1e-3 for d in args.diameter_mm]
@@ -400,6 +404,9 @@ def _sweep_notched_beam(args: argparse.Namespace) -> int:
                               f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
     print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
           f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
 def _sweep_weibull(args: argparse.Namespace) -> int:
     """``sweep weibull-tension``: Section 3.7.3's direct-tension size series, W x sample, one
     batched call per width (jaxdem.studies.weibull_tension); prints the UTS per width and
@@ -436,6 +443,56 @@ def _sweep_weibull(args: argparse.Namespace) -> int:
           f"{at['size_effect']} at the {at['size_effect_level']:g} level")
     print(f"{at['n_members']} members in {at['wall_time_s']:.0f} s "
           f"({at['members_resumed']} resumed); wrote {args.out}")
+    return 0
+
+
+def _sweep_scratch(args: argparse.Namespace) -> int:
+    """``sweep scratch``: depth x width x material x seed of the scratch test as batched
+    calls, one dataset (jaxdem.studies.scratch_sweep); prints the window means per cell and
+    each material's E-S cutting point."""
+    import dataclasses
+    import json
+
+    import numpy as np
+
+    from jaxdem.labtests.scratch import default_loading
+    from jaxdem.studies import scratch_sweep
+
+    loading = dataclasses.replace(default_loading(args.speed_m_per_s),
+                                  ramp_steps=args.ramp_steps, max_steps=args.max_steps,
+                                  record_every=args.record_every, **_time_step(args))
+    box = scratch_sweep.PRISM_SIZE if args.specimen is not None else (
+        args.length_mm * 1e-3, args.prism_width_mm * 1e-3, args.height_mm * 1e-3)
+    ds = scratch_sweep.sweep(args.scratch_members, args.out, prism=args.specimen,
+                             assembly_dir=args.assembly_dir, size=box, cut=args.scratch_cut,
+                             loading=loading, batch_size=args.batch_size, progress=True)
+    lo, hi = ds.attrs["window_start_m"] * 1e3, ds.attrs["window_end_m"] * 1e3
+
+    def mean(v) -> float:  # over the seeds; NaN where no seed has a value
+        x = np.asarray(v.values, float)
+        return float(np.nanmean(x)) if np.isfinite(x).any() else float("nan")
+
+    for mat in ds.material.values:
+        for d in ds.depth.values:
+            for w in ds.width.values:
+                sel = ds.sel(material=mat, depth=d, width=w)
+                print(f"scratch {ds.attrs['cutter']} {mat} d={d * 1e3:g} mm w={w * 1e3:g} mm: "
+                      f"over {lo:g}-{hi:g} mm F_h {mean(sel.mean_force_h) / 1e3:.3f} kN, F_v "
+                      f"{mean(sel.mean_force_v) / 1e3:.3f} kN, E "
+                      f"{mean(sel.specific_energy) / 1e6:.2f} MPa, S "
+                      f"{mean(sel.drilling_strength) / 1e6:.2f} MPa, F_h std/mean "
+                      f"{mean(sel.force_h_cv):.3f} (mean of {ds.sizes['seed']} seeds); broken "
+                      f"{' '.join(str(int(v)) for v in sel.n_broken_end.values)}, stopped by "
+                      f"{' / '.join(str(v) for v in sel.stopped_by.values)}")
+    for mat, fit in json.loads(ds.attrs["es_fit_json"]).items():
+        if "error" in fit:
+            print(f"E-S diagram {mat}: no cutting point ({fit['error']})")
+        else:
+            print(f"E-S diagram {mat}: cutting point S* {fit['S_star'] / 1e6:.2f} MPa, "
+                  f"E* = epsilon {fit['E_star'] / 1e6:.2f} MPa, zeta {fit['zeta']:.3f} "
+                  f"({len(fit['lines'])} friction lines)")
+    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
+          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
     return 0
 
 

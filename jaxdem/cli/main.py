@@ -3,7 +3,8 @@
 ``jaxdem brazilian``, ``jaxdem sweep brazilian`` (a β × D map), ``jaxdem sweep bending``
 (a bending size series), ``jaxdem sweep notched-beam`` (notch × β × bond strengths of
 Appendix A's notched beam), ``jaxdem sweep weibull-tension`` (Section 3.7.3's direct-tension
-size series), ``jaxdem merge``, ``jaxdem plot``, ``jaxdem bench``,
+size series), ``jaxdem sweep scratch`` (depth × width × material of the scratch test),
+``jaxdem merge``, ``jaxdem plot``, ``jaxdem bench``,
 ``jaxdem calibrate``, ``jaxdem bending``, ``jaxdem scratch`` and ``jaxdem notched-beam``.
 
 The command line speaks the user's units (mm, MPa, m/s) with the unit in the flag name; the

@@ -364,8 +364,10 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
     _time_step_flag(q)
 
 
-SWEEP_TESTS = ("brazilian", "bending", "notched-beam", "weibull-tension")  # cli.checks
+SWEEP_TESTS = ("brazilian", "bending", "notched-beam", "weibull-tension", "scratch")  # cli.checks
 BENDING_KINDS = ("3pb-rebar", "4pb-notched", "4pb")  # labtests.bending.KINDS
+# sweep --depth-mm: bending's beam depths (SIDE, checks) and scratch's depths of cut
+SWEEP_DEPTH = Range(0.0, 10_000.0, "mm", low_open=True)
 LAMBDA = Range(0.0, 100.0, low_open=True)  # labtests.bending.Bending.lam
 NOTCH_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D/2 (checks)
 NOTCH_WIDTH_MM = Range(0.0, 10_000.0, "mm")
@@ -436,8 +438,10 @@ def _bending_sweep_flags(q: argparse.ArgumentParser) -> None:
     flag(q, "--kind", "bending: comma-separated kinds among 3pb-rebar, 4pb-notched, 4pb",
          ["3pb-rebar"], type=_type(bending_kinds, "kinds"))
     flag(q, "--depth-mm", "bending: comma-separated beam depths D (each beam made by the "
-                          "genesis, L from labtests.bending.default_length)", [25.0, 50.0],
-         rng=SIDE, type=numbers(SIDE))
+                          "genesis, L from labtests.bending.default_length; each in "
+                          f"{SIDE.text()}); scratch: comma-separated depths of cut d (each "
+                          "below the prism's height)", None, rng=SWEEP_DEPTH,
+         type=numbers(SWEEP_DEPTH), default_text="bending 25,50 mm; scratch 5,10 mm")
     flag(q, "--lambda", "bending, 3pb-rebar: lambda = S/(2D) at every depth", 0.8, rng=LAMBDA,
          dest="lam", unit=False)
     flag(q, "--load-width-mm", "bending, 4pb kinds: width w of the inner stripe and support "
@@ -512,6 +516,55 @@ def _scratch_parser(sub, func) -> None:
     flag(q, "--record-every", "steps between records", 50, rng=RECORD)
 
 
+def scratch_materials(text: str) -> list[str]:
+    """``sweep scratch --material``: distinct names among :data:`SCRATCH_MATERIALS`."""
+    names = [k.strip() for k in str(text).split(",") if k.strip()]
+    if not names or any(k not in SCRATCH_MATERIALS for k in names):
+        bad = next((k for k in names if k not in SCRATCH_MATERIALS), text)
+        raise Refusal(f"FLAG must list materials among {', '.join(SCRATCH_MATERIALS)}, got "
+                      f"{bad!r}")
+    return distinct("FLAG", names, show=str)
+
+
+WINDOW_MM = Range(0.0, 10_000.0, "mm")  # studies.scratch_sweep.Cut.window
+
+
+def window_mm(text: str) -> list[float]:
+    """``sweep scratch --window-mm``: two cutting distances LO,HI [mm], 0 <= LO < HI."""
+    items = [t.strip() for t in str(text).split(",")]
+    if len(items) != 2 or "" in items:
+        raise Refusal(f"FLAG must be two cutting distances LO,HI in {WINDOW_MM.text()} "
+                      f"(e.g. 10,70), got {text!r}")
+    lo, hi = _each(items, WINDOW_MM, f"in {text}")
+    if not hi > lo:
+        raise Refusal(f"FLAG must be LO,HI with HI > LO, in mm, got {text!r}")
+    return [lo, hi]
+
+
+def _scratch_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The flags of ``sweep scratch`` beside the others (jaxdem.studies.scratch_sweep); each
+    is refused with the other sweeps. It also reads --depth-mm (the depths of cut),
+    --length-mm, --assembly, --seeds, --assembly-dir and the loading's step flags."""
+    flag(q, "--cutter", "scratch: L (rake face and bottom, debris removed; its members run "
+                        "one at a time) or box (six walls, pile-up kept; batched)", "L",
+         choices=SCRATCH_CUTTERS)
+    flag(q, "--width-mm", "scratch: comma-separated cutter widths w (each at most the prism's "
+                          "width)", [10.0, 25.0], rng=CUT_MM, type=numbers(CUT_MM))
+    flag(q, "--material", "scratch: comma-separated materials among S1 (Table 5.7), M1, M2 "
+                          "(Table 5.1)", ["S1"], type=_type(scratch_materials, "materials"))
+    flag(q, "--speed-m-per-s", "scratch: cutter speed V_x", 5.0, rng=CUT_SPEED)
+    flag(q, "--distance-mm", "scratch: cutting distance every cut runs to (below the prism's "
+                             "length)", None, rng=CUT_MM, default_text="0.8 L")
+    flag(q, "--window-mm", "scratch: the averaging window LO,HI of the cutting distance for "
+                           "the mean forces, E, S and the signal's statistics (HI at most "
+                           "the cutting distance)", [10.0, 70.0],
+         type=_type(window_mm, "window"), default_text="10,70 mm (Section 5.3)")
+    flag(q, "--height-mm", "scratch: prism height H (when the genesis makes the prisms)",
+         50.0, rng=SIDE)
+    flag(q, "--prism-width-mm", "scratch: prism width W (when the genesis makes the prisms)",
+         25.0, rng=SIDE)
+
+
 CRACK_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D (checks)
 REFINE_LEVEL = Range(0, 4, "levels", integer=True)  # labtests.notched_beam.notched_beam
 PHI = Range(0.0, 1.0)  # specimens.refine.split_radii
@@ -525,8 +578,8 @@ BOND_STRENGTH_RATIO = Range(0.0, 10_000.0, low_open=True)  # notched_beam_sweep.
 def _notched_sweep_flags(q: argparse.ArgumentParser) -> None:
     """The flags of ``sweep notched-beam`` beside the others (jaxdem.studies
     .notched_beam_sweep); each is refused with the other sweeps. It also reads --dim,
-    --thickness-mm, --depth-mm (the beam's H, one value), --load-speed-m-per-s, --beta,
-    --seeds and the loading's step flags."""
+    --thickness-mm, --depth-mm (the beam's H, one value), --length-mm, --assembly,
+    --load-speed-m-per-s, --beta, --seeds and the loading's step flags."""
     flag(q, "--notch-depth-mm", "notched-beam: comma-separated depths a of the initial "
                                 "crack from the bottom face (each below H)", None,
          rng=NOTCH_DEPTH_MM, type=numbers(NOTCH_DEPTH_MM), default_text="H/10")
@@ -541,8 +594,6 @@ def _notched_sweep_flags(q: argparse.ArgumentParser) -> None:
                                 "the mean normal bond strength", None,
          rng=BOND_STRENGTH_RATIO, type=numbers(BOND_STRENGTH_RATIO),
          default_text="64 in 2D (Table A.7), 10 in 3D (Table A.1)")
-    flag(q, "--length-mm", "notched-beam: beam length L (when the genesis makes the beams)",
-         None, rng=SIDE, default_text="160 mm in 2D, 104 mm in 3D")
     flag(q, "--span-mm", "notched-beam: span S between the supports", None, rng=STRIPE_MM,
          default_text="146.8/160 L")
     flag(q, "--nose-radius-mm", "notched-beam: radius of the loading cylinder (below S/2)",
@@ -551,10 +602,19 @@ def _notched_sweep_flags(q: argparse.ArgumentParser) -> None:
          None, rng=REFINE_LEVEL, default_text="2 in 2D, 0 in 3D")
     flag(q, "--phi", "notched-beam: phi of Eq. 42 (1: equal children)", 1.0, rng=PHI,
          unit=False)
+
+
+def _specimen_sweep_flags(q: argparse.ArgumentParser) -> None:
+    """The specimen flags ``sweep notched-beam`` and ``sweep scratch`` share: the length of a
+    made beam or prism and an assembly file read for every member."""
+    flag(q, "--length-mm", "notched-beam: beam length L; scratch: prism length L along the "
+                           "cut (when the genesis makes them)", None, rng=SIDE,
+         default_text="notched-beam 160 mm in 2D, 104 mm in 3D; scratch 100 mm")
     flag(q, "--assembly", "notched-beam: read the beam of every seed from this netCDF file "
-                          "(x along the beam, y up); then --length-mm, --depth-mm, "
-                          "--thickness-mm and --assembly-dir do not apply",
-         default_text="none: the genesis makes one beam per seed")
+                          "(x along the beam, y up); scratch: read the prism of every member "
+                          "(3D, x along the cut, z up; the seeds then draw the bond strengths "
+                          "only); then the size flags and --assembly-dir do not apply",
+         default_text="none: the genesis makes one beam or prism per seed")
 
 
 def _notched_beam_parser(sub, func) -> None:
@@ -683,7 +743,8 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
                                 "bending tests (Chapter IV); 'sweep notched-beam' notch x "
                                 "beta x bond strengths of Appendix A's notched beam; 'sweep "
                                 "weibull-tension' the direct-tension size series of Section "
-                                "3.7.3", commands["sweep"])
+                                "3.7.3; 'sweep scratch' depth x width x material of the "
+                                "scratch test (Chapter V)", commands["sweep"])
     sw.add_argument("test", choices=SWEEP_TESTS,
                     help=f"the test of the map: {', '.join(SWEEP_TESTS)} (required)")
     _brazilian_flags(sw, sweep=True)
@@ -707,6 +768,8 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     _bending_sweep_flags(sw)
     _notched_sweep_flags(sw)
     _weibull_sweep_flags(sw)
+    _scratch_sweep_flags(sw)
+    _specimen_sweep_flags(sw)
     _out(sw, "netCDF map file", required=True)
 
     mg = _command(sub, "merge", "merge maps run separately into one map file",
