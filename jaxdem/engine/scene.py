@@ -83,7 +83,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 padded_bonds: int = 0, density_scale: float = 1.0,
                 rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None,
                 restrain: tuple[tuple[int, ...], bool] = ((), False),
-                unbreakable: np.ndarray | None = None, time_step: str = "pfc") -> Scene:
+                unbreakable: np.ndarray | None = None, time_step: str = "pfc",
+                padding: np.ndarray | None = None) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -115,7 +116,11 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     :func:`jaxdem.physics.integrator.critical_time_step`) or 'spectral' (the central
     differences' own limit 2/ω_max of the scene's springs at its initial state,
     :func:`jaxdem.engine.stability.spectral_time_step`); ``dt_crit`` and the default ``dt``
-    follow it, and a ``dt`` above it is refused.
+    follow it, and a ``dt`` above it is refused. ``padding`` [n] bool marks batch-padding
+    particles (ghosts held fixed, :func:`jaxdem.specimens.disks.pad`): they never move, so
+    they are left out of PFC's estimate (their springs still count in their neighbours'
+    sums) and a padded member's ``dt`` is that of its unpadded specimen; each must be held
+    in every translation component and in rotation.
 
     Refused before any compute, besides parameters out of range: particles that overlap by
     more than ``contacts.MAX_OVERLAP`` of the smaller radius (a particle overlapping a wall
@@ -136,7 +141,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     wall_list = list(walls)
     kt, kr = _node_springs(inp, spr, wall_list)
     given_dt = dt
-    mass, inertia, dt, dt_crit = _time_step(particles, kt, kr,
+    limit = _limiting(particles, padding)
+    mass, inertia, dt, dt_crit = _time_step(particles, kt * limit, kr * limit,
                                             None if time_step == "spectral" else dt, safety,
                                             mass_scaling, density_scale)
     wall_specs, wall_params, wall_state = _checked_walls(inp, wall_list, dt)
@@ -334,6 +340,25 @@ def _node_springs(inp: _Inputs, spr: _Springs, wall_list: list[Wall]
         kmax = max(w.kn_factor for w in wall_list)
         kt = kt + kmax * kself_n
     return kt, kr
+
+
+def _limiting(p: Particles, padding: np.ndarray | None) -> np.ndarray:
+    """[n] 1.0 for the particles that limit the time step, 0.0 for the ``padding`` ones
+    (refused unless each is held in every translation component and in rotation)."""
+    n = int(p.radius.shape[0])
+    if padding is None:
+        return np.ones(n)
+    mask = np.asarray(padding, bool)
+    if mask.shape != (n,):
+        raise ValueError(f"padding must be a bool mask of the {n} particles, got shape "
+                         f"{mask.shape}")
+    held = np.all(np.asarray(p.fixed, bool), axis=1) & np.asarray(p.fixed_rot, bool)
+    loose = np.flatnonzero(mask & ~held)
+    if loose.size:
+        raise ValueError(f"padding: particle {int(loose[0])} is not held fixed (every "
+                         "translation component and the rotation prescribed); only fixed "
+                         "ghosts may be left out of the time step")
+    return np.where(mask, 0.0, 1.0)
 
 
 def _spectral_step(config: Config, params: Params, state: State, dt: float | None,

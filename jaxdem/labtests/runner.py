@@ -51,9 +51,9 @@ def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
     loading = loading_of(test, setup)
     stage = test.stage(setup, geo, name, dt)
     p = make_particles(a.position, a.radius, density=a.density, dtype=jnp.dtype(setup.dtype))
+    ghosts = np.arange(a.n_particles) >= a.n_particles - setup.ghosts
     if setup.ghosts:
-        p = prescribe(p, np.arange(a.n_particles) >= a.n_particles - setup.ghosts,
-                      (0.0,) * a.dim)
+        p = prescribe(p, ghosts, (0.0,) * a.dim)
     for mask, velocity in stage.prescribed:
         p = prescribe(p, mask, velocity)
     normal, shear = setup.strengths
@@ -64,6 +64,7 @@ def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
                      record_every=loading.record_every, probes=stage.probes,
                      softening=setup.compile_softening, padded_bonds=setup.padded_bonds,
                      restrain=stage.restrain, unbreakable=_unbreakable(stage, setup),
+                     padding=ghosts if setup.ghosts else None,
                      **loading.scene_kwargs(a.radius))
     if stage.tune is not None:
         sc = stage.tune(sc)
@@ -147,7 +148,9 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
     Args:
         test: the laboratory test.
         setups: the members (one configuration and array shapes: pad otherwise); a member
-            without ``dt`` takes the first member's time step.
+            without ``dt`` runs at its own time step (:func:`time_step`), the one it takes
+            alone: members of different steps share the compiled program (the step is a
+            traced parameter), and each runs its own number of steps to its stop rule.
         progress: show a progress bar.
         devices: shard each batch over this many local devices.
         neighbors: one neighbor setting for all members: their free-contact lists are made
@@ -166,13 +169,13 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
     """
     for s in setups:
         test.check(s)
-    dt0, first_scene = time_step(test, setups[0])
-    setups = [s if s.dt is not None else s.replace(dt=dt0) for s in setups]
+    own = [time_step(test, s) for s in setups]
+    setups = [s if s.dt is not None else s.replace(dt=dt)
+              for s, (dt, _) in zip(setups, own, strict=True)]
     names = test.stages(setups[0])
     geos = [test.geometry(s) for s in setups]
-    loads = [first_scene if b == 0 and first_scene is not None
-             else build_stage(test, s, g, names[-1], s.dt)[0]
-             for b, (s, g) in enumerate(zip(setups, geos, strict=True))]
+    loads = [built if built is not None else build_stage(test, s, g, names[-1], s.dt)[0]
+             for s, g, (_, built) in zip(setups, geos, own, strict=True)]
     firsts = loads if len(names) == 1 else [
         build_stage(test, s, g, names[0], s.dt)[0] for s, g in zip(setups, geos, strict=True)]
     states = None
