@@ -215,8 +215,10 @@ def run_members(members: list[BendingMember], assembly_dir: str, loading: Loadin
                 on_done=None, bucket_seeds: dict | None = None) -> list:
     """Run members bucket by bucket as padded batches of at most ``batch_size``.
 
-    Padding, time step (the smallest of the bucket's beams) and neighbor setting (the union)
-    are those of every seed of the bucket in ``bucket_seeds`` (default the members' own).
+    Padding and neighbor setting (the union) are those of every seed of the bucket in
+    ``bucket_seeds`` (default the members' own); each member runs at its own beam's time
+    step, the one it takes alone (the batch's ghosts left out), in the bucket's one
+    compiled program.
 
     Args:
         members: the members to run.
@@ -253,16 +255,18 @@ def run_members(members: list[BendingMember], assembly_dir: str, loading: Loadin
         padded = {s: pad(a, n_pad, m_max) if ragged else (a, 0, 0) for s, a in beams.items()}
         beta0 = group[0].beta
         material = chapter4_material(beta0)
-        probes = [stage_scene(test, Setup(p, beta=beta0, material=material,
-                                          strengths=chapter4_strengths(beta0),
-                                          loading=loading, ghosts=gh, padded_bonds=ex),
-                              "load")[0] for p, gh, ex in padded.values()]
-        dt = min(float(sc.params.dt) for sc in probes)
-        spec = None if probes[0].config.neighbors is None else union_spec(
-            [sc.config.neighbors for sc in probes])
+        probes = {s: stage_scene(test, Setup(p, beta=beta0, material=material,
+                                             strengths=chapter4_strengths(beta0),
+                                             loading=loading, ghosts=gh, padded_bonds=ex),
+                                 "load")[0] for s, (p, gh, ex) in padded.items()}
+        # each beam's own time step (the ghosts left out: that of the beam alone)
+        dts = {s: float(sc.params.dt) for s, sc in probes.items()}
+        first = next(iter(probes.values()))
+        spec = None if first.config.neighbors is None else union_spec(
+            [sc.config.neighbors for sc in probes.values()])
         setups = [Setup(padded[m.seed][0], beta=m.beta, material=chapter4_material(m.beta),
                         strengths=chapter4_strengths(m.beta), seed=m.seed, loading=loading,
-                        dt=dt, softening=finite, ghosts=padded[m.seed][1],
+                        dt=dts[m.seed], softening=finite, ghosts=padded[m.seed][1],
                         padded_bonds=padded[m.seed][2]) for m in group]
 
         def done(k: int, ds, group=group, n_pad=n_pad, m_max=m_max) -> None:
@@ -387,10 +391,10 @@ SCALARS = {
     "kinetic_energy_fraction_at_peak": ("kinetic_fraction_at_peak", "1", "kinetic energy / "
                                                                          "work at the peak"),
     "steps": ("steps", "1", "steps run"),
-    "dt_s": ("dt", "s", "time step"),
+    "dt_s": ("dt", "s", "the member's own time step"),
     "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch"),
 }
-HISTORIES = ("load", "deflection", "nominal_stress", "n_broken")
+HISTORIES = ("load", "deflection", "nominal_stress", "n_broken", "time")
 CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_normal")
 
 

@@ -86,9 +86,10 @@ def run_members(members: list[Member], assembly_dir: str, loading=None,
     """Run members (on this process) bucket by bucket as padded batches of at most
     ``batch_size``; returns their result Datasets in order.
 
-    Padding, time step and neighbor setting are those of the whole bucket (every seed of the
-    diameter in ``bucket_seeds``, default the members' own), so a member's run does not
-    depend on how the map was split between workers.
+    Padding and neighbor setting are those of the whole bucket (every seed of the diameter
+    in ``bucket_seeds``, default the members' own), so a member's run does not depend on how
+    the map was split between workers; each member runs at its own disk's time step, the
+    one it takes alone (the batch's ghosts left out), in the bucket's one compiled program.
 
     Args:
         members: the members to run.
@@ -124,15 +125,16 @@ def run_members(members: list[Member], assembly_dir: str, loading=None,
         n_pad = n_max + (2 if ragged else 0)
         soft = any(not math.isinf(m.beta) for m in group)
         padded = {s: pad(a, n_pad, m_max) if ragged else (a, 0, 0) for s, a in disks.items()}
-        # the bucket's time step (the smallest packing's: each member runs below its limit)
-        # and neighbor setting (the union of the packings')
-        probes = [stage_scene(test, Setup(p, loading=loading, ghosts=gh, padded_bonds=ex),
-                              "load")[0] for p, gh, ex in padded.values()]
-        dt = min(float(sc.params.dt) for sc in probes)
-        spec = None if probes[0].config.neighbors is None else union_spec(
-            [sc.config.neighbors for sc in probes])
-        setups = [Setup(padded[m.seed][0], beta=m.beta, seed=m.seed, loading=loading, dt=dt,
-                        softening=soft, ghosts=padded[m.seed][1],
+        # each packing's own time step (the ghosts left out: that of the disk alone) and the
+        # bucket's neighbor setting (the union of the packings')
+        probes = {s: stage_scene(test, Setup(p, loading=loading, ghosts=gh, padded_bonds=ex),
+                                 "load")[0] for s, (p, gh, ex) in padded.items()}
+        dts = {s: float(sc.params.dt) for s, sc in probes.items()}
+        first = next(iter(probes.values()))
+        spec = None if first.config.neighbors is None else union_spec(
+            [sc.config.neighbors for sc in probes.values()])
+        setups = [Setup(padded[m.seed][0], beta=m.beta, seed=m.seed, loading=loading,
+                        dt=dts[m.seed], softening=soft, ghosts=padded[m.seed][1],
                         padded_bonds=padded[m.seed][2]) for m in group]
 
         def done(k: int, ds, group=group, n_pad=n_pad, m_max=m_max) -> None:
@@ -182,15 +184,25 @@ def default_batch_size() -> int:
 SETTINGS_ATTR = "sweep_settings"  # a member file's settings, JSON (see settings)
 
 
+MEMBER_TIME_STEP = "own"  # each member at its own time step (was the bucket's smallest)
+
+
 def settings(dim: int, loading: Loading, packing: str) -> dict:
     """Every setting that defines a member's run besides its β, D and seed (its key): ``dim``,
-    ``packing`` and every field of the :class:`~jaxdem.labtests.loading.Loading`. The package
-    version is not one of them: a sweep resumed after a code update keeps its members.
+    ``packing``, ``member_time_step`` ('own': the member's own step, as alone; a part saved
+    before it was recorded ran at its bucket's smallest step and is not mixed in) and every
+    field of the :class:`~jaxdem.labtests.loading.Loading`. The package version is not one of
+    them: a sweep resumed after a code update keeps its members.
+
+    Args:
+        dim: 2 or 3.
+        loading: the loading knobs.
+        packing: how the specimens are made.
 
     Returns:
         A JSON-able dict, in that order.
     """
-    out = {"dim": int(dim), "packing": str(packing)}
+    out = {"dim": int(dim), "packing": str(packing), "member_time_step": MEMBER_TIME_STEP}
     for f in dataclasses.fields(Loading):
         v = getattr(loading, f.name)
         out[f.name] = v.item() if isinstance(v, np.generic) else v
@@ -507,6 +519,7 @@ SCALARS = {"bts_peak_pa": ("bts_peak", "Pa", "nominal strength 2P/(pi D t) at th
            "n_particles": ("n_particles", "1", "particles of the disk"),
            "n_broken_at_peak": ("n_broken_at_peak", "1", "N_b at the peak"),
            "steps": ("steps", "1", "steps run"),
+           "dt_s": ("dt", "s", "the member's own time step"),
            "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch")}
 # read-outs a member file may lack (written before they were read): combine recomputes them
 # from the member's histories (:func:`_stages_of`) or leaves NaN
@@ -626,7 +639,7 @@ def combine(datasets: list, members: list[Member]):
     data.update(padded_records(members, datasets, ix, shape, dims, HISTORIES, CRACKS,
                                {"crack_position": dim}))
     first = datasets[0].attrs
-    attrs = {k: first[k] for k in MERGE_KEYS + ("dt_s", "max_steps") if k in first}
+    attrs = {k: first[k] for k in MERGE_KEYS + ("max_steps",) if k in first}
     attrs.update(provenance(), n_members=len(members), stages_recomputed=recomputed,
                  size_effect_strengths=" ".join(STRENGTHS),
                  thesis_size_effect_strength=THESIS_SIZE_EFFECT)
@@ -748,13 +761,17 @@ def merge_maps(maps: list):
     sizes = {d: max(m.sizes.get(d, 0) for m in maps) for d in ("record", "crack")}
     sizes["crack"] = max(sizes["crack"], 1)
     data = {}
-    for name, var in maps[0].data_vars.items():
+    names = list(dict.fromkeys(n for m in maps for n in m.data_vars))
+    for name in names:
+        var = next(m[name] for m in maps if name in m.data_vars)
         dims = var.dims
         shape = tuple(len(axes[d]) if d in axes else sizes.get(d, var.sizes[d]) for d in dims)
         kind = var.dtype.kind
         fill = "" if kind in "OUS" else -1 if kind in "iu" else np.nan
         out = np.full(shape, fill, dtype=object if kind in "OUS" else var.dtype)
         for m, ix in zip(maps, where, strict=True):
+            if name not in m.data_vars:  # a map written before it was kept (dt): left fill
+                continue
             v = m[name].values
             grid = np.ix_(*ix, *(np.arange(n) for n in v.shape[3:]))
             out[grid] = v
