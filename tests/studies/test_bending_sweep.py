@@ -128,6 +128,46 @@ def test_tiny_sweep_is_stopped_refused_with_other_settings_and_resumed(beams, tm
     shutil.rmtree(beams)
 
 
+def test_members_of_a_bucket_run_at_their_own_time_step_as_alone(tmp_path):
+    """Two beams of one bucket whose solo time steps differ (the shipped beam and it 1.69
+    times as dense: a PFC step 1.3 times as long) run as one batch, each at its own step:
+    the sweep's dt, histories and nominal strength of each are those of ``bending()`` (the
+    call of ``jaxdem bending``) on that beam alone, and each history's time is its steps ×
+    its own dt."""
+    from jaxdem.labtests.bending import bending
+
+    a = load(shipped_path("rect2d_25x50mm_seed0.nc"))
+    layout = bending_sweep.Layout(lam=LAM)
+    length = bending_sweep.beam_length("3pb-rebar", DEPTH, layout)
+    beams = {0: Assembly(a.position[:, ::-1].copy(), a.radius, a.bonds, a.density,
+                         dict(a.info)),
+             1: Assembly(a.position[:, ::-1].copy(), a.radius, a.bonds, 1.69 * a.density,
+                         dict(a.info))}
+    d = tmp_path / "beams"
+    d.mkdir()
+    for s, b in beams.items():
+        save(b, beam_file(d, length, DEPTH, s))
+    members = bending_sweep.plan(["3pb-rebar"], [DEPTH], [math.inf], [0, 1])
+    loading = dataclasses.replace(default_loading(), max_steps=3000)
+    runs = bending_sweep.run_members(members, str(d), loading, layout, batch_size=2)
+    ds = bending_sweep.combine(runs, members).isel(kind=0, depth=0, beta=0)
+    dt = ds["dt"].values
+    assert dt[1] / dt[0] == pytest.approx(1.3, rel=1e-12)
+    for k, m in enumerate(members):
+        assert runs[k].attrs["batch_size"] == 2
+        one = bending(beams[m.seed], "3pb-rebar", lam=LAM, seed=m.seed, loading=loading)
+        assert dt[k] == one.attrs["dt_s"]
+        np.testing.assert_array_equal(ds["step"].values[k], one["step"].values)
+        np.testing.assert_allclose(ds["time"].values[k], one["step"].values * dt[k],
+                                   rtol=1e-15)
+        for v in ("load", "deflection"):
+            top = float(np.max(np.abs(one[v].values)))
+            np.testing.assert_allclose(ds[v].values[k], one[v].values, rtol=1e-9,
+                                       atol=1e-9 * top)
+        assert float(ds["nominal_strength"].values[k]) == pytest.approx(
+            one.attrs["nominal_strength_pa"], rel=1e-9)
+
+
 def test_bazant_fit_of_the_size_series_script():
     """sweeps/bending_size_effect_fit.py recovers the law's parameters from exact points,
     and says when D0 runs to a bound (no size effect; faster than LEFM's D^-1/2)."""
