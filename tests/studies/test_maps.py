@@ -183,6 +183,19 @@ def test_a_bucket_compiles_once_across_packings_and_betas(tmp_path):
     compiles = [ds.attrs["compile_s"] for ds in datasets]
     assert sum(c > 0 for c in compiles) <= 1
     assert len({ds.attrs["n_bonds"] for ds in datasets}) == 2
+    # each member at its own packing's step, the one of its disk alone (no ghosts), and the
+    # map keeps it per member
+    from jaxdem.labtests import Brazilian, Setup
+    from jaxdem.labtests.runner import stage_scene
+    alone = {s: float(stage_scene(Brazilian(), Setup(_disk(s), loading=_small_loading()))[0]
+                      .params.dt) for s in (0, 1)}
+    assert alone[0] != alone[1]
+    for m, ds in zip(members, datasets, strict=True):
+        assert ds.attrs["dt_s"] == alone[m.seed]
+    mp = sw.combine(datasets, members)
+    np.testing.assert_array_equal(mp["dt"].sel(diameter=D40).values,
+                                  [[alone[0], alone[1]]] * 2)
+    assert "dt_s" not in mp.attrs
 
 
 @pytest.fixture(scope="module")
@@ -242,6 +255,16 @@ def test_restart_with_other_settings_is_refused_before_compute(tmp_path, monkeyp
     legacy.attrs = {k: v for k, v in ds.attrs.items() if k != sw.SETTINGS_ATTR}
     _save_part(out, member, legacy)
     with pytest.raises(ValueError, match="records no settings"):
+        sw.sweep(members, out, adir, loading=_small_loading())
+    # a part of the old rule (the bucket's smallest step) records no member_time_step
+    import json
+    old_rule = ds.copy()
+    stamp = json.loads(ds.attrs[sw.SETTINGS_ATTR])
+    del stamp["member_time_step"]
+    old_rule.attrs[sw.SETTINGS_ATTR] = json.dumps(stamp)
+    _save_part(out, member, old_rule)
+    with pytest.raises(ValueError, match=r"member_time_step=\(not recorded\), this sweep "
+                                         "asks for member_time_step='own'"):
         sw.sweep(members, out, adir, loading=_small_loading())
     assert asked == []
 
