@@ -137,7 +137,7 @@ def test_sweep_resumes_without_redoing_finished_members(tmp_path, monkeypatch):
     assert int(ds.step.sel(beta=0.1, diameter=D40, seed=0)[0]) == 100
     assert set(ds.stopped_by.values.ravel()) <= {"stop condition", "steps"}
     assert float(ds.time.sel(beta=0.1, diameter=D40, seed=0)[0]) == pytest.approx(
-        100 * ds.attrs["dt_s"])
+        100 * float(ds.dt.sel(beta=0.1, diameter=D40, seed=0)))  # the member's own step
     for key in ("Conventions", "history", "jaxdem_commit", "wall_friction",
                 "seating_stress_pa", "wall_velocity_m_s"):
         assert key in ds.attrs
