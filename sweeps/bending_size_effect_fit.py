@@ -20,47 +20,11 @@ import math
 
 import numpy as np
 import xarray as xr
-from scipy.optimize import curve_fit
+
+from jaxdem.analysis.size_effect import bazant, fit_bazant
 
 # Section 4.4's statements: (lambda, D from [m], D to [m], the stated relative decrease)
 THESIS_3PB = {0.8: (0.060, 0.160, 0.50), 1.6: (0.050, 0.09375, 0.25)}
-
-
-def bazant(d: np.ndarray, bft: float, d0: float) -> np.ndarray:
-    """Bazant's size-effect law sigma_n = B f_t / sqrt(1 + D/D0).
-
-    Args:
-        d: D [m], any shape.
-        bft: B f_t [Pa], the strength of a vanishing size.
-        d0: D0 [m], the transitional size.
-
-    Returns:
-        sigma_n [Pa], the shape of ``d``.
-    """
-    return bft / np.sqrt(1.0 + d / d0)
-
-
-def fit_bazant(d: np.ndarray, s: np.ndarray) -> dict:
-    """Least-squares fit of :func:`bazant` to (D [m], sigma_n [Pa]) points.
-
-    Returns:
-        ``bft_pa``, ``d0_m`` (NaN when fewer than three points or no fit), ``rms_pa`` of the
-        residuals, ``bounded`` 1 when D0 ended at its upper bound (no size effect resolved),
-        −1 at its lower bound (the points fall at least as fast as the LEFM limit D^-1/2).
-    """
-    ok = np.isfinite(s)
-    d, s = np.asarray(d, float)[ok], np.asarray(s, float)[ok]
-    if len(d) < 3:
-        return dict(bft_pa=math.nan, d0_m=math.nan, rms_pa=math.nan, bounded=0)
-    lo, hi = 1e-6, 1e3  # [m]: D0 at 1 um is the LEFM limit, at 1 km no size effect
-    try:
-        (bft, d0), _ = curve_fit(bazant, d, s, p0=(s.max() * 1.2, d.mean()),
-                                 bounds=((0.0, lo), (np.inf, hi)), maxfev=20000)
-    except (RuntimeError, ValueError):
-        return dict(bft_pa=math.nan, d0_m=math.nan, rms_pa=math.nan, bounded=0)
-    res = s - bazant(d, bft, d0)
-    return dict(bft_pa=float(bft), d0_m=float(d0), rms_pa=float(np.sqrt(np.mean(res ** 2))),
-                bounded=1 if d0 > 0.99 * hi else -1 if d0 < 1.01 * lo else 0)
 
 
 def series(ds) -> list[dict]:
