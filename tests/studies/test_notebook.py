@@ -1,5 +1,6 @@
 """The notebooks run on the small datasets shipped in results/: the failure-mechanism map
-(issue 4) and the scratch test's E-S diagram (issue 21)."""
+(issue 4), the scratch test's E-S diagram (issue 21) and Chapter IV's size effect (issue
+20)."""
 
 import os
 
@@ -55,6 +56,26 @@ def test_scratch_es_diagram_notebook_executes():
     assert not [o for o in outputs if o.get("output_type") == "error"]
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
     assert "F_h" in text and "cutting point S*" in text
+    images = [o for o in outputs if o.get("output_type") == "display_data"
+              and "image/png" in o.get("data", {})]
+    assert len(images) >= 3
+
+
+def test_chapter4_size_effect_notebook_executes():
+    """The Chapter IV notebook (issue 20) on the two bending sweeps shipped in results/: its
+    table per lambda with the Bazant fit and the thesis' stated trend, sigma_n against D, the
+    crack maps and the orientation histograms per D."""
+    path = os.path.join(NOTEBOOKS, "chapter4_size_effect.ipynb")
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=300, kernel_name="python3",
+                   resources={"metadata": {"path": NOTEBOOKS}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
+    assert "lambda = 0.8 (3pb-rebar" in text and "lambda = 1.6 (3pb-rebar" in text
+    assert text.count("Bazant fit") == 2 and text.count("thesis Section 4.4") == 2
+    assert "mean +- std" in text and "change of the mean from D = 25 to 100 mm" in text
+    assert "by the peak" in text and "micro-cracks over" in text
     images = [o for o in outputs if o.get("output_type") == "display_data"
               and "image/png" in o.get("data", {})]
     assert len(images) >= 3
