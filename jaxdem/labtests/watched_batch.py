@@ -54,7 +54,8 @@ def run_watched(test: LabTest, setups: list[Setup], on_load, devices: int = 1,
     Args:
         test: the laboratory test (one stage: its loading).
         setups: the members (one configuration and array shapes: pad otherwise); a member
-            without ``dt`` takes the first member's time step.
+            without ``dt`` runs at its own time step, the one it takes alone
+            (:func:`jaxdem.labtests.runner.time_step`), as in ``run_staged``.
         on_load: ``on_load(geometry, setup) -> hook``: a member's chunk hook
             (``hook(ChunkEnd) -> str | None``, a string ending that member's run).
         devices: shard each batch over this many local devices.
@@ -77,8 +78,7 @@ def run_watched(test: LabTest, setups: list[Setup], on_load, devices: int = 1,
     names = test.stages(setups[0])
     if len(names) != 1:
         raise ValueError(f"run_watched: one-stage tests only, not {names}")
-    dt0 = time_step(test, setups[0])[0]
-    setups = [s if s.dt is not None else s.replace(dt=dt0) for s in setups]
+    setups = [s if s.dt is not None else s.replace(dt=time_step(test, s)[0]) for s in setups]
     size = len(setups) if batch_size is None else batch_size
     out: list = [None] * len(setups)
     for lo in range(0, len(setups), size):

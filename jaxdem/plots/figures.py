@@ -462,7 +462,8 @@ def _legend_outside(ax: Axes, **kw):
 
 
 def bazant_size_effect(diameter: np.ndarray | float, bft: float, d0: float) -> np.ndarray:
-    """Bažant's size-effect law σ_N = B f_t / sqrt(1 + D/D_0).
+    """Bažant's size-effect law σ_N = B f_t / sqrt(1 + D/D_0)
+    (:func:`jaxdem.analysis.size_effect.bazant`).
 
     Args:
         diameter: D [m], any shape.
@@ -472,7 +473,9 @@ def bazant_size_effect(diameter: np.ndarray | float, bft: float, d0: float) -> n
     Returns:
         σ_N [Pa], the shape of ``diameter``.
     """
-    return bft / np.sqrt(1.0 + np.asarray(diameter, dtype=float) / d0)
+    from jaxdem.analysis.size_effect import bazant
+
+    return bazant(diameter, bft, d0)
 
 
 def fit_bazant(diameter: np.ndarray, strength: np.ndarray) -> tuple[float, float]:

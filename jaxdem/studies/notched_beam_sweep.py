@@ -10,7 +10,8 @@ seed, :func:`jaxdem.specimens.beams.cached_beam`; refined with the seed's split 
 then cut by the notch, :func:`jaxdem.labtests.notched_beam.prepare`) are padded to the
 bucket's largest particle and bond counts (:func:`jaxdem.specimens.disks.pad`); β, the bond
 strength draws (σ̄_c and τ̄_c with the layout's coefficient of variation, the seed), the
-packing, the time step (the bucket's smallest) and the CMOD groups are traced. The batches
+packing, the time step (each member's own, that of its beam alone) and the CMOD groups are
+traced. The batches
 run with a chunk hook per member (:func:`jaxdem.labtests.watched_batch.run_watched`: the AE
 onsets of :class:`~jaxdem.labtests.notched_beam.AEWatch`), sharded over the local devices.
 Every finished member is written at once (atomically) to ``OUT.parts/`` with its settings; a
@@ -300,9 +301,10 @@ def run_members(members: list[NotchedMember], beams: Beams, loading: Loading,
                 on_done=None, bucket_seeds: dict | None = None) -> list:
     """Run members bucket by bucket as padded batches of at most ``batch_size``.
 
-    Padding, time step (the smallest of the bucket's beams) and neighbor setting (the union)
-    are those of every seed of the bucket in ``bucket_seeds`` (default the members' own), so
-    that a resumed sweep runs its members as the first run would have.
+    Padding and neighbor setting (the union) are those of every seed of the bucket in
+    ``bucket_seeds`` (default the members' own), so that a resumed sweep runs its members as
+    the first run would have; each member runs at its own beam's time step, the one it takes
+    alone (the batch's ghosts left out).
 
     Args:
         members: the members to run.
@@ -349,11 +351,13 @@ def run_members(members: list[NotchedMember], beams: Beams, loading: Loading,
                                           strengths=strengths(m0, cv), loading=loading,
                                           ghosts=gh, padded_bonds=ex), "load")[0]
                   for p, gh, ex in padded.values()]
-        dt = min(float(sc.params.dt) for sc in probes)
+        # each beam's own time step (the batch's ghosts left out: that of the beam alone)
+        dts = {s: float(sc.params.dt) for s, sc in zip(padded, probes, strict=True)}
         spec = None if probes[0].config.neighbors is None else union_spec(
             [sc.config.neighbors for sc in probes])
         setups = [Setup(padded[m.seed][0], beta=m.beta, material=mat,
-                        strengths=strengths(m, cv), seed=m.seed, loading=loading, dt=dt,
+                        strengths=strengths(m, cv), seed=m.seed, loading=loading,
+                        dt=dts[m.seed],
                         softening=finite, ghosts=padded[m.seed][1],
                         padded_bonds=padded[m.seed][2]) for m in group]
         t0 = [time.perf_counter()]
@@ -509,7 +513,7 @@ SCALARS = {
     "notch_bonds_removed": ("notch_bonds_removed", "1", "bonds the notch removed"),
     "n_refined_children": ("n_refined_children", "1", "children of the refined zone"),
     "steps": ("steps", "1", "steps run"),
-    "dt_s": ("dt", "s", "time step"),
+    "dt_s": ("dt", "s", "the member's own time step"),
     "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch"),
 }
 HISTORIES = ("load", "deflection", "cmod", "n_broken", "n_damaged")

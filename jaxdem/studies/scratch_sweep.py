@@ -16,8 +16,9 @@ ghost particles (:func:`jaxdem.specimens.disks.pad`) sit beyond the far end, whe
 cutter's debris graveyard is.
 
 A bucket runs as batched ``vmap`` calls of at most ``batch_size`` members
-(:func:`jaxdem.labtests.runner.run_tests`), sharded over the local devices, with one time
-step (the smallest of its members') and one neighbor setting (the union). The L cutter's
+(:func:`jaxdem.labtests.runner.run_tests`), sharded over the local devices, with one
+neighbor setting (the union); each member runs at its own time step (that of its cut
+alone). The L cutter's
 debris removal edits a member's state between chunks, which the engine does for a batch of
 one only (:func:`jaxdem.engine.loop.run_batch`): its members run one at a time, still one
 compiled program. Every finished member is written at once (atomically) to ``OUT.parts/``
@@ -349,14 +350,16 @@ def run_members(members: list[ScratchMember], prism, loading: Loading, cut: Cut,
         The members' result Datasets, in order, each with ``material_name`` and
         ``mean_diameter_m`` (the prism's d̄) added.
     """
-    # one probe per cutter geometry and material: the bucket's time step and neighbor box
+    # one probe per cutter geometry and material: its members' own time step (that of the
+    # cut alone) and the bucket's neighbor box (the union)
     firsts = {(m.depth, m.width, m.material): m for m in members}
-    probes = [stage_scene(member_test(m, cut), member_setup(m, prism, loading))[0]
-              for m in firsts.values()]
-    dt = min(float(sc.params.dt) for sc in probes)
-    spec = None if probes[0].config.neighbors is None else union_spec(
-        [sc.config.neighbors for sc in probes])
-    setups = [member_setup(m, prism, loading, dt) for m in members]
+    probes = {k: stage_scene(member_test(m, cut), member_setup(m, prism, loading))[0]
+              for k, m in firsts.items()}
+    spec = None if next(iter(probes.values())).config.neighbors is None else union_spec(
+        [sc.config.neighbors for sc in probes.values()])
+    setups = [member_setup(m, prism, loading,
+                           float(probes[(m.depth, m.width, m.material)].params.dt))
+              for m in members]
     test = _PerMember([(s, member_test(m, cut)) for s, m in zip(setups, members, strict=True)])
     dbar = 2.0 * float(np.mean(prism.radius))
     out: dict[ScratchMember, object] = {}
@@ -475,7 +478,7 @@ SCALARS = {
     "n_particles": ("n_particles", "1", "particles of the prism"),
     "n_bonds": ("n_bonds", "1", "bonds of the prism"),
     "steps": ("steps", "1", "steps run"),
-    "dt_s": ("dt", "s", "time step"),
+    "dt_s": ("dt", "s", "the member's own time step"),
     "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch"),
     "mean_diameter_m": ("mean_diameter", "m", "mean particle diameter d of the prism"),
 }

@@ -247,7 +247,7 @@ def series_settings(loading: Loading, parent: Assembly, scale: float, shape: flo
 def member_setups(parent: Assembly, members: list[WeibullMember], loading: Loading,
                   scale: float, shape: float, seed: int
                   ) -> tuple[list[Setup], list[Assembly], object]:
-    """The set-ups of one width's members, padded to one size with one time step.
+    """The set-ups of one width's members, padded to one size, each at its own time step.
 
     Args:
         parent: the parent assembly.
@@ -259,7 +259,8 @@ def member_setups(parent: Assembly, members: list[WeibullMember], loading: Loadi
 
     Returns:
         (set-ups, the unpadded samples, the neighbor setting shared by the batch): β = ∞, the
-        strength seed of :func:`sample_seeds`, the smallest of the samples' time steps.
+        strength seed of :func:`sample_seeds`, each sample's own time step (that of the
+        sample alone: the padding's ghosts are left out of it).
     """
     if len({m.width for m in members}) != 1:
         raise ValueError("member_setups: give the members of one width")
@@ -273,12 +274,12 @@ def member_setups(parent: Assembly, members: list[WeibullMember], loading: Loadi
     test = Uniaxial("tension")
     probes = [stage_scene(test, Setup(p, strengths=laws, loading=loading, ghosts=gh,
                                       padded_bonds=ex))[0] for p, gh, ex in padded]
-    dt = min(float(sc.params.dt) for sc in probes)
+    # each sample's own time step (the batch's ghosts left out: that of the sample alone)
     spec = None if probes[0].config.neighbors is None else union_spec(
         [sc.config.neighbors for sc in probes])
     setups = [Setup(p, beta=math.inf, strengths=laws, seed=sample_seeds(seed, m)[1],
-                    loading=loading, dt=dt, ghosts=gh, padded_bonds=ex)
-              for m, (p, gh, ex) in zip(members, padded, strict=True)]
+                    loading=loading, dt=float(sc.params.dt), ghosts=gh, padded_bonds=ex)
+              for m, (p, gh, ex), sc in zip(members, padded, probes, strict=True)]
     return setups, samples, spec
 
 
@@ -289,9 +290,9 @@ def run_members(members: list[WeibullMember], parent: Assembly, loading: Loading
     """Run members width by width, each width's samples as padded batches of at most
     ``batch_size`` (one compiled program per width).
 
-    Padding and time step (the smallest of the width's samples) are those of every member of
-    the width in ``series`` (default the members themselves), so a member resumed alone runs
-    as it would have in the whole series.
+    Padding is that of every member of the width in ``series`` (default the members
+    themselves) and each sample runs at its own time step, so a member resumed alone runs as
+    it would have in the whole series.
 
     Args:
         members: the members to run.
@@ -481,7 +482,7 @@ SCALARS = {
     "crop_seed": ("crop_seed", "1", "seed of the window's position"),
     "seed": ("strength_seed", "1", "seed of the sample's bond-strength draws"),
     "steps": ("steps", "1", "steps run"),
-    "dt_s": ("dt", "s", "time step"),
+    "dt_s": ("dt", "s", "the member's own time step"),
     "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch"),
 }
 HISTORIES = ("axial_stress", "axial_strain", "n_broken")
