@@ -6,13 +6,14 @@ a second ``pytest`` run skips most of the compilation time.
 
 from __future__ import annotations
 
-import gc
 import os
 import pathlib
 import sys
 
 import jax
 import pytest
+
+from jaxdem.common.compiled import release_compiled_programs
 
 _TESTS = pathlib.Path(__file__).resolve().parent
 CACHE_DIR = pathlib.Path(os.environ.get("JAXDEM_JAX_CACHE", _TESTS.parent / ".jax_cache"))
@@ -28,16 +29,10 @@ if str(_TESTS) not in sys.path:  # make tests/helpers.py importable in every imp
 
 @pytest.fixture(autouse=True, scope="module")
 def _release_compiled_programs():
-    """Drop the compiled programs of a test module when it ends. XLA:CPU maps memory for
-    every program it compiles, and one process running the whole suite went past the
-    kernel's limit of memory maps (vm.max_map_count, 65,530 here) and died in a compile
-    (segmentation fault, 95 % through the suite); the persistent cache makes a program
-    compiled again cheap."""
+    """Drop the compiled programs of a test module when it ends
+    (:func:`jaxdem.common.compiled.release_compiled_programs`): one process running the whole
+    suite went past the kernel's limit of memory maps (vm.max_map_count, 65,530 here) and
+    died in a compile (segmentation fault, 95 % through the suite); the persistent cache
+    makes a program compiled again cheap."""
     yield
-    for name, module in list(sys.modules.items()):  # jaxdem's own caches of jitted functions
-        if name.startswith("jaxdem"):
-            for value in list(vars(module).values()):
-                if callable(getattr(value, "cache_clear", None)):
-                    value.cache_clear()
-    jax.clear_caches()
-    gc.collect()
+    release_compiled_programs()

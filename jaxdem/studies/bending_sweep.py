@@ -32,6 +32,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from jaxdem.analysis.crack_orientation import BINS, orientation_histogram
+from jaxdem.common.compiled import release_compiled_programs
 from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
@@ -241,6 +242,7 @@ def run_members(members: list[BendingMember], assembly_dir: str, loading: Loadin
     for m in members:
         buckets.setdefault(_bucket(m), []).append(m)
     for (kind, depth, finite), group in buckets.items():
+        release_compiled_programs()  # the last bucket's programs (other shapes) are not needed
         test = bucket_test(kind, depth, layout)
         length = beam_length(kind, depth, layout)
         seeds = set(bucket_seeds.get((kind, depth, finite), ())) if bucket_seeds else set()

@@ -34,6 +34,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from jaxdem.common.compiled import release_compiled_programs
 from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
@@ -116,6 +117,7 @@ def run_members(members: list[Member], assembly_dir: str, loading=None,
     for m in members:
         buckets.setdefault((m.dim, m.diameter), []).append(m)
     for (dim, diameter), group in buckets.items():
+        release_compiled_programs()  # the last bucket's programs (other shapes) are not needed
         seeds = set(bucket_seeds.get(diameter, ())) if bucket_seeds else set()
         disks = {s: cached_disk(assembly_dir, dim, diameter, s, packing)
                  for s in sorted(seeds | {m.seed for m in group})}

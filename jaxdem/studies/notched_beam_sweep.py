@@ -36,6 +36,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from jaxdem.common.compiled import release_compiled_programs
 from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
@@ -328,6 +329,7 @@ def run_members(members: list[NotchedMember], beams: Beams, loading: Loading,
         buckets.setdefault(_bucket(m), []).append(m)
     given: dict[int, Assembly] = {}
     for (depth, width, finite), group in buckets.items():
+        release_compiled_programs()  # the last bucket's programs (other shapes) are not needed
         seeds = set(bucket_seeds.get((depth, width, finite), ())) if bucket_seeds else set()
         cut = {}
         for s in sorted(seeds | {m.seed for m in group}):

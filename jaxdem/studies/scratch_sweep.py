@@ -47,6 +47,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from jaxdem.analysis import cutting, force_signal
+from jaxdem.common.compiled import release_compiled_programs
 from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
@@ -458,6 +459,7 @@ def _sweep(members, out, parts, want, prism, assembly_dir, box, cut, loading, ba
         group = [m for m in todo if key is None or m.seed == key]
         if not group:
             continue
+        release_compiled_programs()  # the last prism's programs (other shapes) are not needed
         a = prism if prism is not None else cached_prism(assembly_dir, *box, key,
                                                          progress=progress)
         run_members(group, a, loading, cut,

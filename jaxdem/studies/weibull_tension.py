@@ -45,6 +45,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from jaxdem.common.compiled import release_compiled_programs
 from jaxdem.common.netcdf import write_netcdf
 from jaxdem.common.provenance import provenance
 from jaxdem.common.validation import check_range
@@ -316,6 +317,7 @@ def run_members(members: list[WeibullMember], parent: Assembly, loading: Loading
     series = list(members) if series is None else list(series)
     out: dict[WeibullMember, object] = {}
     for w in sorted({m.width for m in members}):
+        release_compiled_programs()  # the last width's programs (other shapes) are not needed
         width = sorted({m for m in series + list(members) if m.width == w},
                        key=lambda m: m.sample)
         setups, samples, spec = member_setups(parent, width, loading, scale, shape, seed)
