@@ -20,7 +20,7 @@ def test_release_drops_jax_programs_and_jaxdem_caches(monkeypatch):
 
     calls = []
 
-    @functools.lru_cache(maxsize=None)
+    @functools.cache
     def cached(n: int) -> int:
         calls.append(n)
         return n
