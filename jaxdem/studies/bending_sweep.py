@@ -66,6 +66,7 @@ from jaxdem.studies.maps import (
     interruptible,
     padded_records,
     saved_members,
+    scalar_records,
     settings,
 )
 
@@ -441,12 +442,7 @@ def combine(datasets: list, members: list[BendingMember]):
     shape = (len(kinds), len(depths), len(betas), len(seeds))
     ix = {m: (kinds.index(m.kind), depths.index(m.depth), betas.index(m.beta),
               seeds.index(m.seed)) for m in members}
-    data = {}
-    for attr, (name, units, long) in SCALARS.items():
-        v = np.full(shape, np.nan)
-        for m, ds in zip(members, datasets, strict=True):
-            v[ix[m]] = float(ds.attrs.get(attr, np.nan))
-        data[name] = (dims, v, {"units": units, "long_name": long})
+    data = scalar_records(members, datasets, ix, shape, dims, SCALARS)
     stopped = np.full(shape, "", dtype=object)
     hist = {h: np.zeros(shape + (BINS,), np.int64)
             for h in ("tensile_at_peak", "shear_at_peak", "tensile", "shear")}

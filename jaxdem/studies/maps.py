@@ -542,6 +542,29 @@ HISTORIES = ("displacement", "force", "nominal_stress", "n_damaged", "n_broken",
 CRACKS = ("crack_step", "crack_mode", "crack_position", "crack_energy")
 
 
+def scalar_records(members: list, datasets: list, ix: dict, shape: tuple, dims: tuple,
+                   table: dict) -> dict:
+    """The members' scalar read-outs (attributes of their result Datasets) as sweep variables.
+
+    Args:
+        members: the sweep's members, in the order of ``datasets``.
+        datasets: each member's result Dataset.
+        ix: member → its index tuple in the sweep's grid.
+        shape: the grid's shape; ``dims`` its dimension names.
+        table: result attribute → (variable name, units, long name).
+
+    Returns:
+        name → (dims, values, attrs); NaN where a member's result lacks the attribute.
+    """
+    data = {}
+    for attr, (name, units, long) in table.items():
+        v = np.full(shape, np.nan)
+        for m, ds in zip(members, datasets, strict=True):
+            v[ix[m]] = float(ds.attrs.get(attr, np.nan))
+        data[name] = (dims, v, {"units": units, "long_name": long})
+    return data
+
+
 def padded_records(members: list, datasets: list, ix: dict, shape: tuple, dims: tuple,
                    histories: tuple[str, ...], cracks: tuple[str, ...],
                    vectors: dict[str, int]) -> dict:

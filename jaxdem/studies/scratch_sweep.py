@@ -66,6 +66,7 @@ from jaxdem.studies.maps import (
     interruptible,
     padded_records,
     saved_members,
+    scalar_records,
     settings,
 )
 
@@ -606,12 +607,7 @@ def combine(datasets: list, members: list[ScratchMember], cut: Cut):
     shape = (len(depths), len(widths), len(mats), len(seeds))
     ix = {m: (depths.index(m.depth), widths.index(m.width), mats.index(m.material),
               seeds.index(m.seed)) for m in members}
-    data = {}
-    for attr, (name, units, long) in SCALARS.items():
-        v = np.full(shape, np.nan)
-        for m, ds in zip(members, datasets, strict=True):
-            v[ix[m]] = float(ds.attrs.get(attr, np.nan))
-        data[name] = (dims, v, {"units": units, "long_name": long})
+    data = scalar_records(members, datasets, ix, shape, dims, SCALARS)
     win = {k: np.full(shape, np.nan) for k in WINDOWED}
     hist = np.full(shape + (BINS,), np.nan)
     centre = np.full(shape + (BINS,), np.nan)

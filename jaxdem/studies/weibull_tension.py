@@ -67,6 +67,7 @@ from jaxdem.studies.maps import (
     interruptible,
     padded_records,
     saved_members,
+    scalar_records,
     settings,
 )
 
@@ -513,12 +514,7 @@ def combine(datasets: list, members: list[WeibullMember]):
     dims = ("width", "sample")
     shape = (len(widths), len(samples))
     ix = {m: (widths.index(m.width), samples.index(m.sample)) for m in members}
-    data = {}
-    for attr, (name, units, long) in SCALARS.items():
-        v = np.full(shape, np.nan)
-        for m, ds in zip(members, datasets, strict=True):
-            v[ix[m]] = float(ds.attrs.get(attr, np.nan))
-        data[name] = (dims, v, {"units": units, "long_name": long})
+    data = scalar_records(members, datasets, ix, shape, dims, SCALARS)
     origin = np.full(shape + (2,), np.nan)
     stopped = np.full(shape, "", dtype=object)
     for m, ds in zip(members, datasets, strict=True):
