@@ -452,6 +452,32 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     _outputs(args, [("--out", args.out)])
 
 
+def _notched_beam_source(args: argparse.Namespace):
+    """The notched beam's assembly (read, its dim taken) or the genesis folder, and the dim's
+    flags (thickness in 3D only, the refined zone and its phi in 2D only); returns the assembly
+    or None."""
+    a = None
+    if args.assembly is not None:
+        _not_beside_assembly(args, ("depth_mm", "length_mm", "thickness_mm", "assembly_dir"),
+                             what="beam")
+        a = read_assembly(args.assembly)
+        _dim_of_assembly(args, a)
+    else:
+        _assembly_dir(args)
+    if args.dim == 2 and given(args, "thickness_mm"):
+        raise Refusal("--thickness-mm applies only to a 3D beam (--dim 3); a 2D beam has "
+                      "unit thickness", "--thickness-mm")
+    if args.dim == 3 and args.refine_level:
+        raise Refusal("--refine-level applies only to the 2D beam (Section A.4's refined "
+                      "zone); give 0 or leave it out with --dim 3", "--refine-level")
+    if args.refine_level is None:
+        args.refine_level = 2 if args.dim == 2 else 0
+    if given(args, "phi") and not args.refine_level:
+        raise Refusal("--phi applies only with a refined zone (--refine-level above 0)",
+                      "--phi")
+    return a
+
+
 def _check_notched_sweep(args: argparse.Namespace) -> None:
     """The beam (read or made), its dim's defaults (H, L, refined zone, bond strengths), every
     notch below H, the supports and cylinder on the beam, the largest beam in memory, the
@@ -460,23 +486,13 @@ def _check_notched_sweep(args: argparse.Namespace) -> None:
         raise Refusal("--rigid-restraint does not apply to sweep notched-beam (the cylinder "
                       "and the supports have friction)", "--rigid-restraint")
     args.specimen = None
-    if args.assembly is not None:
-        _not_beside_assembly(args, ("depth_mm", "length_mm", "thickness_mm", "assembly_dir"),
-                             what="beam")
-        a = read_assembly(args.assembly)
-        if given(args, "dim") and a.dim != args.dim:
-            raise Refusal(f"--dim {args.dim} does not match --assembly {args.assembly}, a "
-                          f"{a.dim}D specimen", "--dim")
-        args.dim = a.dim
+    a = _notched_beam_source(args)
+    if a is not None:
         lo, hi = a.bounds()
         length, depth, x_lo, dbar = (float(hi[0] - lo[0]), float(hi[1] - lo[1]),
                                      float(lo[0]), 2.0 * float(a.radius.mean()))
         args.specimen = a
     else:
-        _assembly_dir(args)
-        if args.dim == 2 and given(args, "thickness_mm"):
-            raise Refusal("--thickness-mm applies only to a 3D beam (--dim 3); a 2D beam has "
-                          "unit thickness", "--thickness-mm")
         if given(args, "depth_mm") and len(args.depth_mm) != 1:
             raise Refusal(f"--depth-mm: sweep notched-beam takes one beam depth H, got "
                           f"{len(args.depth_mm)}", "--depth-mm")
@@ -491,14 +507,6 @@ def _check_notched_sweep(args: argparse.Namespace) -> None:
                           f"H), got {number_text(args.depth_mm[0])}", "--depth-mm")
         length, depth, x_lo, dbar = (args.length_mm * 1e-3, args.depth_mm[0] * 1e-3, 0.0,
                                      GENESIS_MEAN_DIAMETER)
-    if args.dim == 3 and args.refine_level:
-        raise Refusal("--refine-level applies only to the 2D beam (Section A.4's refined "
-                      "zone); give 0 or leave it out with --dim 3", "--refine-level")
-    if args.refine_level is None:
-        args.refine_level = 2 if args.dim == 2 else 0
-    if given(args, "phi") and not args.refine_level:
-        raise Refusal("--phi applies only with a refined zone (--refine-level above 0)",
-                      "--phi")
     if args.normal_strength_mpa is None:
         args.normal_strength_mpa = [5.0 if args.dim == 2 else 10.0]
     if args.strength_ratio is None:
@@ -849,27 +857,7 @@ def _notched_layout(args: argparse.Namespace, length: float, depth: float, x_lo:
 
 def check_notched_beam(args: argparse.Namespace) -> None:
     args.specimen = None
-    if args.assembly is not None:
-        _not_beside_assembly(args, ("depth_mm", "length_mm", "thickness_mm", "assembly_dir"),
-                             what="beam")
-        a = read_assembly(args.assembly)
-        if given(args, "dim") and a.dim != args.dim:
-            raise Refusal(f"--dim {args.dim} does not match --assembly {args.assembly}, a "
-                          f"{a.dim}D specimen", "--dim")
-        args.dim = a.dim
-    else:
-        _assembly_dir(args)
-    if args.dim == 2 and given(args, "thickness_mm"):
-        raise Refusal("--thickness-mm applies only to a 3D beam (--dim 3); a 2D beam has "
-                      "unit thickness", "--thickness-mm")
-    if args.dim == 3 and args.refine_level:
-        raise Refusal("--refine-level applies only to the 2D beam (Section A.4's refined "
-                      "zone); give 0 or leave it out with --dim 3", "--refine-level")
-    if args.refine_level is None:
-        args.refine_level = 2 if args.dim == 2 else 0
-    if given(args, "phi") and not args.refine_level:
-        raise Refusal("--phi applies only with a refined zone (--refine-level above 0)",
-                      "--phi")
+    a = _notched_beam_source(args)
     _loading_steps(args)
     if args.assembly is not None:
         lo, hi = a.bounds()
