@@ -328,7 +328,8 @@ def check_brazilian(args: argparse.Namespace) -> None:
 BRAZILIAN_SWEEP_ONLY = ("dim", "thickness_mm", "wall_speed_m_per_s", "loading", "packing",
                         "seating_stress_mpa", "seating_max_steps", "diameter_mm", "workers",
                         "scheduler")
-BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_per_s")
+BENDING_SWEEP_ONLY = ("kind", "depth_mm", "lam", "load_width_mm", "load_speed_m_per_s",
+                      "overhang_mm")
 NOTCHED_SWEEP_ONLY = ("notch_depth_mm", "notch_width_mm", "normal_strength_mpa",
                       "strength_ratio", "length_mm", "span_mm", "nose_radius_mm",
                       "refine_level", "phi", "assembly")
@@ -437,8 +438,11 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     if args.no_outer_supports and not any(k.startswith("4pb") for k in kinds):
         raise Refusal("--no-outer-supports applies only to the 4pb kinds (4pb, 4pb-notched)",
                       "--no-outer-supports")
+    _overhang_applies(args, any(k.startswith("4pb") for k in kinds))
     layout = Layout(lam=args.lam, load_width=None if args.load_width_mm is None else
-                    args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports)
+                    args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports,
+                    outer_overhang=None if args.overhang_mm is None else
+                    args.overhang_mm * 1e-3)
     for kind in kinds:
         for d_mm in args.depth_mm:
             why = layout_problem_at(kind, d_mm * 1e-3, layout)
@@ -716,6 +720,19 @@ def _bending_applies(args: argparse.Namespace) -> None:
     if args.no_outer_supports and kind == "3pb-rebar":
         raise Refusal("--no-outer-supports applies only to the four-point kinds (4pb, "
                       "4pb-notched)", "--no-outer-supports")
+    _overhang_applies(args, kind != "3pb-rebar")
+
+
+def _overhang_applies(args: argparse.Namespace, four_point: bool) -> None:
+    """``--overhang-mm`` needs a four-point kind with its outer supports."""
+    if args.overhang_mm is None:
+        return
+    if not four_point:
+        raise Refusal("--overhang-mm applies only to the 4pb kinds (4pb, 4pb-notched): the "
+                      "beam beyond their outer supports", "--overhang-mm")
+    if args.no_outer_supports:
+        raise Refusal("--overhang-mm does not apply beside --no-outer-supports (there is no "
+                      "outer support to overhang)", "--overhang-mm")
 
 
 def _bending_layout(args: argparse.Namespace, length: float, depth: float, x_lo: float,
@@ -731,12 +748,16 @@ def _bending_layout(args: argparse.Namespace, length: float, depth: float, x_lo:
                           f"ligament D - 2a)", "--notch-mm")
     span, w, ws = bending_sizes(args, depth, dbar)
     walls = wall_layout(args.kind, x_lo + 0.5 * length, length, span, w, ws, dbar,
-                           not args.no_outer_supports)
+                        not args.no_outer_supports, _overhang(args))
     why = layout_problem(walls, x_lo, x_lo + length)
     if why:
         name = "--assembly" if args.assembly is not None else "--length-mm"
         raise Refusal(f"{name}: {why} (L {number_text(round(length * 1e3, 3))} mm, S "
                       f"{number_text(round(span * 1e3, 3))} mm)", name)
+
+
+def _overhang(args: argparse.Namespace) -> float | None:
+    return None if args.overhang_mm is None else args.overhang_mm * 1e-3
 
 
 def bending_sizes(args: argparse.Namespace, depth: float, dbar: float
@@ -784,7 +805,7 @@ def check_bending(args: argparse.Namespace) -> None:
         span, w, ws = bending_sizes(args, depth, GENESIS_MEAN_DIAMETER)
         if args.length_mm is None:
             args.length_mm = 1e3 * default_length(args.kind, depth, span, w, ws,
-                                                  GENESIS_MEAN_DIAMETER)
+                                                  GENESIS_MEAN_DIAMETER, _overhang(args))
         _bending_layout(args, args.length_mm * 1e-3, depth, 0.0, GENESIS_MEAN_DIAMETER)
         _size(args, 2, (args.length_mm * 1e-3, depth), "--length-mm x --depth-mm")
     reads = tuple(p for p in (args.assembly, args.from_state) if p)

@@ -336,7 +336,8 @@ def _sweep_bending(args: argparse.Namespace) -> int:
         rigid_restraint=bool(args.rigid_restraint), **_time_step(args))
     layout = bending_sweep.Layout(
         lam=args.lam, load_width=None if args.load_width_mm is None else
-        args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports)
+        args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports,
+        outer_overhang=None if args.overhang_mm is None else args.overhang_mm * 1e-3)
     members = bending_sweep.plan(args.kind, [d * 1e-3 for d in args.depth_mm], args.beta,
                                  args.seeds)
     ds = bending_sweep.sweep(members, args.out, args.assembly_dir, layout=layout,
@@ -698,7 +699,8 @@ def cmd_bending(args: argparse.Namespace) -> int:
                  load_width=mm(args.load_width_mm), notch_depth=mm(args.notch_mm),
                  notch_width=args.notch_width_mm * 1e-3 if args.kind == "4pb-notched" else 0.0,
                  support_width=mm(args.support_width_mm),
-                 outer_supports=not args.no_outer_supports, beta=args.beta, seed=args.seed,
+                 outer_supports=not args.no_outer_supports,
+                 outer_overhang=mm(args.overhang_mm), beta=args.beta, seed=args.seed,
                  loading=loading, progress=True, save_state=args.save_state,
                  from_state=args.from_state, watch=_watch(args))
     at = ds.attrs

@@ -389,7 +389,7 @@ def _bending_parser(sub, func) -> None:
          dest="lam", unit=False)
     flag(q, "--length-mm", "beam length L (when the genesis makes the beam)", None, rng=SIDE,
          default_text="labtests.bending.default_length: 3pb-rebar S + w_s + 4 d, 4pb kinds "
-                      "S + w + D + 2 w_s + 2 d")
+                      "S + w + D + 2 w_s + 2 o (o: --overhang-mm)")
     flag(q, "--load-width-mm", "width w of the load stripe (4pb kinds: of the inner stripe "
                                "and support)", None, rng=STRIPE_MM,
          default_text="D/10, at least two mean diameters; 4pb 20 mm")
@@ -401,6 +401,9 @@ def _bending_parser(sub, func) -> None:
          0.0, rng=NOTCH_WIDTH_MM)
     switch(q, "--no-outer-supports", "4pb kinds: without the bottom-left and top-right "
                                      "supports (Section 4.5.2's variant)")
+    flag(q, "--overhang-mm", "4pb kinds: beam beyond each outer support's outer edge (a made "
+                             "beam is longer by twice it)", None, rng=STRIPE_MM,
+         default_text="one mean particle diameter")
     flag(q, "--beta", "softening coefficient beta (inf: brittle, Table 4.1; finite: Table "
                       "2.1's material and Table 2.2's strengths)", math.inf, rng=BETA)
     flag(q, "--seed", "packing and bond-strength seed", 0, rng=SEED)
@@ -449,6 +452,9 @@ def _bending_sweep_flags(q: argparse.ArgumentParser) -> None:
          default_text="4pb 20 mm, 4pb-notched D/10 and two mean diameters")
     switch(q, "--no-outer-supports", "bending, 4pb kinds: without the bottom-left and "
                                      "top-right supports")
+    flag(q, "--overhang-mm", "bending, 4pb kinds: beam beyond each outer support's outer "
+                             "edge at every depth", None, rng=STRIPE_MM,
+         default_text="one mean particle diameter")
     flag(q, "--load-speed-m-per-s", "bending: terminal speed of the load stripe", 0.04,
          rng=SPEED)
 

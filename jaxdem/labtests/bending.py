@@ -373,20 +373,22 @@ def default_width(depth: float, mean_diameter: float) -> float:
 
 
 def default_length(kind: str, depth: float, span: float, load_width: float,
-                   support_width: float, mean_diameter: float = 2.46e-3) -> float:
+                   support_width: float, mean_diameter: float = 2.46e-3,
+                   overhang: float | None = None) -> float:
     """The length [m] of a beam made for a bending test (the thesis' figures are not in
     the text): three-point bending, the span plus each support's width and two mean
     diameters beyond each support's centre, L = S + w_s + 4d̄; four-point bending, the
-    inner stripes, half a depth beyond each, then the outer support and a mean diameter,
-    L = S + w + D + 2 w_s + 2d̄."""
+    inner stripes, half a depth beyond each, then the outer support and the overhang o
+    beyond it (None: one mean diameter), L = S + w + D + 2 w_s + 2o."""
     if kind == "3pb-rebar":
         return span + support_width + 4.0 * mean_diameter
-    return span + load_width + depth + 2.0 * support_width + 2.0 * mean_diameter
+    o = mean_diameter if overhang is None else overhang
+    return span + load_width + depth + 2.0 * support_width + 2.0 * o
 
 
 def wall_layout(kind: str, xc: float, length: float, span: float, load_width: float,
-                support_width: float, mean_diameter: float, outer_supports: bool = True
-                ) -> list[tuple[float, float, float]]:
+                support_width: float, mean_diameter: float, outer_supports: bool = True,
+                overhang: float | None = None) -> list[tuple[float, float, float]]:
     """The stripes and supports of a bending test along the beam, the moving load stripe
     first.
 
@@ -397,8 +399,9 @@ def wall_layout(kind: str, xc: float, length: float, span: float, load_width: fl
         span: S [m].
         load_width: w [m].
         support_width: [m].
-        mean_diameter: d̄ [m]: 4PB's outer supports end one d̄ inside the beam's ends.
+        mean_diameter: d̄ [m].
         outer_supports: 4PB's bottom-left and top-right supports.
+        overhang: o [m] of beam beyond each 4PB outer support's outer edge (None: d̄).
 
     Returns:
         [(x centre [m], up: +1 bottom / −1 top, half width [m])]: 3PB the top stripe at x_c
@@ -410,7 +413,7 @@ def wall_layout(kind: str, xc: float, length: float, span: float, load_width: fl
         return [(xc, -1.0, w), (xc - 0.5 * span, 1.0, ws), (xc + 0.5 * span, 1.0, ws)]
     walls = [(xc - 0.5 * span, -1.0, w), (xc + 0.5 * span, 1.0, w)]
     if outer_supports:
-        xo = 0.5 * length - mean_diameter - ws
+        xo = 0.5 * length - (mean_diameter if overhang is None else overhang) - ws
         walls += [(xc - xo, 1.0, ws), (xc + xo, -1.0, ws)]
     return walls
 
@@ -487,6 +490,8 @@ class Bending:
         lam: λ = S/(2D) of three-point bending (instead of ``span``).
         outer_supports: 4PB: the bottom-left and top-right supports that hold the beam's
             rotation (False: the variant without them, Section 4.5.2).
+        outer_overhang: o [m] of beam beyond each 4PB outer support's outer edge (None:
+            one mean particle diameter; the thesis' Figure 4.17 is not in the text).
         rebar_thickness: [m] of the 3PB rebar layer (None: one mean particle diameter,
             thickened until it spans the supports, :func:`rebar`).
         elastic_depth: [m] how deep the notched beam's elastic zones reach below the inner
@@ -502,13 +507,14 @@ class Bending:
     outer_supports: bool = True
     rebar_thickness: float | None = None
     elastic_depth: float | None = None
+    outer_overhang: float | None = None
     velocity_attr = "load_velocity_m_s"
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
         for name in ("span", "load_width", "notch_depth", "support_width", "rebar_thickness",
-                     "elastic_depth"):
+                     "elastic_depth", "outer_overhang"):
             v = getattr(self, name)
             if v is not None:
                 check_range(f"{name} [m]", v, 0.0, 100.0, low_open=True)
@@ -522,6 +528,10 @@ class Bending:
             raise ValueError("notch_depth applies only to kind '4pb-notched'")
         if not self.outer_supports and self.kind == "3pb-rebar":
             raise ValueError("outer_supports applies only to four-point bending")
+        if self.outer_overhang is not None and (self.kind == "3pb-rebar" or
+                                                not self.outer_supports):
+            raise ValueError("outer_overhang applies only to four-point bending with its "
+                             "outer supports")
         if self.rebar_thickness is not None and self.kind != "3pb-rebar":
             raise ValueError("rebar_thickness applies only to kind '3pb-rebar'")
         if self.elastic_depth is not None and self.kind != "4pb-notched":
@@ -583,7 +593,7 @@ class Bending:
         if self.kind == "4pb-notched":
             a_n = self.notch_depth if self.notch_depth is not None else NOTCH_FRACTION * depth
         walls = wall_layout(self.kind, float(c[0]), length, span, w, ws, dbar,
-                            self.outer_supports)
+                            self.outer_supports, self.outer_overhang)
         wx = np.array([v[0] for v in walls])
         up = np.array([v[1] for v in walls])
         half = np.array([v[2] for v in walls])
@@ -698,6 +708,9 @@ class Bending:
             span_m=geo.span, span_depth_ratio=geo.span / (2.0 * geo.depth),
             load_width_m=geo.load_width, support_width_m=geo.support_width,
             notch_depth_m=geo.notch_depth, outer_supports=int(self.outer_supports),
+            outer_overhang_m=(geo.mean_diameter if self.outer_overhang is None else
+                              self.outer_overhang) if self.kind != "3pb-rebar" and
+            self.outer_supports else math.nan,
             mean_diameter_m=geo.mean_diameter,
             n_unbreakable_bonds=int(mask.sum()),
             wall_x_m=[float(v) for v in geo.wall_x], wall_y_m=[float(v) for v in geo.wall_y],
@@ -713,6 +726,7 @@ def bending(a: Assembly, kind: str = "3pb-rebar", span: float | None = None,
             lam: float | None = None, load_width: float | None = None,
             notch_depth: float | None = None, notch_width: float = 0.0,
             support_width: float | None = None, outer_supports: bool = True,
+            outer_overhang: float | None = None,
             beta: float = math.inf, material=None, strengths=None, seed: int = 0,
             loading=None, dt: float | None = None, dtype=jnp.float64, progress: bool = False,
             softening: bool | None = None, save_state=None, from_state=None, watch=None):
@@ -729,6 +743,7 @@ def bending(a: Assembly, kind: str = "3pb-rebar", span: float | None = None,
         notch_width: [m] (4pb-notched; 0: the bonds crossing the notches removed).
         support_width: [m].
         outer_supports: 4PB with its bottom-left and top-right supports.
+        outer_overhang: [m] of beam beyond each 4PB outer support (None: d̄).
         beta: softening coefficient β.
         material: micro-parameters (default :func:`chapter4_material` of β).
         strengths: (normal, shear) bond strength laws (default :func:`chapter4_strengths`).
@@ -749,7 +764,8 @@ def bending(a: Assembly, kind: str = "3pb-rebar", span: float | None = None,
     """
     check_range("beta", beta, 0.0, math.inf, low_open=True)
     test = Bending(kind, span=span, load_width=load_width, notch_depth=notch_depth,
-                   support_width=support_width, lam=lam, outer_supports=outer_supports)
+                   support_width=support_width, lam=lam, outer_supports=outer_supports,
+                   outer_overhang=outer_overhang)
     if kind == "4pb-notched":
         lo, hi = a.bounds()
         depth = notch_depth if notch_depth is not None else \

@@ -93,16 +93,22 @@ class BendingMember:
 class Layout:
     """The geometry knobs of a sweep, the same at every size: ``lam`` λ = S/(2D) of
     three-point bending, ``load_width`` w [m] of the 4PB kinds' inner stripes (None: intact
-    4PB 20 mm, notched D/10 and two mean diameters), ``outer_supports`` of the 4PB kinds."""
+    4PB 20 mm, notched D/10 and two mean diameters), ``outer_supports`` of the 4PB kinds and
+    ``outer_overhang`` o [m] of beam beyond each (None: one mean diameter)."""
 
     lam: float = 0.8
     load_width: float | None = None
     outer_supports: bool = True
+    outer_overhang: float | None = None
 
     def __post_init__(self) -> None:
         check_range("lambda", self.lam, 0.0, 100.0, low_open=True)
         if self.load_width is not None:
             check_range("load_width [m]", self.load_width, 0.0, 100.0, low_open=True)
+        if self.outer_overhang is not None:
+            check_range("outer_overhang [m]", self.outer_overhang, 0.0, 100.0, low_open=True)
+            if not self.outer_supports:
+                raise ValueError("outer_overhang applies only with the outer supports")
 
 
 def plan(kinds: Iterable[str], depths: Iterable[float], betas: Iterable[float],
@@ -145,7 +151,8 @@ def bucket_test(kind: str, depth: float, layout: Layout) -> Bending:
         return Bending(kind, lam=layout.lam)
     notch = NOTCH_FRACTION * depth if kind == "4pb-notched" else None
     return Bending(kind, load_width=layout.load_width, notch_depth=notch,
-                   outer_supports=layout.outer_supports)
+                   outer_supports=layout.outer_supports,
+                   outer_overhang=layout.outer_overhang if kind.startswith("4pb") else None)
 
 
 def made_sizes(kind: str, depth: float, layout: Layout,
@@ -180,7 +187,7 @@ def beam_length(kind: str, depth: float, layout: Layout,
     """The length L [m] of the beam made for a member: :func:`jaxdem.labtests.bending
     .default_length` of :func:`made_sizes` at D."""
     span, w, ws = made_sizes(kind, depth, layout, mean_diameter)
-    return default_length(kind, depth, span, w, ws, mean_diameter)
+    return default_length(kind, depth, span, w, ws, mean_diameter, layout.outer_overhang)
 
 
 def layout_problem_at(kind: str, depth: float, layout: Layout,
@@ -188,9 +195,9 @@ def layout_problem_at(kind: str, depth: float, layout: Layout,
     """Why the stripes of a member's test would not fit its made beam
     (:func:`jaxdem.labtests.bending.layout_problem`), or None."""
     span, w, ws = made_sizes(kind, depth, layout, mean_diameter)
-    length = default_length(kind, depth, span, w, ws, mean_diameter)
+    length = default_length(kind, depth, span, w, ws, mean_diameter, layout.outer_overhang)
     walls = wall_layout(kind, 0.5 * length, length, span, w, ws, mean_diameter,
-                        layout.outer_supports)
+                        layout.outer_supports, layout.outer_overhang)
     return layout_problem(walls, 0.0, length)
 
 
@@ -206,6 +213,8 @@ def sweep_settings(loading: Loading, layout: Layout) -> dict:
     out.update(test="bending", lam=float(layout.lam),
                load_width_m=None if layout.load_width is None else float(layout.load_width),
                outer_supports=bool(layout.outer_supports))
+    if layout.outer_overhang is not None:  # absent at the default: older parts still resume
+        out.update(outer_overhang_m=float(layout.outer_overhang))
     return out
 
 
@@ -364,6 +373,8 @@ def _sweep(members, out, parts, want, assembly_dir, layout, loading, batch_size,
                     **{SETTINGS_ATTR: json.dumps(want)})
     if layout.load_width is not None:
         ds.attrs["layout_load_width_m"] = layout.load_width
+    if layout.outer_overhang is not None:
+        ds.attrs["layout_outer_overhang_m"] = layout.outer_overhang
     write_netcdf(ds, out)
     return ds
 

@@ -25,6 +25,7 @@ from jaxdem.labtests.bending import (  # noqa: E402
     chapter4_material,
     chapter4_strengths,
     cut_notches,
+    default_length,
     default_loading,
     nominal_strength,
     notch_crossings,
@@ -109,6 +110,24 @@ def test_four_point_bending_walls_and_the_variant_without_outer_supports(long_be
     assert len(st2.walls) == 2
     with pytest.raises(ValueError, match="outer_supports"):
         Bending("3pb-rebar", outer_supports=False)
+
+
+def test_the_outer_supports_overhang_sets_their_distance_from_the_ends(long_beam):
+    lo, hi = long_beam.bounds()
+    dbar = 2.0 * long_beam.radius.mean()
+    for o in (None, 0.01):
+        _, g, st = _walls(Bending("4pb", outer_overhang=o), long_beam)
+        _, _, bottom_left, top_right = st.walls
+        want = dbar if o is None else o  # one mean diameter unless given
+        assert bottom_left.point[0] - bottom_left.half_extent[0] == pytest.approx(lo[0] + want)
+        assert top_right.point[0] + top_right.half_extent[0] == pytest.approx(hi[0] - want)
+    # a made beam is longer by twice the overhang over one mean diameter
+    args = (0.1, 0.1, 0.02, 0.01, 2.46e-3)
+    assert default_length("4pb", *args, overhang=0.025) - default_length("4pb", *args) == \
+        pytest.approx(2 * (0.025 - 2.46e-3))
+    for bad in (dict(kind="3pb-rebar"), dict(kind="4pb", outer_supports=False)):
+        with pytest.raises(ValueError, match="outer_overhang"):
+            Bending(outer_overhang=0.01, **bad)
 
 
 def test_rebar_mask_is_the_bottom_layer_thickened_until_it_spans(small, long_beam):
