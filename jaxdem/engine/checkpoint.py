@@ -263,9 +263,7 @@ def _template(path, ds, scene: Scene) -> State:
     except (TypeError, ValueError, KeyError) as e:
         raise ValueError(f"{path}: unreadable neighbor_list attribute ({e!r})") from None
     fns = scene.neighbor_fns if scene.neighbor_fns is not None else nbl.neighbor_fns(mine)
-    # jax-md keeps its update function only inside the lists it allocates
-    update_fn = fns.allocate(st.free.nbrs.reference_position,
-                             extra_capacity=mine.extra).update_fn
+    update_fn = fns.update  # what every list of the spec carries (physics.neighbors)
     fc = st.free
 
     def sized(a, first=None, last=None):  # a leaf's shape and dtype, resized

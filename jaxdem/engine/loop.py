@@ -404,8 +404,7 @@ def share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.Neighbor
     origin = jnp.asarray(spec.origin)
     xs = [st.particles.ref + st.particles.disp for st in states]
     for _ in range(MAX_REGROW):
-        allocs = [fns.allocate(x - origin.astype(x.dtype), extra_capacity=spec.extra)
-                  for x in xs]
+        allocs = [nbl.jaxmd_list(spec, fns, x - origin.astype(x.dtype)) for x in xs]
         template = max(allocs, key=lambda nb: (nb.idx.shape[-1], nb.cell_list_capacity or 0))
         frees = [nbl.allocate(spec, fns, x, st.particles.radius, sc.params.bond_keys,
                               old=st.free, template=template)

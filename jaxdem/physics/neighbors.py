@@ -62,29 +62,134 @@ class NeighborSpec:
     rebuild_at: float = 0.5
 
 
-@functools.lru_cache(maxsize=32)
+_MULTIPLIER = 1.5  # jax-md's capacity_multiplier
+
+
 def neighbor_fns(spec: NeighborSpec):
     """jax-md ``(allocate, update)`` for free space and an ordered (i < j) sparse list; one
-    pair of functions per spec, so that scenes with equal specs share them (and batch)."""
+    pair of functions per box, cutoff and skin (what they depend on; not the capacities), so
+    that scenes of equal geometry share them (and batch) and a list keeps its functions when
+    its capacity grows."""
+    return _jaxmd_fns(spec.box, spec.cutoff, spec.skin)
+
+
+@functools.cache  # never evicted: a list's functions are part of its pytree structure
+def _jaxmd_fns(box: tuple[float, ...], cutoff: float, skin: float):
     from jax_md import partition, space
 
     disp, _ = space.free()
-    return partition.neighbor_list(disp, jnp.asarray(spec.box), spec.cutoff,
-                                   dr_threshold=spec.skin, capacity_multiplier=1.5,
-                                   format=partition.OrderedSparse)
+    with jax.ensure_compile_time_eval():  # its constants concrete, even if made in a trace
+        return partition.neighbor_list(disp, jnp.asarray(box), cutoff, dr_threshold=skin,
+                                       capacity_multiplier=_MULTIPLIER,
+                                       format=partition.OrderedSparse)
 
 
 _CELL_FNS: dict = {}
 
 
+def _cell_fns(spec: NeighborSpec):
+    """One jax-md cell-list function object per (box, cell size = cutoff + skin): jax-md makes
+    a new one at every allocation, and as static metadata it would make every scene's state
+    a new pytree structure (a recompilation per scene, and no batching across scenes)."""
+    from jax_md import partition
+
+    key = (spec.box, spec.cutoff + spec.skin)
+    if key not in _CELL_FNS:
+        box, cut = _jaxmd_box_and_cell(spec)
+        _CELL_FNS[key] = partition.cell_list(box, cut, _MULTIPLIER)
+    return _CELL_FNS[key]
+
+
+def _jaxmd_box_and_cell(spec: NeighborSpec) -> tuple[np.ndarray, float]:
+    """The box [d] and smallest cell size jax-md's neighbor_list uses: the box cast to
+    float32, the cell the cutoff plus the skin (its ``r_cutoff + dr_threshold``, a Python
+    float: the cell arithmetic on the float32 box stays float32, as in jax-md)."""
+    return np.asarray(spec.box, np.float32), float(spec.cutoff) + float(spec.skin)
+
+
 def _canonical(spec: NeighborSpec, nbrs):
-    """The jax-md list with one cell-list function object per (box, cutoff): jax-md makes a
-    new one at every allocation, and as static metadata it would make every scene's state a
-    new pytree structure (a recompilation per scene, and no batching across scenes). The
-    function depends on the box and the cutoff only; capacities travel separately."""
-    key = (spec.box, spec.cutoff)
-    fn = _CELL_FNS.setdefault(key, nbrs.cell_list_fn)
-    return nbrs if nbrs.cell_list_fn is fn else dataclasses.replace(nbrs, cell_list_fn=fn)
+    """The jax-md list with the spec's one cell-list function object (:func:`_cell_fns`) and
+    ``neighbor_fns(spec).update`` as its update function (jax-md's allocation stores an
+    inner function instead; the two do the same), so that lists of one spec share one
+    pytree structure. The functions depend on the spec only; capacities travel separately."""
+    if nbrs.cell_list_fn is None:  # jax-md found the box too small for cells
+        return dataclasses.replace(nbrs, update_fn=neighbor_fns(spec).update)
+    return dataclasses.replace(nbrs, cell_list_fn=_cell_fns(spec),
+                               update_fn=neighbor_fns(spec).update,
+                               cell_size=float(nbrs.cell_size))
+
+
+@functools.lru_cache(maxsize=64)
+def _cell_filling(box: tuple[float, ...], cell_size: tuple[float, ...], dtype: str):
+    """Compiled: the most particles in one cell (jax-md's count_cell_filling), the box
+    float32 and the cell size of ``dtype``, shaped (1, d) as jax-md's cell_list has them."""
+    from jax_md import partition
+
+    b = np.reshape(np.asarray(box, np.float32), (1, -1))
+    c = np.reshape(np.asarray(cell_size, dtype), (1, -1))
+    return jax.jit(lambda x: jnp.max(partition.count_cell_filling(x, b, c)))
+
+
+@functools.partial(jax.jit, static_argnames=("spec", "cell_capacity"))
+def _empty_list(shifted: Array, spec: NeighborSpec, cell_capacity: int):
+    """A jax-md list with every candidate slot (3^d cells of ``cell_capacity`` per particle)
+    empty and its reference at infinity, so that an update rebuilds it whole."""
+    from jax_md import partition
+
+    n, d = shifted.shape
+    slots = n * 3**d * cell_capacity
+    return partition.NeighborList(
+        jnp.full((2, slots), n, jnp.int32), jnp.full_like(shifted, jnp.inf),
+        partition.PartitionError(jnp.zeros((), jnp.uint8)), cell_capacity, slots,
+        partition.OrderedSparse, _jaxmd_box_and_cell(spec)[1], _cell_fns(spec),
+        neighbor_fns(spec).update)
+
+
+@functools.partial(jax.jit, static_argnames=("n",))
+def _occupancy(idx: Array, n: int) -> tuple[Array, Array]:
+    """The first empty slot (index ``n``) of a jax-md sparse list, which packs its pairs
+    first, and whether every slot but the last holds a pair (jax-md may leave a stray pair
+    in the last slot)."""
+    head = idx[0, :-1]
+    return jnp.argmax(head >= n), jnp.all(head < n)
+
+
+@functools.partial(jax.jit, static_argnames=("k",))
+def _head(idx: Array, k: int) -> Array:
+    return idx[:, :k]
+
+
+def jaxmd_list(spec: NeighborSpec, fns, shifted: Array):
+    """jax-md's allocation of the list at ``shifted`` [n, d] (positions less the spec's
+    origin), the same buffers and pairs as ``fns.allocate(shifted, extra_capacity=
+    spec.extra)`` but in three compiled programs instead of some fifty operations each
+    compiled on its own for every new n (over a second per scene): the cell capacity
+    from the fullest cell, then all candidate slots, then the slots cut to jax-md's
+    ``int(occupancy × 1.5 + n × extra)``. Boxes too small for cells use jax-md's own
+    allocation."""
+    from jax_md import partition
+
+    n, d = shifted.shape
+    box, cut = _jaxmd_box_and_cell(spec)
+    if not bool(np.all(cut < box / 3.0)):
+        return _canonical(spec, fns.allocate(shifted, extra_capacity=spec.extra))
+    # jax-md's _estimate_cell_capacity, on the cell size its cell list uses
+    cell_size = np.asarray(partition._cell_dimensions(d, box.reshape(1, -1), cut)[1])
+    fullest = int(_cell_filling(tuple(box.tolist()), tuple(cell_size.ravel().tolist()),
+                                str(cell_size.dtype))(shifted))
+    cell_capacity = int(fullest * _MULTIPLIER) + spec.extra
+    # jax-md's update, called here, not inside a jit of ours: traced inside one first, its
+    # closed-over constants went missing from the chunks compiled later (JAX 0.10.2:
+    # "Computation compiled for 87 inputs but called with 78"); its functions are made
+    # outside the trace of the empty list, too
+    _cell_fns(spec), neighbor_fns(spec)
+    nbrs = _empty_list(shifted, spec, cell_capacity).update(shifted)
+    occupancy, full = _occupancy(nbrs.idx, n)
+    if bool(full):  # every slot a pair: cannot tell jax-md's occupancy here
+        return _canonical(spec, fns.allocate(shifted, extra_capacity=spec.extra))
+    slots = nbrs.idx.shape[-1]
+    keep = min(int(int(occupancy) * _MULTIPLIER + n * spec.extra), slots, n * (n - 1) // 2)
+    return dataclasses.replace(nbrs, idx=_head(nbrs.idx, keep), max_occupancy=keep)
 
 
 def bond_keys(i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
@@ -127,15 +232,19 @@ def _filter(x: Array, radius: Array, cand_i: Array, cand_j: Array, keys: Array, 
     return pairs, shear, count
 
 
+# compiled whole for an allocation (outside a chunk): op by op, each op would be compiled on
+# its own for every new shape (about 30 small compiles per scene)
+_filter_once = jax.jit(_filter, static_argnames=("skin", "capacity"))
+
+
 def allocate(spec: NeighborSpec, fns, x: Array, radius: Array, keys: Array,
              old: FreeContacts | None = None, template=None) -> FreeContacts:
     """Build the list outside ``jit`` (sizes the jax-md buffers); keeps ``old``'s histories.
     With a jax-md list ``template`` its buffer sizes are reused (an update, not an
     allocation), so that members of a batch get lists of one shape."""
     shifted = x - jnp.asarray(spec.origin, x.dtype)
-    nbrs = _canonical(spec, fns.allocate(shifted, extra_capacity=spec.extra)
-                      if template is None else template.update(shifted))
-    pairs, shear, count = _filter(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
+    nbrs = jaxmd_list(spec, fns, shifted) if template is None else template.update(shifted)
+    pairs, shear, count = _filter_once(x, radius, nbrs.idx[0], nbrs.idx[1], keys, spec.skin,
                                   spec.capacity, old)
     return FreeContacts(pairs=pairs, shear=shear, nbrs=nbrs, ref_position=x, count=count,
                         overflow=(count > spec.capacity) | nbrs.did_buffer_overflow,

@@ -112,3 +112,29 @@ def test_batch_redoes_a_chunk_whose_block_outran_the_list():
         pairs = np.asarray(res.state.free.pairs)
         assert len(touching) > 10
         assert touching <= {tuple(t) for t in pairs[pairs[:, 0] < len(g)].tolist()}
+
+
+@pytest.mark.parametrize("dim, n, extra", [(2, 300, 0), (3, 400, 0), (2, 500, 2)])
+def test_the_compiled_allocation_gives_jax_mds_own_list(dim, n, extra):
+    """``jaxmd_list`` (three compiled programs) sizes its buffers and finds its pairs exactly
+    as jax-md's own ``allocate``, and the two lists update alike after a move."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxdem.physics import neighbors as nbl
+
+    rng = np.random.default_rng(dim * n)
+    side = n ** (1 / dim) * 2.2 * R
+    x = jnp.asarray(rng.uniform(0.0, side, (n, dim)))
+    spec = nbl.NeighborSpec(skin=0.2 * R, cutoff=2.2 * R, origin=(0.0,) * dim,
+                            box=(1.05 * side,) * dim, capacity=100, extra=extra)
+    fns = nbl.neighbor_fns(spec)
+    want = fns.allocate(x, extra_capacity=extra)
+    got = nbl.jaxmd_list(spec, fns, x)
+    assert got.cell_list_capacity == want.cell_list_capacity
+    assert got.max_occupancy == want.max_occupancy
+    np.testing.assert_array_equal(np.asarray(got.idx), np.asarray(want.idx))
+    assert int(got.error.code) == int(want.error.code) == 0
+    moved = x + 0.3 * R
+    np.testing.assert_array_equal(np.asarray(jax.jit(lambda nb, y: nb.update(y))(got, moved).idx),
+                                  np.asarray(want.update(moved).idx))
