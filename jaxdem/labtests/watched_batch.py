@@ -78,14 +78,20 @@ def run_watched(test: LabTest, setups: list[Setup], on_load, devices: int = 1,
     names = test.stages(setups[0])
     if len(names) != 1:
         raise ValueError(f"run_watched: one-stage tests only, not {names}")
-    setups = [s if s.dt is not None else s.replace(dt=time_step(test, s)[0]) for s in setups]
+    # a member without dt gets its own; the scene built to find it is kept when the stage
+    # does not depend on the step (time_step), so it is not built twice
+    steps = [time_step(test, s) for s in setups]
+    built = [sc for _, sc in steps]
+    setups = [s if s.dt is not None else s.replace(dt=dt)
+              for s, (dt, _) in zip(setups, steps, strict=True)]
     size = len(setups) if batch_size is None else batch_size
     out: list = [None] * len(setups)
     for lo in range(0, len(setups), size):
         idx = list(range(lo, min(len(setups), lo + size)))
         try:
             _batch(test, names[0], [setups[i] for i in idx], on_load, devices, neighbors,
-                   lambda k, r, g, h, idx=idx: _keep(out, idx[k], r, g, h, on_done))
+                   lambda k, r, g, h, idx=idx: _keep(out, idx[k], r, g, h, on_done),
+                   [built[i] for i in idx])
         except SimulationUnstable as e:
             if e.member is not None:
                 e.member = idx[e.member]
@@ -100,11 +106,12 @@ def _keep(out: list, i: int, res, geo, hook, on_done) -> None:
 
 
 def _batch(test, name: str, setups: list[Setup], on_load, devices: int, neighbors,
-           finish) -> None:
+           finish, built: list) -> None:
     """One batch, chunk by chunk; ``finish(k, result, geometry, hook)`` for member k as it
-    stops."""
+    stops; ``built[k]`` member k's scene when already built at its step, else None."""
     geos = [test.geometry(s) for s in setups]
-    scenes = [build_stage(test, s, g, name, s.dt)[0] for s, g in zip(setups, geos, strict=True)]
+    scenes = [sc if sc is not None else build_stage(test, s, g, name, s.dt)[0]
+              for s, g, sc in zip(setups, geos, built, strict=True)]
     stage = test.stage(setups[0], geos[0], name, setups[0].dt)
     states = [sc.state for sc in scenes]
     if neighbors is not None and scenes[0].config.neighbors is not None:
