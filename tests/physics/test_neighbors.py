@@ -53,11 +53,11 @@ def test_overflow_is_detected_and_recovered():
     p = make_particles(g, np.full(len(g), R))
     centre = g.mean(0)
     p = prescribe(p, np.ones(len(g), bool), -(g - centre) * 1500.0)  # converge on the centre
-    sc = build_scene(p, np.zeros((0, 2)), free_capacity=2, skin=0.2 * R, records=("step",),
+    sc = build_scene(p, np.zeros((0, 2)), free_capacity=16, skin=0.2 * R, records=("step",),
                      record_every=100, dt=2e-8)
-    assert sc.config.neighbors.capacity == 2
+    assert sc.config.neighbors.capacity == 16
     res = run(sc, 4000, chunk_records=5)
-    assert res.scene.config.neighbors.capacity > 2
+    assert res.scene.config.neighbors.capacity > 16
     assert not bool(res.state.free.overflow)
     x = np.asarray(res.state.particles.position)
     touching = {tuple(t) for t in contact_pairs(x, np.full(len(g), R), 0.0).tolist()}
@@ -76,11 +76,11 @@ def test_overflow_in_a_batch_enlarges_every_member():
     g = np.stack(np.meshgrid(np.arange(k), np.arange(k)), -1).reshape(-1, 2) * (2.2 * R)
     p = make_particles(g, np.full(len(g), R))
     p = prescribe(p, np.ones(len(g), bool), -(g - g.mean(0)) * 1500.0)
-    scenes = [build_scene(p, np.zeros((0, 2)), free_capacity=2, skin=0.2 * R,
+    scenes = [build_scene(p, np.zeros((0, 2)), free_capacity=16, skin=0.2 * R,
                           records=("step",), record_every=100, dt=2e-8) for _ in range(2)]
     results = run_batch(scenes, 4000, chunk_records=5)
     for res in results:
-        assert res.scene.config.neighbors.capacity > 2 and res.steps == 4000
+        assert res.scene.config.neighbors.capacity > 16 and res.steps == 4000
         assert not bool(res.state.free.overflow)
         x = np.asarray(res.state.particles.position)
         touching = {tuple(t) for t in contact_pairs(x, np.full(len(g), R), 0.0).tolist()}
