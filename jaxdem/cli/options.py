@@ -422,6 +422,7 @@ def _bending_parser(sub, func) -> None:
     flag(q, "--wall-friction", "friction coefficient of the stripes and supports", 0.5,
          rng=FRICTION)
     switch(q, "--rigid-restraint", "remove the beam's rigid motion along x after every step")
+    _time_step_flag(q)
     _state_flags(q)
     _out(q, "netCDF result file")
 

@@ -49,3 +49,20 @@ def test_bad_arguments_are_refused(argv, capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert ("--beta" in err or "--confining-mpa" in err or "--mode" in err)
+
+
+def test_bending_runs_from_the_command_line_and_writes_its_result(tmp_path):
+    """``jaxdem bending`` end to end on the shipped 25 x 50 mm rectangle laid on its side (a
+    50 mm beam, 25 mm deep): three-point bending, a few hundred steps, the result file."""
+    from jaxdem.specimens.assembly import Assembly, load, save
+
+    a = load(DATA / "rect2d_25x50mm_seed0.nc")
+    beam = tmp_path / "beam.nc"
+    save(Assembly(a.position[:, ::-1].copy(), a.radius, a.bonds, a.density, dict(a.info)), beam)
+    out = tmp_path / "b.nc"
+    assert main(["bending", "--assembly", str(beam), "--time-step", "pfc", "--max-steps", "600",
+                 "--out", str(out)]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["kind"] == "3pb-rebar" and ds.attrs["steps"] == 600
+        assert ds.attrs["span_m"] == pytest.approx(2 * 0.8 * ds.attrs["depth_m"])
+        assert ds["load"].max() > 0  # the stripe pushed on the beam
