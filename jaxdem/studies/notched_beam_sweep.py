@@ -68,6 +68,7 @@ from jaxdem.studies.maps import (
     interruptible,
     padded_records,
     saved_members,
+    scalar_records,
     settings,
 )
 
@@ -553,15 +554,16 @@ def combine(datasets: list, members: list[NotchedMember]):
     ix = {m: tuple(a.index(getattr(m, d)) for a, d in zip(axes, DIMS, strict=True))
           for m in members}
     dim = int(datasets[0].attrs["dim"])
-    data = {}
-    for attr, (name, units, long) in SCALARS.items():
+    force = "N/m" if dim == 2 else "N"  # a unit None in SCALARS: a force, per the dim
+    data = scalar_records(members, datasets, ix, shape, DIMS,
+                          {a: (n, force if u is None else u, lng)
+                           for a, (n, u, lng) in SCALARS.items() if a != "peak_load"})
+    if "peak_load" in SCALARS:  # the result's attribute is named per dim (_peak_load)
+        name, units, long = SCALARS["peak_load"]
         v = np.full(shape, np.nan)
         for m, ds in zip(members, datasets, strict=True):
-            v[ix[m]] = _peak_load(ds.attrs) if attr == "peak_load" else \
-                float(ds.attrs.get(attr, np.nan))
-        if units is None:
-            units = "N/m" if dim == 2 else "N"
-        data[name] = (DIMS, v, {"units": units, "long_name": long})
+            v[ix[m]] = _peak_load(ds.attrs)
+        data[name] = (DIMS, v, {"units": force if units is None else units, "long_name": long})
     stopped = np.full(shape, "", dtype=object)
     for m, ds in zip(members, datasets, strict=True):
         stopped[ix[m]] = ds.attrs["stopped_by"]
