@@ -276,6 +276,13 @@ def cmd_brazilian(args: argparse.Namespace) -> int:
     return _finished(args, ds)
 
 
+def _swept(attrs: dict, out: str) -> int:
+    """The closing line of a sweep: members, wall time, how many resumed, the file."""
+    print(f"{attrs['n_members']} members in {attrs['wall_time_s']:.0f} s "
+          f"({attrs['members_resumed']} resumed); wrote {out}")
+    return 0
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """A β × D map of Brazilian tests as batched calls (sharded over the CPU's cores, or on
     Dask workers with --workers/--scheduler); ``sweep bending`` a kind × D × β size series of
@@ -314,9 +321,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   f"{float(sel.bts_peak.mean()) / 1e6:.2f} MPa (mean of {ds.sizes['seed']}), "
                   f"initiation {float(sel.bts_initiation.mean()) / 1e6:.2f} MPa, scenarios "
                   f"{' '.join(str(v) for v in sel.scenario.values)}")
-    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
-          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
-    return 0
+    return _swept(ds.attrs, args.out)
 
 
 def _sweep_bending(args: argparse.Namespace) -> int:
@@ -353,9 +358,7 @@ def _sweep_bending(args: argparse.Namespace) -> int:
                       f"{float(np.nanmean(sel.peak_load)) / 1e3:.1f} kN/m, broken at the peak "
                       f"{' '.join(str(int(v)) for v in sel.n_broken_at_peak.values)}, "
                       f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
-    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
-          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
-    return 0
+    return _swept(ds.attrs, args.out)
 
 
 def _sweep_notched_beam(args: argparse.Namespace) -> int:
@@ -403,9 +406,7 @@ def _sweep_notched_beam(args: argparse.Namespace) -> int:
                               f"{f(sel.peak_fpz_length.values * 1e3)} mm, AE events "
                               f"{' '.join(str(int(v)) for v in sel.ae_total_count.values)}, "
                               f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
-    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
-          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
-    return 0
+    return _swept(ds.attrs, args.out)
 
 
 def _sweep_weibull(args: argparse.Namespace) -> int:
@@ -442,9 +443,7 @@ def _sweep_weibull(args: argparse.Namespace) -> int:
           f"p = {at['size_effect_slope_p']:.3g}); ANOVA across widths F = "
           f"{at['size_effect_anova_f']:.3g}, p = {at['size_effect_anova_p']:.3g}: "
           f"{at['size_effect']} at the {at['size_effect_level']:g} level")
-    print(f"{at['n_members']} members in {at['wall_time_s']:.0f} s "
-          f"({at['members_resumed']} resumed); wrote {args.out}")
-    return 0
+    return _swept(at, args.out)
 
 
 def _sweep_scratch(args: argparse.Namespace) -> int:
@@ -492,9 +491,7 @@ def _sweep_scratch(args: argparse.Namespace) -> int:
             print(f"E-S diagram {mat}: cutting point S* {fit['S_star'] / 1e6:.2f} MPa, "
                   f"E* = epsilon {fit['E_star'] / 1e6:.2f} MPa, zeta {fit['zeta']:.3f} "
                   f"({len(fit['lines'])} friction lines)")
-    print(f"{ds.attrs['n_members']} members in {ds.attrs['wall_time_s']:.0f} s "
-          f"({ds.attrs['members_resumed']} resumed); wrote {args.out}")
-    return 0
+    return _swept(ds.attrs, args.out)
 
 
 def cmd_merge(args: argparse.Namespace) -> int:
