@@ -102,7 +102,9 @@ def _stopped(err: SimulationUnstable, code: int, every: int, max_broken: int | N
         assert int(ds.n_broken[-1]) <= max_broken
 
 
-@pytest.mark.parametrize(("kind", "factor"), [("compression", 4.0), ("brazilian", 6.0)])
+# the Brazilian case in the slow run: the same stop on the compression case by default
+@pytest.mark.parametrize(("kind", "factor"), [("compression", 4.0), pytest.param(
+    "brazilian", 6.0, marks=pytest.mark.slow)])
 def test_a_blow_up_past_the_door_stops_with_its_step_cause_and_records(kind, factor,
                                                                       past_the_door):
     """4 and 6 × dt_crit: particles are driven half a radius into each other within tens of
@@ -128,7 +130,8 @@ def test_a_bounded_blow_up_is_stopped_by_the_energy_cause_with_the_ledger(kind, 
     assert info.value.step < 40
 
 
-@pytest.mark.parametrize(("kind", "factor"), [("compression", 3.0), ("brazilian", 2.5)])
+@pytest.mark.parametrize(("kind", "factor"), [("compression", 3.0), pytest.param(
+    "brazilian", 2.5, marks=pytest.mark.slow)])  # the Brazilian case in the slow run
 def test_a_bounded_blow_up_without_the_ledger_stops(kind, factor, past_the_door):
     """The cases above with the lab tests' own records, 4,000 steps recorded every 100.
     Without the records' energy cause (jaxdem.labtests.energy) they ran to step 4,000

@@ -87,6 +87,7 @@ def test_three_stresses_in_order_and_written(runs, tmp_path):
 # --- batched, padded members; resume; Dask ---------------------------------------------------
 
 
+@pytest.mark.slow  # the 3D slice; the 2D disk is tested by default
 def test_3d_disk_between_plane_strain_walls():
     """3D: a 10 mm slice (310 spheres) between the loading walls and the frictionless front
     and back walls: the Eq. 13 read-out with t = 10 mm, cracks located in 3D."""

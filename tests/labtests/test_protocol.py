@@ -224,6 +224,7 @@ def test_a_test_continued_from_its_saved_state_gives_the_uninterrupted_records(t
                  from_state=tmp_path / "ucs.state.nc")
 
 
+@pytest.mark.slow  # the two-stage case; a one-stage continuation is tested by default
 def test_a_seated_brazilian_disk_continued_from_its_state_gives_the_uninterrupted_records(
         tmp_path):
     """The seated 40 mm disk: the continued loading is built as the uninterrupted run built

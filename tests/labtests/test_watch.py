@@ -21,6 +21,7 @@ def _setup(a, steps: int) -> Setup:
                                               density_scale=2.0))
 
 
+@pytest.mark.slow  # the same watch from the command line is tested by default (cli/test_state)
 def test_checkpoints_every_n_steps_and_at_the_peak_continue_the_uninterrupted_run(tmp_path):
     """Compression of the shipped 25 × 50 mm specimen for 10,000 steps, straight through and
     with a checkpoint every 2,500 steps (half the loading's 5,000-step chunk, so the chunks

@@ -67,6 +67,7 @@ def test_overflow_is_detected_and_recovered():
     assert touching <= listed
 
 
+@pytest.mark.slow  # the batched overflow; the plain overflow is tested by default
 def test_overflow_in_a_batch_enlarges_every_member():
     """The same squeeze run as a batch of two (``run_batch``): the overflow regrows both
     members' lists, and each ends with every touching pair listed."""
@@ -114,7 +115,8 @@ def test_batch_redoes_a_chunk_whose_block_outran_the_list():
         assert touching <= {tuple(t) for t in pairs[pairs[:, 0] < len(g)].tolist()}
 
 
-@pytest.mark.parametrize("dim, n, extra", [(2, 300, 0), (3, 400, 0), (2, 500, 2)])
+@pytest.mark.parametrize("dim, n, extra", [(2, 300, 0), (3, 400, 0),
+                                           pytest.param(2, 500, 2, marks=pytest.mark.slow)])
 def test_the_compiled_allocation_gives_jax_mds_own_list(dim, n, extra):
     """``jaxmd_list`` (three compiled programs) sizes its buffers and finds its pairs exactly
     as jax-md's own ``allocate``, and the two lists update alike after a move."""

@@ -128,6 +128,7 @@ def test_tiny_sweep_is_stopped_refused_with_other_settings_and_resumed(beams, tm
     shutil.rmtree(beams)
 
 
+@pytest.mark.slow  # the per-member step is tested by default in test_member_time_step
 def test_members_of_a_bucket_run_at_their_own_time_step_as_alone(tmp_path):
     """Two beams of one bucket whose solo time steps differ (the shipped beam and it 1.69
     times as dense: a PFC step 1.3 times as long) run as one batch, each at its own step:

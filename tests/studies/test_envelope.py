@@ -14,6 +14,7 @@ from jaxdem.specimens.assembly import (
 )
 
 
+@pytest.mark.slow  # the whole envelope; confined compression and the Hoek-Brown fit are default
 def test_failure_envelope_and_hoek_brown_fit():
     """Section 2.3.3 on the small specimen: confinement raises σ_1 in compression and lowers
     the tensile strength under lateral compression; the Hoek–Brown fit passes through them."""

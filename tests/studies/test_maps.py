@@ -36,6 +36,7 @@ print("DIFF", float(np.max(np.abs(out[0] - out[1]))), float(np.max(np.abs(out[0]
 """
 
 
+@pytest.mark.slow  # a batch over two CPU devices; the one-device batch is tested by default
 def test_batch_sharded_over_two_cpu_devices_matches_one_device():
     """The member axis sharded over two XLA CPU devices (a fresh process: the device count is
     set before JAX starts) gives each member the records it has on one device."""
