@@ -441,8 +441,7 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     _overhang_applies(args, any(k.startswith("4pb") for k in kinds))
     layout = Layout(lam=args.lam, load_width=None if args.load_width_mm is None else
                     args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports,
-                    outer_overhang=None if args.overhang_mm is None else
-                    args.overhang_mm * 1e-3)
+                    outer_overhang=_overhang(args))
     for kind in kinds:
         for d_mm in args.depth_mm:
             why = layout_problem_at(kind, d_mm * 1e-3, layout)

@@ -708,9 +708,9 @@ class Bending:
             span_m=geo.span, span_depth_ratio=geo.span / (2.0 * geo.depth),
             load_width_m=geo.load_width, support_width_m=geo.support_width,
             notch_depth_m=geo.notch_depth, outer_supports=int(self.outer_supports),
-            outer_overhang_m=(geo.mean_diameter if self.outer_overhang is None else
-                              self.outer_overhang) if self.kind != "3pb-rebar" and
-            self.outer_supports else math.nan,
+            # read off the bottom-left outer support as placed (wall_layout), else NaN
+            outer_overhang_m=float(geo.wall_x[2] - geo.wall_half[2] - geo.lo[0])
+            if len(geo.wall_x) == 4 else math.nan,
             mean_diameter_m=geo.mean_diameter,
             n_unbreakable_bonds=int(mask.sum()),
             wall_x_m=[float(v) for v in geo.wall_x], wall_y_m=[float(v) for v in geo.wall_y],

@@ -162,11 +162,11 @@ def _head(idx: Array, k: int) -> Array:
 def jaxmd_list(spec: NeighborSpec, fns, shifted: Array):
     """jax-md's allocation of the list at ``shifted`` [n, d] (positions less the spec's
     origin), the same buffers and pairs as ``fns.allocate(shifted, extra_capacity=
-    spec.extra)`` but in three compiled programs instead of some fifty operations each
+    spec.extra)`` but in a few compiled programs instead of some fifty operations each
     compiled on its own for every new n (over a second per scene): the cell capacity
-    from the fullest cell, then all candidate slots, then the slots cut to jax-md's
-    ``int(occupancy × 1.5 + n × extra)``. Boxes too small for cells use jax-md's own
-    allocation."""
+    from the fullest cell, then all candidate slots (jax-md's update of an empty list), then
+    the slots cut to jax-md's ``int(occupancy × 1.5 + n × extra)``. Boxes too small for
+    cells use jax-md's own allocation."""
     from jax_md import partition
 
     n, d = shifted.shape
