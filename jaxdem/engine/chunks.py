@@ -20,9 +20,11 @@ from jaxdem.physics import neighbors as nbl
 
 
 @functools.lru_cache(maxsize=64)
-def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[State, dict]]:
+def chunk_fn(cfg: Config, n_records: int, wall_list: bool = True
+             ) -> Callable[[Params, State], tuple[State, dict]]:
     """Jitted ``(params, state) -> (state, records)`` running ``n_records × record_every``
-    steps: a ``lax.scan`` over records of a ``fori_loop`` over steps."""
+    steps: a ``lax.scan`` over records of a ``fori_loop`` over steps; ``wall_list`` as for
+    :func:`jaxdem.engine.step.make_step`."""
     record = make_record_fn(cfg)
     every = cfg.record_every
     if cfg.neighbors is None:
@@ -34,7 +36,7 @@ def chunk_fn(cfg: Config, n_records: int) -> Callable[[Params, State], tuple[Sta
         # The rebuild test is not a conditional inside every step: steps run in an inner
         # while loop that stops as soon as a rebuild is due; the outer loop rebuilds (once)
         # and resumes, until the block's steps are done.
-        step = make_step(cfg, rebuild=False)
+        step = make_step(cfg, rebuild=False, wall_list=wall_list)
         rebuild = make_rebuild(cfg)
 
         def block(prm: Params, s: State) -> State:
@@ -97,7 +99,7 @@ def exact_batched_chunk_fn(cfg: Config, n_records: int):
     member rebuilds its list the step it is due) but slow on a CPU, where the per-member
     loop conditions become selects over the whole state (docs/engine_notes.md, chunks). The
     fallback of :func:`batched_chunk_fn`."""
-    return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
+    return jax.jit(jax.vmap(chunk_fn(cfg, n_records, wall_list=False)))
 
 
 @functools.lru_cache(maxsize=32)
@@ -113,7 +115,7 @@ def batched_chunk_fn(cfg: Config, n_records: int):
     spec = cfg.neighbors
     every = cfg.record_every
     record = make_record_fn(cfg)
-    step = make_step(cfg, rebuild=False)
+    step = make_step(cfg, rebuild=False, wall_list=False)
 
     def each(f):
         return lambda prm, s: jax.vmap(f, in_axes=(_member_axes(prm), 0))(prm, s)

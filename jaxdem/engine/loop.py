@@ -27,7 +27,8 @@ from jaxdem.engine.chunks import (
     exact_batched_chunk_fn,
 )
 from jaxdem.engine.scene import Scene
-from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, State
+from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, Params, State
+from jaxdem.engine.step import fresh_wall_contacts, wall_capacity, with_wall_contacts
 from jaxdem.physics import neighbors as nbl
 
 # The chunk builders live in jaxdem.engine.chunks and are re-exported here.
@@ -227,7 +228,16 @@ def _reallocate(scene: Scene, st: State, spec: nbl.NeighborSpec) -> tuple[Scene,
     free = nbl.allocate(spec, fns, p.ref + p.disp, p.radius, scene.params.bond_keys,
                         old=st.free)
     cfg = dataclasses.replace(scene.config, neighbors=spec)
-    return dataclasses.replace(scene, config=cfg, neighbor_fns=fns), st.set(free=free)
+    return (dataclasses.replace(scene, config=cfg, neighbor_fns=fns),
+            _walls_rebuilt(cfg, scene.params, st.set(free=free)))
+
+
+def _walls_rebuilt(cfg: Config, prm: Params, st: State, capacity: int | None = None) -> State:
+    """``st`` with its walls' candidate lists (if it has them) built again for the free list
+    it now holds, ``capacity`` slots per wall (default: as many as now)."""
+    if st.walls is None or st.walls.near is None:
+        return st
+    return with_wall_contacts(cfg, prm, st, capacity or st.walls.near.idx.shape[1])
 
 
 def check_time_step(scene: Scene) -> None:
@@ -292,12 +302,21 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
     while done < n_records_total:
         k = _chunk_length(min(chunk_records, n_records_total - done), int(st.step), every,
                           chunk_ends_every)
+        st = fresh_wall_contacts(scene.config, scene.params, st)
         fn, c_s = compiled_chunk(scene.config, k, scene.params, st)
         compile_s += c_s
         new, rec, dt = _timed(fn, scene.params, st)
         if new.free is not None and bool(new.free.overflow):
             regrowth.grow(f" (capacity {scene.config.neighbors.capacity})")
             scene, st = _reallocate(scene, st, _grown_spec(scene.config.neighbors, new.free))
+            continue
+        if new.walls is not None and new.walls.near is not None \
+                and bool(new.walls.near.overflow):
+            # a wall's candidates outgrew its list inside the chunk: redo it with room for
+            # twice as many as that build found
+            regrowth.grow(" (a wall's candidate list)")
+            st = with_wall_contacts(scene.config, scene.params, st, wall_capacity(
+                new.walls.near.count, st.particles.radius.shape[0]))
             continue
         regrowth.reset()
         t_run += dt
@@ -421,7 +440,13 @@ def share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.Neighbor
         raise RuntimeError(f"free-contact lists still overflow after {MAX_REGROW} enlargements")
     cfg = dataclasses.replace(scenes[0].config, neighbors=spec)
     scenes = [dataclasses.replace(sc, config=cfg, neighbor_fns=fns) for sc in scenes]
-    return scenes, [st.set(free=f) for st, f in zip(states, frees, strict=True)]
+    states = [st.set(free=f) for st, f in zip(states, frees, strict=True)]
+    near = [st.walls.near for st in states if st.walls is not None and st.walls.near is not None]
+    if len(near) == len(states):  # the members' wall lists made one size
+        slots = max(nr.idx.shape[1] for nr in near)
+        states = [_walls_rebuilt(cfg, sc.params, st, slots)
+                  for sc, st in zip(scenes, states, strict=True)]
+    return scenes, states
 
 
 def _layout(tree) -> tuple:

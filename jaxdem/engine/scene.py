@@ -15,6 +15,7 @@ from scipy.spatial import cKDTree
 from jaxdem.common.validation import check_finite, check_range
 from jaxdem.engine.stability import spectral_time_step
 from jaxdem.engine.state import FLOOR_SPEED, Config, Params, State, init_state
+from jaxdem.engine.step import wall_capacity, wall_skin, with_wall_contacts
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import MAX_OVERLAP
@@ -84,7 +85,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None,
                 restrain: tuple[tuple[int, ...], bool] = ((), False),
                 unbreakable: np.ndarray | None = None, time_step: str = "pfc",
-                padding: np.ndarray | None = None) -> Scene:
+                padding: np.ndarray | None = None, wall_lists: bool = True) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -120,7 +121,10 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     particles (ghosts held fixed, :func:`jaxdem.specimens.disks.pad`): they never move, so
     they are left out of PFC's estimate (their springs still count in their neighbours'
     sums) and a padded member's ``dt`` is that of its unpadded specimen; each must be held
-    in every translation component and in rotation.
+    in every translation component and in rotation. ``wall_lists`` gives each wall of a scene
+    with free contacts a candidate list, rebuilt with the free-contact list
+    (:func:`jaxdem.engine.step.with_wall_contacts`), so that a step evaluates a wall on the
+    particles near it only; False evaluates every wall on every particle, every step.
 
     Refused before any compute, besides parameters out of range: particles that overlap by
     more than ``contacts.MAX_OVERLAP`` of the smaller radius (a particle overlapping a wall
@@ -158,6 +162,8 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                                wall_params if wall_list else None,
                                wall_state if wall_list else None, particles, mass, inertia,
                                free)
+    if wall_lists and wall_list and free is not None:
+        state = _with_wall_lists(inp, config, params, state)
     if time_step == "spectral":
         dt, dt_crit = _spectral_step(config, params, state, given_dt, safety)
         _checked_walls(inp, wall_list, dt)
@@ -430,6 +436,17 @@ def _checked_walls(inp: _Inputs, wall_list: list[Wall], dt: float) -> tuple:
             raise ValueError(f"particle {q} overlaps wall {k} by {-g[q]!r} m, more than "
                              f"{MAX_OVERLAP} of its radius {rad[q]!r} m")
     return wall_specs, wall_params, wall_state
+
+
+def _with_wall_lists(inp: _Inputs, config: Config, params: Params, state: State) -> State:
+    """The state with the walls' candidate lists, sized by the particles near each wall now
+    (:func:`jaxdem.engine.step.wall_capacity`)."""
+    skin = wall_skin(config.neighbors)
+    xc = tuple(jnp.asarray(inp.pos[:, c]) for c in range(inp.dim))
+    counts = [int(np.sum(np.asarray(wall_geometry(spec, k, params.walls, state.walls, xc,
+                                                  jnp.asarray(inp.rad))[0]) < skin))
+              for k, spec in enumerate(config.walls)]
+    return with_wall_contacts(config, params, state, wall_capacity(counts, inp.n))
 
 
 def _softening(softening: bool | None, beta: float) -> bool:

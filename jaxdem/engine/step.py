@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
 from jaxdem.common.struct import materialize
@@ -36,7 +37,14 @@ from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import flag_deep, pair_kinematics, point_contact, slip_loss
 from jaxdem.physics.geometry import normal_cross, shear_vector
 from jaxdem.physics.integrator import integrate, remove_rigid_motion, step_work
-from jaxdem.physics.walls import move_walls, wall_forces, wall_work
+from jaxdem.physics.walls import (
+    find_wall_contacts,
+    move_walls,
+    wall_contact_loads,
+    wall_forces,
+    wall_moved,
+    wall_work,
+)
 
 # The state names are defined in jaxdem.engine.state and re-exported here, so that
 # ``from jaxdem.engine.step import Config, Params, State`` keeps working.
@@ -45,6 +53,7 @@ __all__ = [
     "ENERGY_FACTOR", "LEDGER_RECORDS",
     "Config", "Ledger", "Params", "State", "bonded_forces", "empty_ledger", "free_forces",
     "init_state", "make_rebuild", "make_step", "ramp_factor", "rebuild_due", "simulate",
+    "fresh_wall_contacts", "wall_capacity", "wall_skin", "with_wall_contacts",
 ]
 
 
@@ -84,14 +93,17 @@ def _scatter_pairs(n: int, parts: list[tuple]) -> list[Array]:
     """Add per-pair columns to both pair ends (index n is dropped): one [n] array per column.
 
     ``parts`` holds ``(i, j, columns on i, columns on j)`` of every pair list (bonds, free
-    contacts); all of them accumulate into the same arrays. Column by column, so that no
-    computed columns are stacked or concatenated (docs/engine_notes.md, step).
+    contacts; a wall's candidates with ``j`` None); all of them accumulate into the same
+    arrays. Column by column, so that no computed columns are stacked or concatenated
+    (docs/engine_notes.md, step).
     """
     out = []
     for c in range(len(parts[0][2])):
         z = jnp.zeros((n,), parts[0][2][c].dtype)
         for i, j, rows_i, rows_j in parts:
-            z = z.at[i].add(rows_i[c], mode="drop").at[j].add(rows_j[c], mode="drop")
+            z = z.at[i].add(rows_i[c], mode="drop")
+            if j is not None:
+                z = z.at[j].add(rows_j[c], mode="drop")
         out.append(z)
     return out
 
@@ -209,12 +221,18 @@ def _bad_cause(pair_loads: tuple[Array, Array], wall_loads: tuple[Array, Array])
                                CAUSE_NONFINITE)).astype(jnp.int32)
 
 
-def make_step(cfg: Config, rebuild: bool = True):
+def make_step(cfg: Config, rebuild: bool = True, wall_list: bool = True):
     """Return ``step_fn(params, state) -> state`` for the static configuration ``cfg``.
 
     With ``rebuild=False`` the step makes no neighbor-list rebuild test; the caller rebuilds
     with :func:`make_rebuild` when :func:`rebuild_due` says so (see
     :func:`jaxdem.engine.chunks.chunk_fn`).
+
+    A state whose walls carry candidate lists (:func:`with_wall_contacts`) has each wall
+    evaluated on its candidates only, unless ``wall_list=False`` (every particle): the
+    batched chunks, whose rebuilds leave the lists behind. The lists must be current at the
+    start (:func:`fresh_wall_contacts`, which the run loop calls before every chunk); the
+    rebuilds keep them so, and flag an overflow that the run loop redoes the chunk for.
 
     A scene with the energy ledger (and ``params.energy_allowance``) also goes bad, with
     :data:`CAUSE_ENERGY`, at the first step whose kinetic energy exceeds
@@ -222,11 +240,15 @@ def make_step(cfg: Config, rebuild: bool = True):
     no such test.
     """
 
+    rebuild_fn = make_rebuild(cfg)
+
     def step_fn(prm: Params, st: State) -> State:
         p = st.particles
         # increments are velocity × Δt since the previous step; the first step has none (a
         # particle's initial velocity is not motion from before the bonds existed)
         inc_dt = jnp.where(st.step > 0, prm.dt, 0.0)
+        if rebuild and cfg.neighbors is not None:
+            st = rebuild_fn(prm, st)
         bs, loads, (lost, release) = bonded_forces(cfg, prm, st, inc_dt)
         parts = [loads]
         free = st.free
@@ -234,20 +256,30 @@ def make_step(cfg: Config, rebuild: bool = True):
         if cfg.neighbors is not None or cfg.walls:
             x = p.ref + p.disp
         if cfg.neighbors is not None:
-            free, loads, lost_free = free_forces(cfg, prm, st, x, inc_dt, rebuild)
+            free, loads, lost_free = free_forces(cfg, prm, st, x, inc_dt, rebuild=False)
             parts.append(loads)
             if cfg.ledger:
                 lost = lost + lost_free
-        force, moment = _unpack_forces(_scatter_pairs(p.radius.shape[0], parts), cfg.dim)
-        pair_loads = wall_loads = (force, moment)
         walls = st.walls
         ramp = ramp_factor(st.step, prm.ramp_steps)
-        if cfg.walls:
-            f3, m3, walls, lost_wall = wall_forces(
+        listed = bool(cfg.walls) and wall_list and walls.near is not None
+        if listed:  # the walls' loads on their candidates, added with the pairs'
+            wall_parts, walls, lost_wall = wall_contact_loads(
                 cfg.walls, prm.walls, walls, x, p.vel, p.angvel, p.radius, prm.kn_self,
                 prm.ks_self, inc_dt, ledger=cfg.ledger)
-            wall_loads = (f3, m3)
-            force, moment = force + f3, moment + m3
+            pair_loads = [c for part in parts for c in part[2] + part[3]]
+            wall_loads = [c for _, cols in wall_parts for c in cols]
+            parts += [(idx, None, cols, None) for idx, cols in wall_parts]
+        force, moment = _unpack_forces(_scatter_pairs(p.radius.shape[0], parts), cfg.dim)
+        if not listed:
+            pair_loads = wall_loads = (force, moment)
+        if cfg.walls:
+            if not listed:
+                f3, m3, walls, lost_wall = wall_forces(
+                    cfg.walls, prm.walls, walls, x, p.vel, p.angvel, p.radius, prm.kn_self,
+                    prm.ks_self, inc_dt, ledger=cfg.ledger)
+                wall_loads = (f3, m3)
+                force, moment = force + f3, moment + m3
             walls = move_walls(cfg.walls, prm.walls, walls, ramp, prm.dt)
             if cfg.ledger:
                 lost = lost + lost_wall
@@ -300,20 +332,77 @@ def make_step(cfg: Config, rebuild: bool = True):
 
 
 def rebuild_due(cfg: Config, st: State) -> Array:
-    """Whether the free-contact list must be rebuilt before the next step."""
+    """Whether the free-contact list (and with it the walls' candidate lists) must be rebuilt
+    before the next step: some particle, or with candidate lists some wall, has moved more
+    than ``rebuild_at`` × skin since the last build."""
     p = st.particles
-    return nbl.rebuild_due(cfg.neighbors, st.free, p.ref + p.disp)
+    due = nbl.rebuild_due(cfg.neighbors, st.free, p.ref + p.disp)
+    if st.walls is not None and st.walls.near is not None:
+        spec = cfg.neighbors
+        due = due | (wall_moved(st.walls) > spec.rebuild_at * spec.skin)
+    return due
 
 
 def make_rebuild(cfg: Config):
-    """``rebuild_fn(params, state) -> state``: rebuild the free-contact list if it is due."""
+    """``rebuild_fn(params, state) -> state``: rebuild the free-contact list, and the walls'
+    candidate lists where the state has them, if it is due."""
+
+    def rebuild(prm: Params, st: State) -> State:
+        p = st.particles
+        x = p.ref + p.disp
+        st = st.set(free=nbl.rebuild(cfg.neighbors, st.free, x, p.radius, prm.bond_keys))
+        if st.walls is not None and st.walls.near is not None:
+            st = with_wall_contacts(cfg, prm, st, st.walls.near.idx.shape[1],
+                                    keep_overflow=True)
+        return st
 
     def rebuild_fn(prm: Params, st: State) -> State:
-        p = st.particles
-        return st.set(free=nbl.maybe_rebuild(cfg.neighbors, st.free, p.ref + p.disp, p.radius,
-                                             prm.bond_keys))
+        return jax.lax.cond(rebuild_due(cfg, st), lambda s: rebuild(prm, s), lambda s: s, st)
 
     return rebuild_fn
+
+
+def wall_skin(spec: nbl.NeighborSpec) -> float:
+    """The skin of the walls' candidate lists [m]: a particle and a wall each move at most
+    max(``rebuild_at``, ½) × skin between builds (the batched chunks redo a block past ½), so
+    a particle whose gap to a wall was below twice that at the build is the only kind that
+    can touch it before the next."""
+    return 2.0 * max(spec.rebuild_at, 0.5) * spec.skin
+
+
+def wall_capacity(counts, n: int) -> int:
+    """Slots of a wall's candidate list: twice the most candidates any wall has now, plus 64,
+    at most ``n`` (a list that outgrows them is flagged, and the run loop redoes the chunk
+    with lists of this size for the new count: :func:`fresh_wall_contacts`)."""
+    return int(min(n, 2 * int(np.max(np.asarray(counts))) + 64))
+
+
+def with_wall_contacts(cfg: Config, prm: Params, st: State, capacity: int,
+                       keep_overflow: bool = False) -> State:
+    """``st`` with the walls' candidate lists built at the particles' current positions, for
+    the free-contact list in place (its ``n_builds``), ``capacity`` slots per wall
+    (:func:`jaxdem.physics.walls.find_wall_contacts`); ``keep_overflow`` keeps an overflow
+    flagged by an earlier build (inside a chunk)."""
+    p = st.particles
+    sticky = st.walls.near.overflow if keep_overflow and st.walls.near is not None else False
+    return st.set(walls=find_wall_contacts(cfg.walls, prm.walls, st.walls, p.ref + p.disp,
+                                           p.radius, wall_skin(cfg.neighbors), capacity,
+                                           st.free.n_builds, sticky))
+
+
+def fresh_wall_contacts(cfg: Config, prm: Params, st: State) -> State:
+    """``st`` with walls' candidate lists that a serial chunk can start from (host side):
+    built again when they were made for another free-contact list (a host reallocation, a
+    batched chunk's rebuilds) or overflowed, with room for twice the candidates
+    (:func:`wall_capacity`); ``st`` itself when they are current or absent."""
+    near = None if st.walls is None else st.walls.near
+    if near is None or (int(near.build) == int(st.free.n_builds) and not bool(near.overflow)):
+        return st
+    n = st.particles.radius.shape[0]
+    st = with_wall_contacts(cfg, prm, st, near.idx.shape[1])
+    if bool(st.walls.near.overflow):
+        st = with_wall_contacts(cfg, prm, st, wall_capacity(st.walls.near.count, n))
+    return st
 
 
 def simulate(cfg: Config):

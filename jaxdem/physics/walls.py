@@ -91,7 +91,8 @@ class WallState:
     ``vel`` [w, d]; ``radius`` [w] (cylinders; a servo cylinder changes it);
     ``force`` [w, d] total force of the particles on the wall; ``moment`` about the wall's
     point; ``load`` [w] compressive load P; ``shear`` per wall, the contact shear histories
-    of all particles in the tangent basis (a tuple of 1 (2D) or 3 (3D) arrays [n])."""
+    of all particles in the tangent basis (a tuple of 1 (2D) or 3 (3D) arrays [n]); ``near``
+    the walls' candidate lists (:class:`WallContacts`; None: every particle is tested)."""
 
     origin: Array
     disp: Array
@@ -101,6 +102,26 @@ class WallState:
     moment: Array
     load: Array
     shear: Array
+    near: WallContacts | None = None
+
+
+@pytree
+class WallContacts:
+    """The particles each wall can touch before its next build (a wall's neighbor list):
+    ``idx`` [w, K] int32 the particles whose gap to wall k was below the list's skin at the
+    build (padded with n), ``count`` [w] how many there were (above K the list is not used),
+    ``disp`` [w, d] and ``radius`` [w] the walls' displacement and radius at the build, and
+    ``build`` the free-contact list's ``n_builds`` it was made with: the particles' moves are
+    measured from that list's build positions (:func:`jaxdem.engine.step.make_rebuild`);
+    ``overflow`` set once a build found more than K candidates for some wall (kept until the
+    host builds the lists again, larger: :func:`jaxdem.engine.step.fresh_wall_contacts`)."""
+
+    idx: Array
+    count: Array
+    disp: Array
+    radius: Array
+    build: Array
+    overflow: Array
 
 
 def _tangents(normal: np.ndarray) -> np.ndarray:
@@ -242,14 +263,46 @@ def wall_geometry(spec: WallSpec, k: int, wp: WallParams, ws: WallState, x: Vec,
     return r - rc - radius, e
 
 
+def _on_wall(spec: WallSpec, k: int, wp: WallParams, ws: WallState, xc: Vec, vc: Vec, wc,
+             radius: Array, kn: Array, ks: Array, shear: Vec, dt: Array, ledger: bool,
+             real: Array | None = None):
+    """Wall ``k`` on the particles given (all, or a wall's candidates, ``real`` false at
+    padding slots, which are kept open): their forces, moments and new shear histories, and
+    the wall's total force, moment and load; with ``ledger`` the slip loss [J]."""
+    d = len(xc)
+    gap, n = wall_geometry(spec, k, wp, ws, xc, radius)
+    if real is not None:
+        gap = jnp.where(real, gap, radius)
+    arm = vscale(-(radius + 0.5 * gap), n)  # contact point relative to the particle
+    vrel = vsub(vadd(vc, cross_wr(wc, arm)), tuple(ws.vel[k, c] for c in range(d)))
+    vt = tangential(vrel, n)
+    fn, fs = point_contact(gap, vscale(dt, vt), shear, n, wp.kn_factor[k] * kn,
+                           wp.kn_factor[k] * ks, wp.mu[k])
+    lost = (jnp.sum(slip_loss(vscale(dt, vt), shear, n, wp.kn_factor[k] * ks, fs))
+            if ledger else None)
+    fn = flag_deep(fn, gap, radius)
+    f = vadd(vscale(fn, n), shear_vector(fs, n))
+    # arm = −(R + δ_n/2) n, so arm × f = −(R + δ_n/2)(n × F_s)
+    nxs = normal_cross(n, fs)
+    lever_r = -(radius + 0.5 * gap)
+    mom = lever_r * nxs if d == 2 else tuple(lever_r * c for c in nxs)
+    total = jnp.stack([-jnp.sum(c) for c in f])
+    lever = tuple(xc[c] + arm[c] - (ws.origin[k, c] + ws.disp[k, c]) for c in range(d))
+    lm = cross_rf(lever, f)
+    wmoment = -jnp.sum(lm) if d == 2 else jnp.stack([-jnp.sum(c) for c in lm])
+    load = -(total @ wp.normal[k]) if spec.kind == PLANE else jnp.sum(fn)
+    return f, mom, fs, total, wmoment, load, lost
+
+
 def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: Array,
                 vel: Array, angvel: Array, radius: Array, kn_self: Array, ks_self: Array,
                 dt: Array, ledger: bool = False) -> tuple[Array, Array, WallState, Array | None]:
-    """Forces [n, d] and moments on particles from all walls; the walls' loads updated; and,
-    with ``ledger``, the energy the wall contacts dissipated by slip in this step [J]
-    (:func:`jaxdem.physics.contacts.slip_loss`; else None). A particle overlapping a wall by more
-    than ``contacts.MAX_OVERLAP`` of its radius gets the largest float as force
-    (:func:`jaxdem.physics.contacts.flag_deep`), which stops the run."""
+    """Forces [n, d] and moments on particles from all walls, each wall evaluated on every
+    particle; the walls' loads updated; and, with ``ledger``, the energy the wall contacts
+    dissipated by slip in this step [J] (:func:`jaxdem.physics.contacts.slip_loss`; else
+    None). A particle overlapping a wall by more than ``contacts.MAX_OVERLAP`` of its radius
+    gets the largest float as force (:func:`jaxdem.physics.contacts.flag_deep`), which stops
+    the run. :func:`wall_contact_loads` is the same on the walls' candidate lists."""
     d = x.shape[1]
     xc, vc = comps(x), comps(vel)
     wc = angvel if angvel.ndim == 1 else comps(angvel)
@@ -259,38 +312,95 @@ def wall_forces(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: A
     shears, wforce, wmoment, wload = [], [], [], []
     lost = jnp.zeros((), radius.dtype) if ledger else None
     for k, spec in enumerate(specs):
-        gap, n = wall_geometry(spec, k, wp, ws, xc, radius)
-        arm = vscale(-(radius + 0.5 * gap), n)  # contact point relative to the particle
-        vrel = vsub(vadd(vc, cross_wr(wc, arm)), tuple(ws.vel[k, c] for c in range(d)))
-        vt = tangential(vrel, n)
-        fn, fs = point_contact(gap, vscale(dt, vt), ws.shear[k], n,
-                               wp.kn_factor[k] * kn_self, wp.kn_factor[k] * ks_self, wp.mu[k])
-        if ledger:
-            lost = lost + jnp.sum(slip_loss(vscale(dt, vt), ws.shear[k], n,
-                                            wp.kn_factor[k] * ks_self, fs))
-        fn = flag_deep(fn, gap, radius)
-        f = vadd(vscale(fn, n), shear_vector(fs, n))
+        f, mom, fs, total, wm, load, loss = _on_wall(
+            spec, k, wp, ws, xc, vc, wc, radius, kn_self, ks_self, ws.shear[k], dt, ledger)
         force = vadd(force, f)
-        # arm = −(R + δ_n/2) n, so arm × f = −(R + δ_n/2)(n × F_s)
-        nxs = normal_cross(n, fs)
-        lever_r = -(radius + 0.5 * gap)
-        mom = lever_r * nxs if d == 2 else tuple(lever_r * c for c in nxs)
         moment = moment + mom if d == 2 else vadd(moment, mom)
         shears.append(fs)
-        total = jnp.stack([-jnp.sum(c) for c in f])
         wforce.append(total)
-        lever = tuple(xc[c] + arm[c] - (ws.origin[k, c] + ws.disp[k, c]) for c in range(d))
-        lm = cross_rf(lever, f)
-        wmoment.append(-jnp.sum(lm) if d == 2 else jnp.stack([-jnp.sum(c) for c in lm]))
-        if spec.kind == PLANE:
-            wload.append(-(total @ wp.normal[k]))
-        else:
-            wload.append(jnp.sum(fn))
+        wmoment.append(wm)
+        wload.append(load)
+        if ledger:
+            lost = lost + loss
     if not specs:
         return jnp.zeros_like(x), jnp.zeros_like(angvel), ws, lost
     ws = ws.set(shear=tuple(shears), force=jnp.stack(wforce),
                 moment=jnp.stack(wmoment), load=jnp.stack(wload))
     return stack(force), moment if d == 2 else stack(moment), ws, lost
+
+
+def wall_contact_loads(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: Array,
+                       vel: Array, angvel: Array, radius: Array, kn_self: Array,
+                       ks_self: Array, dt: Array, ledger: bool = False
+                       ) -> tuple[list[tuple[Array, list[Array]]], WallState, Array | None]:
+    """:func:`wall_forces` on the walls' candidate lists (``ws.near``, :class:`WallContacts`):
+    each wall evaluated on its candidates only. Returns ``(idx, columns)`` per wall, the
+    force and moment components [K] on the particles ``idx`` [K] (padding index n, whose
+    columns are zero), for the caller to add with the pairs' loads; the walls updated; the
+    slip loss as there. Every other particle's shear history with a wall is left as it is
+    (zero, as the list's build leaves it: :func:`find_wall_contacts`); the caller vouches that
+    no other particle can touch a wall (:func:`jaxdem.engine.step.fresh_wall_contacts`)."""
+    d = x.shape[1]
+    n = radius.shape[0]
+    xc, vc = comps(x), comps(vel)
+    wc = angvel if angvel.ndim == 1 else comps(angvel)
+    parts, shears, wforce, wmoment, wload = [], [], [], [], []
+    lost = jnp.zeros((), radius.dtype) if ledger else None
+    for k, spec in enumerate(specs):
+        idx = ws.near.idx[k]
+        real = idx < n
+        at = jnp.where(real, idx, 0)
+        # a padding slot reads particle 0, held open: no force, no history, nothing added
+        # (its index n is dropped by the scatters)
+        f, mom, fs, total, wm, load, loss = _on_wall(
+            spec, k, wp, ws, tuple(c[at] for c in xc), tuple(c[at] for c in vc),
+            wc[at] if d == 2 else tuple(c[at] for c in wc), radius[at], kn_self[at],
+            ks_self[at], tuple(c[at] for c in ws.shear[k]), dt, ledger, real)
+        parts.append((idx, list(f) + ([mom] if d == 2 else list(mom))))
+        shears.append(tuple(a.at[idx].set(b, mode="drop")
+                            for a, b in zip(ws.shear[k], fs, strict=True)))
+        wforce.append(total)
+        wmoment.append(wm)
+        wload.append(load)
+        if ledger:
+            lost = lost + loss
+    ws = ws.set(shear=tuple(shears), force=jnp.stack(wforce),
+                moment=jnp.stack(wmoment), load=jnp.stack(wload))
+    return parts, ws, lost
+
+
+def find_wall_contacts(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, x: Array,
+                       radius: Array, skin: float, capacity: int, build: Array,
+                       overflow: Array | bool = False) -> WallState:
+    """``ws`` with each wall's candidate list built (:class:`WallContacts`): the particles
+    whose gap to the wall is below ``skin`` [m] at positions ``x`` [n, d], at most
+    ``capacity`` of them per wall, ``build`` the free-contact list's build count; the list's
+    ``overflow`` is ``overflow`` or whether some wall has more candidates than ``capacity``.
+    The shear histories of the particles left out are set to zero: they cannot touch the
+    wall before the next build, and an open contact has no history (Eq. 3)."""
+    xc = comps(x)
+    n = radius.shape[0]
+    idx, count, shears = [], [], []
+    for k, spec in enumerate(specs):
+        gap, _ = wall_geometry(spec, k, wp, ws, xc, radius)
+        close = gap < skin
+        idx.append(jnp.nonzero(close, size=capacity, fill_value=n)[0].astype(jnp.int32))
+        count.append(jnp.sum(close).astype(jnp.int32))
+        shears.append(tuple(jnp.where(close, c, 0.0) for c in ws.shear[k]))
+    count = jnp.stack(count)
+    near = WallContacts(idx=jnp.stack(idx), count=count, disp=ws.disp, radius=ws.radius,
+                        build=jnp.asarray(build, jnp.int32),
+                        overflow=jnp.asarray(overflow) | jnp.any(count > capacity))
+    return ws.set(near=near, shear=tuple(shears))
+
+
+def wall_moved(ws: WallState) -> Array:
+    """The most any wall's surface has moved since its candidate list was built [m]: its
+    displacement plus, for a cylinder, its change of radius (0 without a list)."""
+    if ws.near is None:
+        return jnp.zeros((), ws.disp.dtype)
+    step = jnp.sqrt(jnp.sum((ws.disp - ws.near.disp) ** 2, -1))
+    return jnp.max(step + jnp.abs(ws.radius - ws.near.radius))
 
 
 def wall_work(specs: tuple[WallSpec, ...], old: WallState, new: WallState) -> Array:
