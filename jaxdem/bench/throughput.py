@@ -79,7 +79,8 @@ def _disk280() -> Assembly:
 
 
 def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = None,
-              free_contacts: bool = True, record_every: int | None = None) -> Scene:
+              free_contacts: bool = True, record_every: int | None = None,
+              wall_lists: bool = True) -> Scene:
     """The loading stage of a thesis scene, walls or grips moving at the test's velocity:
 
     * ``uniaxial2d``: unconfined compression of the shipped 60 × 120 mm specimen (genesis of
@@ -90,8 +91,9 @@ def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = 
       spheres).
 
     ``records`` replaces the scene's records (``()`` records the step number only),
-    ``free_contacts=False`` leaves the neighbor list out, ``record_every`` overrides the
-    recording interval."""
+    ``free_contacts=False`` leaves the neighbor list out (and with it the walls' candidate
+    lists), ``wall_lists=False`` the walls' candidate lists only (every wall evaluated on
+    every particle), ``record_every`` overrides the recording interval."""
     if scene == "brazilian2d-D280":
         test, a, loading = Brazilian(), _disk280(), brazilian_loading()
     else:
@@ -102,6 +104,8 @@ def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = 
         loading = dataclasses.replace(loading, record_every=record_every)
     setup = Setup(a, beta=beta, loading=loading, dtype=str(jnp.dtype(dtype)))
     sc, _ = build_stage(test, setup, test.geometry(setup), "load", None)
+    if not (wall_lists and free_contacts) and sc.state.walls is not None:
+        sc = dataclasses.replace(sc, state=sc.state.set(walls=sc.state.walls.set(near=None)))
     if records is None and free_contacts:
         return sc
     cfg = sc.config
@@ -415,7 +419,8 @@ def specialisations(quick: bool) -> list[dict]:
     pair timed side by side: the softening branch (β = 0.1 against β = ∞, which compiles
     none), the neighbor list (on against off: an intact specimen needs none), the records
     (every 100 steps against only the step number), and a finished sweep member still
-    computed (a batch of 4 with 2 members done against the batch of 2 the sweep keeps)."""
+    computed (a batch of 4 with 2 members done against the batch of 2 the sweep keeps), and
+    the walls evaluated on every particle against their candidate lists."""
     steps = scene_specs(quick)["uniaxial2d"]
     out = []
 
@@ -439,6 +444,8 @@ def specialisations(quick: bool) -> list[dict]:
          "step number only")
     sc = lab_scene("uniaxial2d", 0.1, jnp.float64)
     pair("finished members", sc, sc, "batch 4 (2 finished)", "batch 2", batch=(4, 2))
+    pair("wall lists", lab_scene("uniaxial2d", 0.1, jnp.float64, wall_lists=False), sc,
+         "every particle", "candidate lists")
     return out
 
 

@@ -262,7 +262,8 @@ def make_step(cfg: Config, rebuild: bool = True, wall_list: bool = True):
                 lost = lost + lost_free
         walls = st.walls
         ramp = ramp_factor(st.step, prm.ramp_steps)
-        listed = bool(cfg.walls) and wall_list and walls.near is not None
+        listed = (bool(cfg.walls) and wall_list and cfg.neighbors is not None
+                  and walls.near is not None)
         if listed:  # the walls' loads on their candidates, added with the pairs'
             wall_parts, walls, lost_wall = wall_contact_loads(
                 cfg.walls, prm.walls, walls, x, p.vel, p.angvel, p.radius, prm.kn_self,
@@ -396,7 +397,8 @@ def fresh_wall_contacts(cfg: Config, prm: Params, st: State) -> State:
     batched chunk's rebuilds) or overflowed, with room for twice the candidates
     (:func:`wall_capacity`); ``st`` itself when they are current or absent."""
     near = None if st.walls is None else st.walls.near
-    if near is None or (int(near.build) == int(st.free.n_builds) and not bool(near.overflow)):
+    if near is None or cfg.neighbors is None or (int(near.build) == int(st.free.n_builds)
+                                                 and not bool(near.overflow)):
         return st
     n = st.particles.radius.shape[0]
     st = with_wall_contacts(cfg, prm, st, near.idx.shape[1])
