@@ -46,12 +46,12 @@ def members(path: str) -> list[dict]:
                         load_width_mm=1e3 * w, beta=float(b), seed=int(s),
                         nominal_strength_mpa=1e-6 * float(m.nominal_strength),
                         n_broken_at_peak=int(by_peak.sum()),
-                        **_regions(x, length, float(d), float(m.span), w),
+                        **_regions(x, length, float(d)),
                         steps=int(m.steps), stopped_by=str(m.stopped_by.values)))
     return out
 
 
-def _regions(x: np.ndarray, length: float, depth: float, span: float, w: float) -> dict:
+def _regions(x: np.ndarray, length: float, depth: float) -> dict:
     """Counts of crack positions ``x`` [m] (from the beam's left end) over the bottom-left
     outer support, over the top-right one, and between."""
     lo = x < END_REGION * depth

@@ -27,7 +27,7 @@ from jaxdem.engine.chunks import (
     exact_batched_chunk_fn,
 )
 from jaxdem.engine.scene import Scene
-from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, Params, State
+from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, State
 from jaxdem.engine.step import fresh_wall_contacts, wall_capacity, with_wall_contacts
 from jaxdem.physics import neighbors as nbl
 
@@ -228,16 +228,9 @@ def _reallocate(scene: Scene, st: State, spec: nbl.NeighborSpec) -> tuple[Scene,
     free = nbl.allocate(spec, fns, p.ref + p.disp, p.radius, scene.params.bond_keys,
                         old=st.free)
     cfg = dataclasses.replace(scene.config, neighbors=spec)
-    return (dataclasses.replace(scene, config=cfg, neighbor_fns=fns),
-            _walls_rebuilt(cfg, scene.params, st.set(free=free)))
-
-
-def _walls_rebuilt(cfg: Config, prm: Params, st: State, capacity: int | None = None) -> State:
-    """``st`` with its walls' candidate lists (if it has them) built again for the free list
-    it now holds, ``capacity`` slots per wall (default: as many as now)."""
-    if st.walls is None or st.walls.near is None:
-        return st
-    return with_wall_contacts(cfg, prm, st, capacity or st.walls.near.idx.shape[1])
+    # the walls' candidate lists are built again for this list before the next chunk
+    # (fresh_wall_contacts)
+    return dataclasses.replace(scene, config=cfg, neighbor_fns=fns), st.set(free=free)
 
 
 def check_time_step(scene: Scene) -> None:
@@ -444,7 +437,7 @@ def share_neighbors(scenes: list[Scene], states: list[State], spec: nbl.Neighbor
     near = [st.walls.near for st in states if st.walls is not None and st.walls.near is not None]
     if len(near) == len(states):  # the members' wall lists made one size
         slots = max(nr.idx.shape[1] for nr in near)
-        states = [_walls_rebuilt(cfg, sc.params, st, slots)
+        states = [with_wall_contacts(cfg, sc.params, st, slots)
                   for sc, st in zip(scenes, states, strict=True)]
     return scenes, states
 

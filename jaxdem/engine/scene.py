@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 from jaxdem.common.validation import check_finite, check_range
 from jaxdem.engine.stability import spectral_time_step
 from jaxdem.engine.state import FLOOR_SPEED, Config, Params, State, init_state
-from jaxdem.engine.step import wall_capacity, wall_skin, with_wall_contacts
+from jaxdem.engine.step import wall_capacity, with_wall_contacts
 from jaxdem.physics import bonds as bondlaw
 from jaxdem.physics import neighbors as nbl
 from jaxdem.physics.contacts import MAX_OVERLAP
@@ -440,13 +440,11 @@ def _checked_walls(inp: _Inputs, wall_list: list[Wall], dt: float) -> tuple:
 
 def _with_wall_lists(inp: _Inputs, config: Config, params: Params, state: State) -> State:
     """The state with the walls' candidate lists, sized by the particles near each wall now
-    (:func:`jaxdem.engine.step.wall_capacity`)."""
-    skin = wall_skin(config.neighbors)
-    xc = tuple(jnp.asarray(inp.pos[:, c]) for c in range(inp.dim))
-    counts = [int(np.sum(np.asarray(wall_geometry(spec, k, params.walls, state.walls, xc,
-                                                  jnp.asarray(inp.rad))[0]) < skin))
-              for k, spec in enumerate(config.walls)]
-    return with_wall_contacts(config, params, state, wall_capacity(counts, inp.n))
+    (:func:`jaxdem.engine.step.wall_capacity`; a first build with room for every particle
+    counts them)."""
+    counted = with_wall_contacts(config, params, state, inp.n)
+    return with_wall_contacts(config, params, state,
+                              wall_capacity(counted.walls.near.count, inp.n))
 
 
 def _softening(softening: bool | None, beta: float) -> bool:

@@ -396,9 +396,7 @@ def find_wall_contacts(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallStat
 
 def wall_moved(ws: WallState) -> Array:
     """The most any wall's surface has moved since its candidate list was built [m]: its
-    displacement plus, for a cylinder, its change of radius (0 without a list)."""
-    if ws.near is None:
-        return jnp.zeros((), ws.disp.dtype)
+    displacement plus, for a cylinder, its change of radius (``ws.near`` must be set)."""
     step = jnp.sqrt(jnp.sum((ws.disp - ws.near.disp) ** 2, -1))
     return jnp.max(step + jnp.abs(ws.radius - ws.near.radius))
 
