@@ -1,7 +1,8 @@
 """The intact four-point series (thesis Section 4.5.2) read from `jaxdem sweep bending --kind
 4pb` datasets: the nominal strength P/D per depth, load width and seed, its mean and spread
 over the seeds, and where the bonds broken by the peak lie (over the bottom-left or top-right
-outer support, within 0.3 D of the beam's end, or between them).
+outer support, within 0.3 D of the beam's end, or between them); the variant without the
+outer supports (`--no-outer-supports`) is told apart (`outer_supports`).
 
     python sweeps/fourpoint_series.py results/bending_4pb_*.nc --json out.json
 
@@ -26,6 +27,7 @@ def members(path: str) -> list[dict]:
     out = []
     with xr.open_dataset(path) as ds:
         w = float(ds.attrs["layout_load_width_m"])
+        outer = bool(ds.attrs.get("layout_outer_supports", 1))
         for d in ds.depth.values:
             for b in ds.beta.values:
                 for s in ds.seed.values:
@@ -43,7 +45,8 @@ def members(path: str) -> list[dict]:
                     x = pos[by_peak]  # the beam's left end is at x = 0
                     out.append(dict(
                         file=os.path.basename(path), depth_mm=1e3 * float(d),
-                        load_width_mm=1e3 * w, beta=float(b), seed=int(s),
+                        load_width_mm=1e3 * w, outer_supports=outer, beta=float(b),
+                        seed=int(s),
                         nominal_strength_mpa=1e-6 * float(m.nominal_strength),
                         n_broken_at_peak=int(by_peak.sum()),
                         **_regions(x, length, float(d)),
@@ -62,26 +65,36 @@ def _regions(x: np.ndarray, length: float, depth: float) -> dict:
 
 def table(rows: list[dict]) -> str:
     """The members and, per depth and width, the seeds' mean and standard deviation."""
-    lines = ["| w (mm) | D (mm) | β | seed | σ_n (MPa) | broken by the peak: left outer / "
-             "between / right outer |", "|---|---|---|---|---|---|"]
-    for r in sorted(rows, key=lambda r: (r["load_width_mm"], r["beta"], r["depth_mm"],
-                                         r["seed"])):
-        lines.append(f"| {r['load_width_mm']:.0f} | {r['depth_mm']:.0f} | {r['beta']:g} | "
+    lines = ["| w (mm) | outer supports | D (mm) | β | seed | σ_n (MPa) | broken by the "
+             "peak: left outer / between / right outer |", "|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=_key):
+        lines.append(f"| {r['load_width_mm']:.0f} | {_yes(r['outer_supports'])} | "
+                     f"{r['depth_mm']:.0f} | {r['beta']:g} | "
                      f"{r['seed']} | {r['nominal_strength_mpa']:.2f} | {r['left_outer']} / "
                      f"{r['between']} / {r['right_outer']} |")
-    lines += ["", "| w (mm) | β | D (mm) | seeds | mean σ_n (MPa) | s.d. |",
-              "|---|---|---|---|---|---|"]
-    for key, v in sorted(summary(rows).items()):
-        lines.append(f"| {key[0]:.0f} | {key[1]:g} | {key[2]:.0f} | {v['seeds']} | "
-                     f"{v['mean']:.2f} | {v['sd']:.2f} |")
+    lines += ["", "| w (mm) | outer supports | β | D (mm) | seeds | mean σ_n (MPa) | s.d. |",
+              "|---|---|---|---|---|---|---|"]
+    for key, v in sorted(summary(rows).items(), key=lambda kv: (kv[0][0], not kv[0][1],
+                                                                 *kv[0][2:])):
+        lines.append(f"| {key[0]:.0f} | {_yes(key[1])} | {key[2]:g} | {key[3]:.0f} | "
+                     f"{v['seeds']} | {v['mean']:.2f} | {v['sd']:.2f} |")
     return "\n".join(lines)
 
 
+def _key(r: dict) -> tuple:
+    return r["load_width_mm"], not r["outer_supports"], r["beta"], r["depth_mm"], r["seed"]
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
 def summary(rows: list[dict]) -> dict:
-    """Mean and sample standard deviation of σ_n per (w, β, D) [MPa]."""
+    """Mean and sample standard deviation of σ_n per (w, outer supports, β, D) [MPa]."""
     groups: dict = {}
     for r in rows:
-        groups.setdefault((r["load_width_mm"], r["beta"], r["depth_mm"]), []).append(
+        groups.setdefault((r["load_width_mm"], r["outer_supports"], r["beta"],
+                           r["depth_mm"]), []).append(
             r["nominal_strength_mpa"])
     return {k: dict(seeds=len(v), mean=float(np.mean(v)),
                     sd=float(np.std(v, ddof=1)) if len(v) > 1 else float("nan"))
@@ -99,8 +112,8 @@ def main() -> None:
         fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(a.json)) or ".",
                                    suffix=".partial")
         with os.fdopen(fd, "w") as fh:
-            json.dump(dict(rows=rows, summary=[dict(load_width_mm=k[0], beta=k[1],
-                                                    depth_mm=k[2], **v)
+            json.dump(dict(rows=rows, summary=[dict(load_width_mm=k[0], outer_supports=k[1],
+                                                    beta=k[2], depth_mm=k[3], **v)
                                                for k, v in sorted(summary(rows).items())]),
                       fh, indent=1)
         os.replace(tmp, a.json)

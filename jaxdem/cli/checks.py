@@ -419,7 +419,8 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     --no-outer-supports only beside the kinds they apply to, the largest beam fits in memory,
     the files."""
     from jaxdem.cli.options import SIDE
-    from jaxdem.studies.bending_sweep import Layout, beam_length, layout_problem_at
+    from jaxdem.labtests.bending import friction_gap_problem
+    from jaxdem.studies.bending_sweep import Layout, beam_length, layout_problem_at, member_walls
 
     if args.depth_mm is None:
         args.depth_mm = [25.0, 50.0]
@@ -448,6 +449,11 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
             if why:
                 name = "--load-width-mm" if given(args, "load_width_mm") else "--depth-mm"
                 raise Refusal(f"{name}: {kind} at D {number_text(d_mm)} mm: {why}", name)
+            why = friction_gap_problem(member_walls(kind, d_mm * 1e-3, layout)[0],
+                                       d_mm * 1e-3, args.wall_friction)
+            if why:
+                raise Refusal(f"--no-outer-supports: {kind} at D {number_text(d_mm)} mm: "
+                              f"{why}", "--no-outer-supports")
     big = max(args.depth_mm) * 1e-3
     _size(args, 2, (max(beam_length(k, big, layout) for k in kinds), big), "--depth-mm")
     _loading_steps(args)
@@ -737,7 +743,12 @@ def _overhang_applies(args: argparse.Namespace, four_point: bool) -> None:
 def _bending_layout(args: argparse.Namespace, length: float, depth: float, x_lo: float,
                     dbar: float) -> None:
     """The stripes fit the beam and the notches leave a ligament (SI lengths)."""
-    from jaxdem.labtests.bending import NOTCH_FRACTION, layout_problem, wall_layout
+    from jaxdem.labtests.bending import (
+        NOTCH_FRACTION,
+        friction_gap_problem,
+        layout_problem,
+        wall_layout,
+    )
 
     if args.kind == "4pb-notched":
         a = args.notch_mm * 1e-3 if args.notch_mm is not None else NOTCH_FRACTION * depth
@@ -753,6 +764,11 @@ def _bending_layout(args: argparse.Namespace, length: float, depth: float, x_lo:
         name = "--assembly" if args.assembly is not None else "--length-mm"
         raise Refusal(f"{name}: {why} (L {number_text(round(length * 1e3, 3))} mm, S "
                       f"{number_text(round(span * 1e3, 3))} mm)", name)
+    why = friction_gap_problem(walls, depth, args.wall_friction)
+    if why:
+        raise Refusal(f"--no-outer-supports: {why} (S {number_text(round(span * 1e3, 3))} mm, "
+                      f"w {number_text(round(w * 1e3, 3))} mm, D "
+                      f"{number_text(round(depth * 1e3, 3))} mm)", "--no-outer-supports")
 
 
 def _overhang(args: argparse.Namespace) -> float | None:

@@ -418,11 +418,13 @@ def wall_layout(kind: str, xc: float, length: float, span: float, load_width: fl
     return walls
 
 
-def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: float
-                   ) -> str | None:
+def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: float,
+                   depth: float | None = None, friction: float | None = None) -> str | None:
     """Why a wall layout (:func:`wall_layout`) does not fit a beam from ``x_lo`` to ``x_hi``
     [m]: a stripe past an end, two stripes on one face overlapping, a 4PB outer support
-    inside the inner stripes; or None."""
+    inside the inner stripes, or (given the beam's ``depth`` D [m] and the walls'
+    ``friction`` μ_w) one stripe on each face that cannot hold the beam
+    (:func:`friction_gap_problem`); or None."""
     x = np.array([v[0] for v in walls])
     up = np.array([v[1] for v in walls])
     half = np.array([v[2] for v in walls])
@@ -442,7 +444,38 @@ def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: f
     if len(walls) == 4 and not (x[2] + half[2] < x[0] - half[0] and
                                 x[3] - half[3] > x[1] + half[1]):
         return "the outer supports reach inside the inner stripes: a longer beam"
+    if depth is not None and friction is not None:
+        return friction_gap_problem(walls, depth, friction)
     return None
+
+
+def friction_gap_problem(walls: list[tuple[float, float, float]], depth: float,
+                         friction: float) -> str | None:
+    """Why one stripe on top and one below (4PB without its outer supports) cannot hold a
+    rigid beam: their equal and opposite loads P, a gap g [m] apart along x at the least,
+    make a couple P g that only the stripes' friction forces, at most μ_w P each and a
+    depth D apart, can balance: the beam turns unless g ≤ μ_w D (rigid-body statics).
+
+    Args:
+        walls: [(x centre [m], up: +1 bottom / −1 top, half width [m])].
+        depth: D [m].
+        friction: μ_w of the stripes.
+
+    Returns:
+        The reason, or None (also for any other layout).
+    """
+    up = np.array([v[1] for v in walls])
+    if len(walls) != 2 or up.sum() != 0.0:
+        return None
+    (x1, _, h1), (x2, _, h2) = walls
+    gap = abs(x2 - x1) - h1 - h2
+    reach = friction * depth
+    if gap <= reach + 1e-9:
+        return None
+    return (f"without the outer supports the stripes' friction holds the beam only if their "
+            f"gap g = S - w is at most mu_w D ({gap * 1e3:.4g} mm > {friction:.3g} x "
+            f"{depth * 1e3:.4g} mm = {reach * 1e3:.4g} mm): stripes at least "
+            f"{(gap - reach) * 1e3:.4g} mm wider, a shorter span, or the outer supports")
 
 
 def _real(setup: Setup) -> Assembly:
@@ -558,7 +591,8 @@ class Bending:
                              "(equilibrium_reached = 0); make the beam again")
         g = self.geometry(setup)
         why = layout_problem(list(zip(g.wall_x, g.wall_up, g.wall_half, strict=True)),
-                             float(g.lo[0]), float(g.hi[0]))
+                             float(g.lo[0]), float(g.hi[0]), g.depth,
+                             loading_of(self, setup).wall_friction)
         if why:
             raise ValueError(f"specimen: {why}")
         for x, u, h in zip(g.wall_x, g.wall_up, g.wall_half, strict=True):

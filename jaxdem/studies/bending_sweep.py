@@ -194,11 +194,19 @@ def layout_problem_at(kind: str, depth: float, layout: Layout,
                       mean_diameter: float = MADE_MEAN_DIAMETER) -> str | None:
     """Why the stripes of a member's test would not fit its made beam
     (:func:`jaxdem.labtests.bending.layout_problem`), or None."""
+    walls, length = member_walls(kind, depth, layout, mean_diameter)
+    return layout_problem(walls, 0.0, length)
+
+
+def member_walls(kind: str, depth: float, layout: Layout,
+                 mean_diameter: float = MADE_MEAN_DIAMETER
+                 ) -> tuple[list[tuple[float, float, float]], float]:
+    """The stripes of a member's test on its made beam (x from 0 to L) and L [m]
+    (:func:`jaxdem.labtests.bending.wall_layout`)."""
     span, w, ws = made_sizes(kind, depth, layout, mean_diameter)
     length = default_length(kind, depth, span, w, ws, mean_diameter, layout.outer_overhang)
-    walls = wall_layout(kind, 0.5 * length, length, span, w, ws, mean_diameter,
-                        layout.outer_supports, layout.outer_overhang)
-    return layout_problem(walls, 0.0, length)
+    return wall_layout(kind, 0.5 * length, length, span, w, ws, mean_diameter,
+                       layout.outer_supports, layout.outer_overhang), length
 
 
 def sweep_settings(loading: Loading, layout: Layout) -> dict:

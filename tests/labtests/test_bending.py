@@ -27,6 +27,7 @@ from jaxdem.labtests.bending import (  # noqa: E402
     cut_notches,
     default_length,
     default_loading,
+    friction_gap_problem,
     nominal_strength,
     notch_crossings,
     rebar,
@@ -110,6 +111,29 @@ def test_four_point_bending_walls_and_the_variant_without_outer_supports(long_be
     assert len(st2.walls) == 2
     with pytest.raises(ValueError, match="outer_supports"):
         Bending("3pb-rebar", outer_supports=False)
+
+
+def test_the_variant_without_outer_supports_needs_the_stripes_friction_to_hold_the_beam(
+        long_beam):
+    """Rigid-body statics: the two stripes' loads P, a gap g = S − w apart, make a couple P g
+    that only their friction (at most μ_w P each, a depth D apart) balances: g ≤ μ_w D."""
+    d = 0.06  # D [m]; one stripe on top, one below, centres 60 mm apart
+    for w, mu, held in ((0.020, 0.5, False), (0.030, 0.5, True), (0.0299, 0.5, False),
+                        (0.040, 0.5, True), (0.040, 0.0, False), (0.060, 0.0, True)):
+        walls = [(0.1, -1.0, 0.5 * w), (0.16, 1.0, 0.5 * w)]
+        why = friction_gap_problem(walls, d, mu)
+        assert (why is None) == held, (w, mu, why)
+    assert "mm" in friction_gap_problem([(0.1, -1.0, 0.01), (0.16, 1.0, 0.01)], d, 0.5)
+    # the full four-point layout and three-point bending are held by their supports
+    three = [(0.1, -1.0, 0.003), (0.05, 1.0, 0.003), (0.15, 1.0, 0.003)]
+    assert friction_gap_problem(three, d, 0.0) is None
+    # the test refuses the variant on the 60 mm deep beam (S = D) with w = 20 mm, not 40 mm
+    s = Setup(long_beam, material=chapter4_material(math.inf),
+              strengths=chapter4_strengths(math.inf))
+    with pytest.raises(ValueError, match="friction"):
+        Bending("4pb", outer_supports=False).check(s)
+    Bending("4pb", outer_supports=False, load_width=0.04).check(s)
+    Bending("4pb", load_width=0.02).check(s)  # with its outer supports
 
 
 def test_the_outer_supports_overhang_sets_their_distance_from_the_ends(long_beam):
