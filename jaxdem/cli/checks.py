@@ -440,6 +440,7 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
         raise Refusal("--no-outer-supports applies only to the 4pb kinds (4pb, 4pb-notched)",
                       "--no-outer-supports")
     _overhang_applies(args, any(k.startswith("4pb") for k in kinds))
+    _kinds_stop_fraction(args, kinds)
     layout = Layout(lam=args.lam, load_width=None if args.load_width_mm is None else
                     args.load_width_mm * 1e-3, outer_supports=not args.no_outer_supports,
                     outer_overhang=_overhang(args))
@@ -459,6 +460,22 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
     _loading_steps(args)
     _assembly_dir(args)
     _outputs(args, [("--out", args.out)])
+
+
+def _kinds_stop_fraction(args: argparse.Namespace, kinds: list[str]) -> None:
+    """--stop-fraction not given: the kinds' default (labtests.bending.default_loading),
+    refused where the kinds' defaults differ."""
+    from jaxdem.labtests.bending import default_loading
+
+    if given(args, "stop_fraction"):
+        return
+    stops = sorted({default_loading(k).stop_fraction for k in kinds})
+    if len(stops) > 1:
+        raise Refusal(f"--stop-fraction: give it for --kind {','.join(kinds)}: their defaults "
+                      f"differ ({' and '.join(map(number_text, stops))} of the peak; 0.3 for "
+                      f"3pb-rebar, whose load reloads after the falls its rebar bridges)",
+                      "--stop-fraction")
+    args.stop_fraction = stops[0]
 
 
 def _notched_beam_source(args: argparse.Namespace):
@@ -797,7 +814,11 @@ GENESIS_MEAN_DIAMETER = 2.46e-3  # [m] uniform radii 0.8-1.66 mm (the genesis' d
 
 
 def check_bending(args: argparse.Namespace) -> None:
+    from jaxdem.labtests.bending import default_loading
+
     _bending_applies(args)
+    if args.stop_fraction is None:
+        args.stop_fraction = default_loading(args.kind).stop_fraction
     args.specimen = None
     if args.assembly is not None:
         _not_beside_assembly(args, ("depth_mm", "length_mm", "assembly_dir"), what="beam")

@@ -335,7 +335,8 @@ def _sweep_bending(args: argparse.Namespace) -> int:
     from jaxdem.studies import bending_sweep
 
     loading = dataclasses.replace(
-        default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
+        default_loading(args.kind[0]), velocity=args.load_speed_m_per_s,
+        ramp_steps=args.ramp_steps,
         stop_fraction=args.stop_fraction, max_steps=args.max_steps,
         record_every=args.record_every, wall_friction=args.wall_friction,
         rigid_restraint=bool(args.rigid_restraint), **_time_step(args))
@@ -683,7 +684,7 @@ def cmd_bending(args: argparse.Namespace) -> int:
     from jaxdem.specimens.beams import cached_beam
 
     loading = dataclasses.replace(
-        default_loading(), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
+        default_loading(args.kind), velocity=args.load_speed_m_per_s, ramp_steps=args.ramp_steps,
         stop_fraction=args.stop_fraction, max_steps=args.max_steps,
         record_every=args.record_every, wall_friction=args.wall_friction,
         rigid_restraint=bool(args.rigid_restraint), **_time_step(args))

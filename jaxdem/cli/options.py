@@ -343,7 +343,8 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
          choices=("quasi-static", "thesis", "thesis-strain-rate"))
     flag(q, "--ramp-steps", "steps over which the walls reach their speed", 2000, rng=RAMP)
     flag(q, "--stop-fraction", "stop once the load has fallen below this fraction of its "
-                               "peak", 0.7, rng=STOP, unit=False)
+                               "peak (sweep bending --kind 3pb-rebar: 0.3 unless given)", 0.7,
+         rng=STOP, unit=False)
     flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
          1_000_000, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 100, rng=RECORD)
@@ -415,7 +416,8 @@ def _bending_parser(sub, func) -> None:
     flag(q, "--load-speed-m-per-s", "terminal speed of the load stripe", 0.04, rng=SPEED)
     flag(q, "--ramp-steps", "steps over which the stripe reaches its speed", 2000, rng=RAMP)
     flag(q, "--stop-fraction", "stop once the load has fallen below this fraction of its "
-                               "peak", 0.7, rng=STOP, unit=False)
+                               "peak", None, rng=STOP, unit=False,
+         default_text="labtests.bending.default_loading: 0.7; 0.3 for --kind 3pb-rebar")
     flag(q, "--max-steps", "the most steps of the loading (a multiple of --record-every)",
          1_000_000, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 100, rng=RECORD)

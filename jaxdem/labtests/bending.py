@@ -86,18 +86,30 @@ def chapter4_strengths(beta: float) -> tuple[Strength, Strength]:
     return thesis_strengths(beta, 2)
 
 
-def default_loading() -> Loading:
+REBAR_STOP_FRACTION = 0.3  # 3PB with a rebar: the falls the rebar bridges reload (docs)
+
+
+def default_loading(kind: str) -> Loading:
     """The bending tests' loading: the top load stripe at 0.04 m/s (Appendix A's three-point
     bending, the only loading speed the thesis states for a bending test; MODEL.md A18's
     0.05 m/s is the other tests'), ramped over 2,000 steps; the test stops when the load has
-    fallen below 70 % of its peak (Figures 4.8 and 4.10 follow the post-peak down to 70 %);
-    stripes and supports have the particles' friction μ_w = 0.5 (Table 4.1's μ; the thesis
-    does not state it), so that the beam does not drift sideways on them.
+    fallen below 70 % of its peak (Figures 4.8 and 4.10 follow the post-peak down to 70 %),
+    30 % for three-point bending with a rebar, whose load reloads after the falls the rebar
+    bridges (in jaxdem's runs those fell to 48–57 % of their peak, the collapses to 28 % or
+    less: docs/bending.md); stripes and supports have the particles' friction μ_w = 0.5
+    (Table 4.1's μ; the thesis does not state it), so that the beam does not drift sideways
+    on them.
+
+    Args:
+        kind: '3pb-rebar', '4pb-notched' or '4pb'.
 
     Returns:
         The :class:`~jaxdem.labtests.loading.Loading`.
     """
-    return Loading(velocity=0.04, ramp_steps=2000, stop_fraction=0.7, max_steps=1_000_000,
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    stop = REBAR_STOP_FRACTION if kind == "3pb-rebar" else 0.7
+    return Loading(velocity=0.04, ramp_steps=2000, stop_fraction=stop, max_steps=1_000_000,
                    wall_friction=0.5)
 
 
@@ -577,7 +589,7 @@ class Bending:
                 "4pb": "four-point bending"}[self.kind]
 
     def default_loading(self) -> Loading:
-        return default_loading()
+        return default_loading(self.kind)
 
     def check(self, setup: Setup) -> None:
         """Refuse a 3D specimen, a failed genesis, stripes that do not fit on the beam or

@@ -332,7 +332,8 @@ def sweep(members: list[BendingMember], out: str, assembly_dir: str,
         out: the dataset file.
         assembly_dir: folder of made beams.
         layout: the geometry knobs (default :class:`Layout`).
-        loading: default :func:`jaxdem.labtests.bending.default_loading`.
+        loading: default :func:`jaxdem.labtests.bending.default_loading` of the members'
+            kind (refused for kinds whose defaults differ).
         batch_size: members per batched call.
         progress: show progress.
         devices: local devices a batch is sharded over.
@@ -349,7 +350,13 @@ def sweep(members: list[BendingMember], out: str, assembly_dir: str,
     if not members:
         raise ValueError("sweep: give at least one member (plan)")
     layout = Layout() if layout is None else layout
-    loading = default_loading() if loading is None else loading
+    if loading is None:
+        loadings = {default_loading(m.kind) for m in members}
+        if len(loadings) > 1:
+            raise ValueError("loading: the members' kinds have different default loadings "
+                             "(stop_fraction 0.3 for 3pb-rebar, 0.7 for the four-point "
+                             "kinds): give one")
+        loading = loadings.pop()
     want = json.loads(json.dumps(sweep_settings(loading, layout)))  # as saved
     parts = out + ".parts"
     return interruptible(lambda: _sweep(members, out, parts, want, assembly_dir, layout,

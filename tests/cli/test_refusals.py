@@ -281,6 +281,8 @@ CASES = [
     ("bending-no-outer-narrow", ["bending", "--kind", "4pb", "--depth-mm", "100",
                                  "--load-width-mm", "20", "--no-outer-supports"],
      "--no-outer-supports", "mm"),
+    ("sweep-bending-mixed-stop", ["sweep", "bending", "--kind", "3pb-rebar,4pb", "--out",
+                                  f"{T}/m.nc"], "--stop-fraction", ""),
     ("sweep-bending-no-outer-deep", ["sweep", "bending", "--kind", "4pb", "--depth-mm",
                                      "100,160", "--load-width-mm", "70",
                                      "--no-outer-supports", "--out", f"{T}/m.nc"],

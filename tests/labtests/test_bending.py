@@ -249,7 +249,14 @@ def test_table_4_1_defaults():
     assert (n.a, n.b, s.a, s.b) == (50e6, 5e6, 20e6, 2e6)
     n, _ = chapter4_strengths(0.1)
     assert (n.a, n.b) == (15e6, 1.5e6)  # Section 4.5.2's β = 0.1
-    assert default_loading().velocity == 0.04
+    assert default_loading("4pb").velocity == 0.04
+    # the rebar beams stop at 30 % of the peak, the others at 70 %
+    assert default_loading("3pb-rebar").stop_fraction == 0.3
+    assert default_loading("4pb").stop_fraction == default_loading("4pb-notched").stop_fraction \
+        == 0.7
+    assert Bending("3pb-rebar").default_loading() == default_loading("3pb-rebar")
+    with pytest.raises(ValueError, match="kind"):
+        default_loading("5pb")
 
 
 def test_orientation_histogram_of_hand_made_cracks():
@@ -285,7 +292,7 @@ def test_orientation_histogram_of_hand_made_cracks():
 
 
 def test_short_three_point_bending_run_breaks_bonds_and_reads_its_peak(small):
-    loading = dataclasses.replace(default_loading(), max_steps=30_000)
+    loading = dataclasses.replace(default_loading("3pb-rebar"), max_steps=30_000)
     ds = bending(small, kind="3pb-rebar", loading=loading)
     at = ds.attrs
     assert at["test"] == "three-point bending (rebar)" and at["kind"] == "3pb-rebar"

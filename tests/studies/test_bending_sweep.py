@@ -58,11 +58,18 @@ def test_plan_and_keys():
     assert bending_sweep.layout_problem_at("3pb-rebar", 0.05, lay) is None
 
 
+def test_kinds_with_different_default_loadings_need_one_given(tmp_path):
+    mixed = bending_sweep.plan(["3pb-rebar", "4pb"], [0.05], [math.inf], [0])
+    with pytest.raises(ValueError, match="loading"):  # 0.3 and 0.7: refused before compute
+        bending_sweep.sweep(mixed, str(tmp_path / "m.nc"), str(tmp_path))
+    assert not any(tmp_path.iterdir())
+
+
 def test_tiny_sweep_is_stopped_refused_with_other_settings_and_resumed(beams, tmp_path,
                                                                       monkeypatch, capsys):
     out = tmp_path / "sweep.nc"
     members = bending_sweep.plan(["3pb-rebar"], [DEPTH], [math.inf], [0, 1])
-    loading = dataclasses.replace(default_loading(), max_steps=STEPS)
+    loading = dataclasses.replace(default_loading("3pb-rebar"), max_steps=STEPS)
     layout = bending_sweep.Layout(lam=LAM)
     real = bending_sweep.run_tests
     calls = []
@@ -149,7 +156,7 @@ def test_members_of_a_bucket_run_at_their_own_time_step_as_alone(tmp_path):
     for s, b in beams.items():
         save(b, beam_file(d, length, DEPTH, s))
     members = bending_sweep.plan(["3pb-rebar"], [DEPTH], [math.inf], [0, 1])
-    loading = dataclasses.replace(default_loading(), max_steps=3000)
+    loading = dataclasses.replace(default_loading("3pb-rebar"), max_steps=3000)
     runs = bending_sweep.run_members(members, str(d), loading, layout, batch_size=2)
     ds = bending_sweep.combine(runs, members).isel(kind=0, depth=0, beta=0)
     dt = ds["dt"].values
