@@ -359,6 +359,13 @@ def _sweep_bending(args: argparse.Namespace) -> int:
                       f"{float(np.nanmean(sel.peak_load)) / 1e3:.1f} kN/m, broken at the peak "
                       f"{' '.join(str(int(v)) for v in sel.n_broken_at_peak.values)}, "
                       f"stopped by {' / '.join(str(v) for v in sel.stopped_by.values)}")
+                lost = [int(v) for v, s in zip(sel.seed.values,
+                                               sel.load_lost_without_fracture.values,
+                                               strict=True) if s == 1]
+                if lost:
+                    print(f"  seeds {' '.join(map(str, lost))}: the load fell away with too "
+                          f"few bonds broken for a fracture (the beam gave way on its "
+                          f"stripes): no strength of the material")
     return _swept(ds.attrs, args.out)
 
 
@@ -710,6 +717,10 @@ def cmd_bending(args: argparse.Namespace) -> int:
           f"tensile, {at['n_shear_at_peak']} shear), {at['n_unbreakable_bonds']} unbreakable "
           f"bonds, {at['n_particles']} particles, {at['steps']} steps, "
           f"{at['wall_time_s']:.1f} s")
+    if at["load_lost_without_fracture"]:
+        print("bending: the load fell away with too few bonds broken for a fracture: the beam "
+              "gave way on its stripes (load_lost_without_fracture = 1); its peak is no "
+              "strength of the material")
     _write(ds, args.out)
     return _finished(args, ds)
 

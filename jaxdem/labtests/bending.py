@@ -499,6 +499,31 @@ def _real(setup: Setup) -> Assembly:
 
 
 
+def least_broken(n_bonds: int) -> int:
+    """The broken bonds a fall needs before the stop rule's ``fraction`` branch counts it
+    (:func:`stop_condition`): 1 % of the bonds, at least 20."""
+    return max(20, int(0.01 * n_bonds))
+
+
+def lost_without_fracture(load: np.ndarray, n_broken: int, n_bonds: int,
+                          fraction: float) -> bool:
+    """Whether a run ended with its load below half of ``fraction`` of the peak while fewer
+    bonds broke than the stop rule's fracture branch needs (:func:`least_broken`): the beam
+    gave way on its stripes (slid or turned), and its peak is no strength of the material.
+
+    Args:
+        load: [records] P [N/m].
+        n_broken: bonds broken by the end.
+        n_bonds: bonds of the beam.
+        fraction: the stop rule's fraction of the peak.
+    """
+    load = np.asarray(load, float)
+    load = load[np.isfinite(load)]
+    if not len(load) or load.max() <= 0.0:
+        return False
+    return bool(load[-1] < 0.5 * fraction * load.max() and n_broken < least_broken(n_bonds))
+
+
 def stop_condition(test: Bending, g: BeamGeometry, fraction: float, n_bonds: int,
                    persist: int = 3, window: float = POST_PEAK_WINDOW):
     """Past the peak: the load has stayed below ``fraction`` of its peak for ``persist``
@@ -506,7 +531,7 @@ def stop_condition(test: Bending, g: BeamGeometry, fraction: float, n_bonds: int
     peak, with at least 1 % of the bonds and 20 broken; or, whatever broke, below half of
     ``fraction`` over the same records and deflection (the Brazilian test's rule,
     :func:`jaxdem.labtests.brazilian.stop_condition`, on the load stripe)."""
-    least = max(20, int(0.01 * n_bonds))
+    least = least_broken(n_bonds)
 
     def cond(rec: dict) -> bool:
         c = test.curves(rec, g)
@@ -729,7 +754,8 @@ class Bending:
     def readouts(self, c: dict, rec: dict, catalog: dict, geo: BeamGeometry,
                  setup: Setup) -> dict:
         """The peak (load, deflection, nominal strength Eq. 31/32), the tensile and shear
-        micro-cracks at the peak and at the end, the unbreakable bonds (rebar or elastic
+        micro-cracks at the peak and at the end, whether the beam lost its load without
+        fracture (:func:`lost_without_fracture`), the unbreakable bonds (rebar or elastic
         zones; whether the rebar spans the supports), the geometry and the walls."""
         load = c["load"]
         k = int(np.argmax(load)) if len(load) else 0
@@ -748,6 +774,9 @@ class Bending:
             n_tensile_at_peak=int(np.sum(at_peak & (mode == 1))),
             n_shear_at_peak=int(np.sum(at_peak & (mode == 2))),
             n_tensile=int(np.sum(mode == 1)), n_shear=int(np.sum(mode == 2)),
+            load_lost_without_fracture=int(lost_without_fracture(
+                load, len(mode), setup.specimen.n_bonds - setup.padded_bonds,
+                loading_of(self, setup).stop_fraction)),
             kinetic_energy_fraction_at_peak=float(ke[k] / w[k]) if w[k] > 0 else math.nan,
             loading_wall_speed_m_s=loading_of(self, setup).velocity,
             length_m=geo.length, depth_m=geo.depth, thickness_m=geo.thickness,

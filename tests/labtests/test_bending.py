@@ -28,6 +28,7 @@ from jaxdem.labtests.bending import (  # noqa: E402
     default_length,
     default_loading,
     friction_gap_problem,
+    lost_without_fracture,
     nominal_strength,
     notch_crossings,
     rebar,
@@ -134,6 +135,19 @@ def test_the_variant_without_outer_supports_needs_the_stripes_friction_to_hold_t
         Bending("4pb", outer_supports=False).check(s)
     Bending("4pb", outer_supports=False, load_width=0.04).check(s)
     Bending("4pb", load_width=0.02).check(s)  # with its outer supports
+
+
+def test_a_load_that_falls_away_with_few_bonds_broken_is_no_fracture():
+    rise = np.linspace(0.0, 1e6, 50)
+    slid = np.r_[rise, np.linspace(1e6, 0.1e6, 20)]  # down to 10 % of the peak
+    # 2,000 bonds: the fracture branch needs 20 broken (1 %, at least 20)
+    assert lost_without_fracture(slid, 2, 2000, 0.7)
+    assert not lost_without_fracture(slid, 20, 2000, 0.7)  # enough broken: a fracture
+    assert lost_without_fracture(slid, 40, 5000, 0.7)  # 5,000 bonds need 50
+    held = np.r_[rise, np.linspace(1e6, 0.4e6, 20)]  # 40 %: above half of 0.7
+    assert not lost_without_fracture(held, 0, 2000, 0.7)
+    assert lost_without_fracture(np.r_[slid, np.nan], 0, 2000, 0.7)  # NaN past the end
+    assert not lost_without_fracture(np.zeros(5), 0, 2000, 0.7)
 
 
 def test_the_outer_supports_overhang_sets_their_distance_from_the_ends(long_beam):
@@ -306,4 +320,5 @@ def test_short_three_point_bending_run_breaks_bonds_and_reads_its_peak(small):
     assert at["n_tensile_at_peak"] + at["n_shear_at_peak"] == at["n_broken_at_peak"]
     assert at["rebar_spans_supports"] == 1 and at["n_unbreakable_bonds"] == 22
     assert at["deflection_at_peak_m"] > 0 and at["unstable"] == 0
+    assert at["load_lost_without_fracture"] == 0
     assert set(ds.crack_mode.values) <= {1, 2}
