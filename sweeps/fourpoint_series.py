@@ -2,7 +2,9 @@
 4pb` datasets: the nominal strength P/D per depth, load width and seed, its mean and spread
 over the seeds, and where the bonds broken by the peak lie (over the bottom-left or top-right
 outer support, within 0.3 D of the beam's end, or between them); the variant without the
-outer supports (`--no-outer-supports`) is told apart (`outer_supports`).
+outer supports (`--no-outer-supports`) is told apart (`outer_supports`), and so is a member
+whose load fell away with too few bonds broken for a fracture (`lost`,
+`jaxdem.labtests.bending.lost_without_fracture`, read off the histories).
 
     python sweeps/fourpoint_series.py results/bending_4pb_*.nc --json out.json
 
@@ -19,6 +21,8 @@ import tempfile
 import numpy as np
 import xarray as xr
 
+from jaxdem.labtests.bending import lost_without_fracture
+
 END_REGION = 0.3  # [D] how far from a beam end a crack counts as the outer support's
 
 
@@ -28,6 +32,7 @@ def members(path: str) -> list[dict]:
     with xr.open_dataset(path) as ds:
         w = float(ds.attrs["layout_load_width_m"])
         outer = bool(ds.attrs.get("layout_outer_supports", 1))
+        fraction = float(ds.attrs["stop_fraction"])
         for d in ds.depth.values:
             for b in ds.beta.values:
                 for s in ds.seed.values:
@@ -50,6 +55,8 @@ def members(path: str) -> list[dict]:
                         nominal_strength_mpa=1e-6 * float(m.nominal_strength),
                         n_broken_at_peak=int(by_peak.sum()),
                         **_regions(x, length, float(d)),
+                        lost=lost_without_fracture(load, int(np.nanmax(m.n_broken)),
+                                                   int(m.n_bonds), fraction),
                         steps=int(m.steps), stopped_by=str(m.stopped_by.values)))
     return out
 
@@ -66,18 +73,20 @@ def _regions(x: np.ndarray, length: float, depth: float) -> dict:
 def table(rows: list[dict]) -> str:
     """The members and, per depth and width, the seeds' mean and standard deviation."""
     lines = ["| w (mm) | outer supports | D (mm) | β | seed | σ_n (MPa) | broken by the "
-             "peak: left outer / between / right outer |", "|---|---|---|---|---|---|---|"]
+             "peak: left outer / between / right outer | lost its load without fracture |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=_key):
         lines.append(f"| {r['load_width_mm']:.0f} | {_yes(r['outer_supports'])} | "
                      f"{r['depth_mm']:.0f} | {r['beta']:g} | "
                      f"{r['seed']} | {r['nominal_strength_mpa']:.2f} | {r['left_outer']} / "
-                     f"{r['between']} / {r['right_outer']} |")
-    lines += ["", "| w (mm) | outer supports | β | D (mm) | seeds | mean σ_n (MPa) | s.d. |",
-              "|---|---|---|---|---|---|---|"]
+                     f"{r['between']} / {r['right_outer']} | {_yes(r['lost'])} |")
+    lines += ["", "| w (mm) | outer supports | β | D (mm) | seeds | mean σ_n (MPa) | s.d. | "
+              "left out: lost their load without fracture |",
+              "|---|---|---|---|---|---|---|---|"]
     for key, v in sorted(summary(rows).items(), key=lambda kv: (kv[0][0], not kv[0][1],
                                                                  *kv[0][2:])):
         lines.append(f"| {key[0]:.0f} | {_yes(key[1])} | {key[2]:g} | {key[3]:.0f} | "
-                     f"{v['seeds']} | {v['mean']:.2f} | {v['sd']:.2f} |")
+                     f"{v['seeds']} | {v['mean']:.2f} | {v['sd']:.2f} | {v['lost']} |")
     return "\n".join(lines)
 
 
@@ -90,15 +99,19 @@ def _yes(flag: bool) -> str:
 
 
 def summary(rows: list[dict]) -> dict:
-    """Mean and sample standard deviation of σ_n per (w, outer supports, β, D) [MPa]."""
+    """Mean and sample standard deviation of σ_n per (w, outer supports, β, D) [MPa] over
+    the members that did not lose their load without fracture (``lost``: how many did)."""
     groups: dict = {}
     for r in rows:
         groups.setdefault((r["load_width_mm"], r["outer_supports"], r["beta"],
-                           r["depth_mm"]), []).append(
-            r["nominal_strength_mpa"])
-    return {k: dict(seeds=len(v), mean=float(np.mean(v)),
-                    sd=float(np.std(v, ddof=1)) if len(v) > 1 else float("nan"))
-            for k, v in groups.items()}
+                           r["depth_mm"]), []).append(r)
+    out = {}
+    for k, g in groups.items():
+        v = [r["nominal_strength_mpa"] for r in g if not r["lost"]]
+        out[k] = dict(seeds=len(v), lost=len(g) - len(v),
+                      mean=float(np.mean(v)) if v else float("nan"),
+                      sd=float(np.std(v, ddof=1)) if len(v) > 1 else float("nan"))
+    return out
 
 
 def main() -> None:
