@@ -22,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from jaxdem.labtests.bending import lost_without_fracture
+from jaxdem.studies.bending_sweep import MADE_MEAN_DIAMETER
 
 END_REGION = 0.3  # [D] how far from a beam end a crack counts as the outer support's
 
@@ -56,7 +57,8 @@ def members(path: str) -> list[dict]:
                         n_broken_at_peak=int(by_peak.sum()),
                         **_regions(x, length, float(d)),
                         lost=lost_without_fracture(load, int(np.nanmax(m.n_broken)),
-                                                   int(m.n_bonds), fraction),
+                                                   float(m.measured_depth),
+                                                   MADE_MEAN_DIAMETER, fraction),
                         steps=int(m.steps), stopped_by=str(m.stopped_by.values)))
     return out
 

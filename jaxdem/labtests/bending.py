@@ -505,23 +505,26 @@ def least_broken(n_bonds: int) -> int:
     return max(20, int(0.01 * n_bonds))
 
 
-def lost_without_fracture(load: np.ndarray, n_broken: int, n_bonds: int,
-                          fraction: float) -> bool:
+def lost_without_fracture(load: np.ndarray, n_broken: int, ligament: float,
+                          mean_diameter: float, fraction: float) -> bool:
     """Whether a run ended with its load below half of ``fraction`` of the peak while fewer
-    bonds broke than the stop rule's fracture branch needs (:func:`least_broken`): the beam
-    gave way on its stripes (slid or turned), and its peak is no strength of the material.
+    bonds broke than half a crack across the beam's ligament would break (one bond per mean
+    particle diameter along a straight path: ligament/d̄): the beam gave way on its stripes
+    (slid or turned), and its peak is no strength of the material.
 
     Args:
         load: [records] P [N/m].
         n_broken: bonds broken by the end.
-        n_bonds: bonds of the beam.
+        ligament: [m] the depth a crack must cross (D; D − 2a for notched beams).
+        mean_diameter: d̄ [m] of the particles.
         fraction: the stop rule's fraction of the peak.
     """
     load = np.asarray(load, float)
     load = load[np.isfinite(load)]
     if not len(load) or load.max() <= 0.0:
         return False
-    return bool(load[-1] < 0.5 * fraction * load.max() and n_broken < least_broken(n_bonds))
+    return bool(load[-1] < 0.5 * fraction * load.max() and
+                n_broken < 0.5 * ligament / mean_diameter)
 
 
 def stop_condition(test: Bending, g: BeamGeometry, fraction: float, n_bonds: int,
@@ -775,7 +778,7 @@ class Bending:
             n_shear_at_peak=int(np.sum(at_peak & (mode == 2))),
             n_tensile=int(np.sum(mode == 1)), n_shear=int(np.sum(mode == 2)),
             load_lost_without_fracture=int(lost_without_fracture(
-                load, len(mode), setup.specimen.n_bonds - setup.padded_bonds,
+                load, len(mode), geo.depth - 2.0 * geo.notch_depth, geo.mean_diameter,
                 loading_of(self, setup).stop_fraction)),
             kinetic_energy_fraction_at_peak=float(ke[k] / w[k]) if w[k] > 0 else math.nan,
             loading_wall_speed_m_s=loading_of(self, setup).velocity,

@@ -408,8 +408,9 @@ SCALARS = {
     "n_tensile": ("n_tensile", "1", "tensile micro-cracks at the end"),
     "n_shear": ("n_shear", "1", "shear micro-cracks at the end"),
     "load_lost_without_fracture": ("load_lost_without_fracture", "1",
-                                   "1: the load fell away with too few bonds broken for a "
-                                   "fracture (the beam gave way on its stripes)"),
+                                   "1: the load fell away with fewer bonds broken than half "
+                                   "a crack across the ligament (the beam gave way on its "
+                                   "stripes)"),
     "n_particles": ("n_particles", "1", "particles of the beam"),
     "n_bonds": ("n_bonds", "1", "bonds of the beam"),
     "n_unbreakable_bonds": ("n_unbreakable_bonds", "1", "rebar or elastic-zone bonds"),

@@ -140,14 +140,15 @@ def test_the_variant_without_outer_supports_needs_the_stripes_friction_to_hold_t
 def test_a_load_that_falls_away_with_few_bonds_broken_is_no_fracture():
     rise = np.linspace(0.0, 1e6, 50)
     slid = np.r_[rise, np.linspace(1e6, 0.1e6, 20)]  # down to 10 % of the peak
-    # 2,000 bonds: the fracture branch needs 20 broken (1 %, at least 20)
-    assert lost_without_fracture(slid, 2, 2000, 0.7)
-    assert not lost_without_fracture(slid, 20, 2000, 0.7)  # enough broken: a fracture
-    assert lost_without_fracture(slid, 40, 5000, 0.7)  # 5,000 bonds need 50
+    # a 100 mm ligament of 2.5 mm particles: a crack across it breaks about 40 bonds
+    assert lost_without_fracture(slid, 2, 0.1, 2.5e-3, 0.7)
+    assert lost_without_fracture(slid, 19, 0.1, 2.5e-3, 0.7)
+    assert not lost_without_fracture(slid, 20, 0.1, 2.5e-3, 0.7)  # half a crack: fracture
+    assert lost_without_fracture(slid, 30, 0.2, 2.5e-3, 0.7)  # a deeper beam needs 40
     held = np.r_[rise, np.linspace(1e6, 0.4e6, 20)]  # 40 %: above half of 0.7
-    assert not lost_without_fracture(held, 0, 2000, 0.7)
-    assert lost_without_fracture(np.r_[slid, np.nan], 0, 2000, 0.7)  # NaN past the end
-    assert not lost_without_fracture(np.zeros(5), 0, 2000, 0.7)
+    assert not lost_without_fracture(held, 0, 0.1, 2.5e-3, 0.7)
+    assert lost_without_fracture(np.r_[slid, np.nan], 0, 0.1, 2.5e-3, 0.7)  # NaN past the end
+    assert not lost_without_fracture(np.zeros(5), 0, 0.1, 2.5e-3, 0.7)
 
 
 def test_the_outer_supports_overhang_sets_their_distance_from_the_ends(long_beam):
