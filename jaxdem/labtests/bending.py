@@ -499,12 +499,6 @@ def _real(setup: Setup) -> Assembly:
 
 
 
-def least_broken(n_bonds: int) -> int:
-    """The broken bonds a fall needs before the stop rule's ``fraction`` branch counts it
-    (:func:`stop_condition`): 1 % of the bonds, at least 20."""
-    return max(20, int(0.01 * n_bonds))
-
-
 def lost_without_fracture(load: np.ndarray, n_broken: int, ligament: float,
                           mean_diameter: float, fraction: float) -> bool:
     """Whether a run ended with its load below half of ``fraction`` of the peak while fewer
@@ -534,7 +528,7 @@ def stop_condition(test: Bending, g: BeamGeometry, fraction: float, n_bonds: int
     peak, with at least 1 % of the bonds and 20 broken; or, whatever broke, below half of
     ``fraction`` over the same records and deflection (the Brazilian test's rule,
     :func:`jaxdem.labtests.brazilian.stop_condition`, on the load stripe)."""
-    least = least_broken(n_bonds)
+    least = max(20, int(0.01 * n_bonds))
 
     def cond(rec: dict) -> bool:
         c = test.curves(rec, g)
