@@ -430,13 +430,11 @@ def wall_layout(kind: str, xc: float, length: float, span: float, load_width: fl
     return walls
 
 
-def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: float,
-                   depth: float | None = None, friction: float | None = None) -> str | None:
+def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: float
+                   ) -> str | None:
     """Why a wall layout (:func:`wall_layout`) does not fit a beam from ``x_lo`` to ``x_hi``
     [m]: a stripe past an end, two stripes on one face overlapping, a 4PB outer support
-    inside the inner stripes, or (given the beam's ``depth`` D [m] and the walls'
-    ``friction`` μ_w) one stripe on each face that cannot hold the beam
-    (:func:`friction_gap_problem`); or None."""
+    inside the inner stripes; or None."""
     x = np.array([v[0] for v in walls])
     up = np.array([v[1] for v in walls])
     half = np.array([v[2] for v in walls])
@@ -456,8 +454,6 @@ def layout_problem(walls: list[tuple[float, float, float]], x_lo: float, x_hi: f
     if len(walls) == 4 and not (x[2] + half[2] < x[0] - half[0] and
                                 x[3] - half[3] > x[1] + half[1]):
         return "the outer supports reach inside the inner stripes: a longer beam"
-    if depth is not None and friction is not None:
-        return friction_gap_problem(walls, depth, friction)
     return None
 
 
@@ -614,8 +610,9 @@ class Bending:
         return default_loading(self.kind)
 
     def check(self, setup: Setup) -> None:
-        """Refuse a 3D specimen, a failed genesis, stripes that do not fit on the beam or
-        overlap, a notch of a notched beam that still has bonds across it."""
+        """Refuse a 3D specimen, a failed genesis, stripes that do not fit on the beam,
+        overlap or cannot hold it (:func:`friction_gap_problem`), a notch of a notched beam
+        that still has bonds across it."""
         a = _real(setup)
         if a.dim != 2:
             raise ValueError("specimen: the bending tests are 2D (a beam along x, depth "
@@ -624,9 +621,9 @@ class Bending:
             raise ValueError("specimen: its genesis did not reach equilibrium "
                              "(equilibrium_reached = 0); make the beam again")
         g = self.geometry(setup)
-        why = layout_problem(list(zip(g.wall_x, g.wall_up, g.wall_half, strict=True)),
-                             float(g.lo[0]), float(g.hi[0]), g.depth,
-                             loading_of(self, setup).wall_friction)
+        walls = list(zip(g.wall_x, g.wall_up, g.wall_half, strict=True))
+        why = layout_problem(walls, float(g.lo[0]), float(g.hi[0])) or \
+            friction_gap_problem(walls, g.depth, loading_of(self, setup).wall_friction)
         if why:
             raise ValueError(f"specimen: {why}")
         for x, u, h in zip(g.wall_x, g.wall_up, g.wall_half, strict=True):
