@@ -463,19 +463,16 @@ def _check_bending_sweep(args: argparse.Namespace) -> None:
 
 
 def _kinds_stop_fraction(args: argparse.Namespace, kinds: list[str]) -> None:
-    """--stop-fraction not given: the kinds' default (labtests.bending.default_loading),
-    refused where the kinds' defaults differ."""
-    from jaxdem.labtests.bending import default_loading
+    """--stop-fraction not given: the kinds' default (labtests.bending
+    .shared_default_loading), refused where the kinds' defaults differ."""
+    from jaxdem.labtests.bending import shared_default_loading
 
     if given(args, "stop_fraction"):
         return
-    stops = sorted({default_loading(k).stop_fraction for k in kinds})
-    if len(stops) > 1:
-        raise Refusal(f"--stop-fraction: give it for --kind {','.join(kinds)}: their defaults "
-                      f"differ ({' and '.join(map(number_text, stops))} of the peak; 0.3 for "
-                      f"3pb-rebar, whose load reloads after the falls its rebar bridges)",
-                      "--stop-fraction")
-    args.stop_fraction = stops[0]
+    try:
+        args.stop_fraction = shared_default_loading(kinds).stop_fraction
+    except ValueError as e:
+        raise Refusal(f"--stop-fraction: give it: {e}", "--stop-fraction") from None
 
 
 def _notched_beam_source(args: argparse.Namespace):

@@ -113,6 +113,22 @@ def default_loading(kind: str) -> Loading:
                    wall_friction=0.5)
 
 
+def shared_default_loading(kinds) -> Loading:
+    """The default loading (:func:`default_loading`) that every one of ``kinds`` has.
+
+    Raises:
+        ValueError: where their defaults differ (stop_fraction 0.3 for 3pb-rebar, 0.7 for
+            the four-point kinds).
+    """
+    loadings = {default_loading(k) for k in kinds}
+    if len(loadings) > 1:
+        stops = " and ".join(f"{v:g}" for v in sorted({x.stop_fraction for x in loadings}))
+        raise ValueError(f"kinds {', '.join(kinds)} have different default loadings "
+                         f"(stop_fraction {stops} of the peak; 0.3 for 3pb-rebar, whose "
+                         f"load reloads after the falls its rebar bridges)")
+    return loadings.pop()
+
+
 @dataclasses.dataclass(frozen=True)
 class BeamGeometry:
     """A beam's geometry (SI): bounding box ``lo``, ``hi`` [2], ``centre`` [2], ``length`` L,

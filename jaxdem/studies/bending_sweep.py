@@ -48,9 +48,9 @@ from jaxdem.labtests.bending import (
     chapter4_strengths,
     cut_notches,
     default_length,
-    default_loading,
     default_width,
     layout_problem,
+    shared_default_loading,
     wall_layout,
 )
 from jaxdem.labtests.loading import Loading
@@ -332,8 +332,8 @@ def sweep(members: list[BendingMember], out: str, assembly_dir: str,
         out: the dataset file.
         assembly_dir: folder of made beams.
         layout: the geometry knobs (default :class:`Layout`).
-        loading: default :func:`jaxdem.labtests.bending.default_loading` of the members'
-            kind (refused for kinds whose defaults differ).
+        loading: default :func:`jaxdem.labtests.bending.shared_default_loading` of the
+            members' kinds (refused for kinds whose defaults differ).
         batch_size: members per batched call.
         progress: show progress.
         devices: local devices a batch is sharded over.
@@ -351,12 +351,10 @@ def sweep(members: list[BendingMember], out: str, assembly_dir: str,
         raise ValueError("sweep: give at least one member (plan)")
     layout = Layout() if layout is None else layout
     if loading is None:
-        loadings = {default_loading(m.kind) for m in members}
-        if len(loadings) > 1:
-            raise ValueError("loading: the members' kinds have different default loadings "
-                             "(stop_fraction 0.3 for 3pb-rebar, 0.7 for the four-point "
-                             "kinds): give one")
-        loading = loadings.pop()
+        try:
+            loading = shared_default_loading(sorted({m.kind for m in members}))
+        except ValueError as e:
+            raise ValueError(f"loading: give one: {e}") from None
     want = json.loads(json.dumps(sweep_settings(loading, layout)))  # as saved
     parts = out + ".parts"
     return interruptible(lambda: _sweep(members, out, parts, want, assembly_dir, layout,
