@@ -30,7 +30,7 @@ def main() -> None:
 
     from jaxdem.bench.throughput import write_json
     from jaxdem.labtests.bending import chapter4_material, chapter4_strengths
-    from jaxdem.labtests.uniaxial import uniaxial
+    from jaxdem.labtests.uniaxial import macro_properties
     from jaxdem.specimens.assembly import load
     from jaxdem.specimens.shipped import shipped_path
 
@@ -39,19 +39,8 @@ def main() -> None:
     rows = []
     for s in range(args.seeds):
         a = load(shipped_path(f"rect2d_60x120mm_seed{s}.nc"))
-        row = {"seed": s, "particles": int(a.n_particles), "bonds": int(a.n_bonds)}
-        for mode in ("compression", "tension"):
-            t = time.perf_counter()
-            ds = uniaxial(a, mode=mode, beta=math.inf, material=material,
-                          strengths=strengths, seed=s)
-            peak = float(ds.attrs["peak_stress_pa"])
-            if mode == "compression":
-                row.update(ucs_mpa=peak / 1e6, e_gpa=float(ds.attrs["young_modulus_pa"]) / 1e9,
-                           nu=float(ds.attrs["poisson_ratio"]))
-            else:
-                row.update(uts_mpa=abs(peak) / 1e6)
-            row[f"{mode}_stopped_by"] = str(ds.attrs.get("stopped_by", ""))
-            row[f"{mode}_wall_s"] = time.perf_counter() - t
+        row = {"seed": s, "particles": int(a.n_particles), "bonds": int(a.n_bonds),
+               **macro_properties(a, math.inf, material, strengths, s)}
         print(f"packing {s} ({row['particles']} disks): UCS {row['ucs_mpa']:.2f} MPa, UTS "
               f"{row['uts_mpa']:.2f} MPa, E' {row['e_gpa']:.2f} GPa, nu' {row['nu']:.3f} "
               f"({row['compression_stopped_by']} / {row['tension_stopped_by']}; "

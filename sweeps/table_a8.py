@@ -49,7 +49,7 @@ def main() -> None:
 
     from jaxdem.bench.throughput import write_json
     from jaxdem.labtests.notched_beam import appendix_a_material, appendix_a_strengths
-    from jaxdem.labtests.uniaxial import uniaxial
+    from jaxdem.labtests.uniaxial import macro_properties
     from jaxdem.specimens.assembly import load
     from jaxdem.specimens.shipped import shipped_path
 
@@ -62,20 +62,8 @@ def main() -> None:
             row = {"seed": s, "variant": variant, "particles": int(a.n_particles),
                    "bonds": int(a.n_bonds),
                    "refined_max_overlap_m": float(a.info.get("refined_max_overlap_m", 0.0)),
-                   "refined_unbonded": int(a.info.get("refined_unbonded", 0))}
-            for mode in ("compression", "tension"):
-                t = time.perf_counter()
-                ds = uniaxial(a, mode=mode, beta=BETA, material=material,
-                              strengths=strengths, seed=s)
-                peak = float(ds.attrs["peak_stress_pa"])
-                if mode == "compression":
-                    row.update(ucs_mpa=peak / 1e6,
-                               e_gpa=float(ds.attrs["young_modulus_pa"]) / 1e9,
-                               nu=float(ds.attrs["poisson_ratio"]))
-                else:
-                    row.update(uts_mpa=abs(peak) / 1e6)
-                row[f"{mode}_stopped_by"] = str(ds.attrs.get("stopped_by", ""))
-                row[f"{mode}_wall_s"] = time.perf_counter() - t
+                   "refined_unbonded": int(a.info.get("refined_unbonded", 0)),
+                   **macro_properties(a, BETA, material, strengths, s)}
             print(f"packing {s} {variant} ({row['particles']} disks): UCS {row['ucs_mpa']:.2f} "
                   f"MPa, UTS {row['uts_mpa']:.3f} MPa, E {row['e_gpa']:.2f} GPa, nu "
                   f"{row['nu']:.3f} ({row['compression_stopped_by']} / "

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import jax.numpy as jnp
 import numpy as np
@@ -399,6 +400,39 @@ def uniaxial(a: Assembly, mode: str = "compression", beta: float = math.inf,
                   loading=loading, dtype=str(jnp.dtype(dtype)), dt=dt, softening=softening)
     return run_test(Uniaxial(mode, confining), setup, progress=progress, save_state=save_state,
                     from_state=from_state, watch=watch)
+
+
+def macro_properties(a: Assembly, beta: float = math.inf, material: Material = Material(),
+                     strengths: tuple[Strength, Strength] | None = None, seed: int = 0
+                     ) -> dict:
+    """Unconfined compression and direct tension of one specimen (:func:`uniaxial`, each
+    mode's default loading): its macro-properties.
+
+    Args:
+        a: the specimen.
+        beta: softening coefficient β.
+        material: micro-parameters.
+        strengths: (normal, shear) bond strength laws (default Table 2.2 for β).
+        seed: seed of the per-bond strength draws.
+
+    Returns:
+        ``ucs_mpa``, ``uts_mpa`` (positive), ``e_gpa`` and ``nu`` (the compression test's
+        E′ and ν′), and per mode ``<mode>_stopped_by`` and ``<mode>_wall_s`` [s].
+    """
+    out = {}
+    for mode in ("compression", "tension"):
+        t = time.perf_counter()
+        ds = uniaxial(a, mode=mode, beta=beta, material=material, strengths=strengths,
+                      seed=seed)
+        peak = float(ds.attrs["peak_stress_pa"])
+        if mode == "compression":
+            out.update(ucs_mpa=peak / 1e6, e_gpa=float(ds.attrs["young_modulus_pa"]) / 1e9,
+                       nu=float(ds.attrs["poisson_ratio"]))
+        else:
+            out.update(uts_mpa=abs(peak) / 1e6)
+        out[f"{mode}_stopped_by"] = str(ds.attrs.get("stopped_by", ""))
+        out[f"{mode}_wall_s"] = time.perf_counter() - t
+    return out
 
 
 def triaxial(a: Assembly, confining: float, mode: str = "compression", **kw):
