@@ -488,8 +488,7 @@ def friction_gap_problem(walls: list[tuple[float, float, float]], depth: float,
     Returns:
         The reason, or None (also for any other layout).
     """
-    up = np.array([v[1] for v in walls])
-    if len(walls) != 2 or up.sum() != 0.0:
+    if len(walls) != 2 or walls[0][1] == walls[1][1]:  # not one on each face
         return None
     (x1, _, h1), (x2, _, h2) = walls
     gap = abs(x2 - x1) - h1 - h2
