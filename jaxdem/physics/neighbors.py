@@ -130,10 +130,19 @@ def _cell_filling(box: tuple[float, ...], cell_size: tuple[float, ...], dtype: s
     return jax.jit(lambda x: jnp.max(partition.count_cell_filling(x, b, c)))
 
 
+def _geometry(spec: NeighborSpec) -> NeighborSpec:
+    """The spec with only what jax-md's functions depend on (box, cutoff, skin) kept: its
+    origin, capacity, extra slots and rebuild test set to fixed values, so that a compiled
+    program keyed on it is shared by every list of one geometry."""
+    return NeighborSpec(skin=spec.skin, cutoff=spec.cutoff, origin=(), box=spec.box,
+                        capacity=0)
+
+
 @functools.partial(jax.jit, static_argnames=("spec", "cell_capacity"))
 def _empty_list(shifted: Array, spec: NeighborSpec, cell_capacity: int):
     """A jax-md list with every candidate slot (3^d cells of ``cell_capacity`` per particle)
-    empty and its reference at infinity, so that an update rebuilds it whole."""
+    empty and its reference at infinity, so that an update rebuilds it whole; ``spec`` is
+    static, given as :func:`_geometry` has it (one compile per geometry and capacity)."""
     from jax_md import partition
 
     n, d = shifted.shape
@@ -183,7 +192,7 @@ def jaxmd_list(spec: NeighborSpec, fns, shifted: Array):
     # "Computation compiled for 87 inputs but called with 78"); its functions are made
     # outside the trace of the empty list, too
     _cell_fns(spec), neighbor_fns(spec)
-    nbrs = _empty_list(shifted, spec, cell_capacity).update(shifted)
+    nbrs = _empty_list(shifted, _geometry(spec), cell_capacity).update(shifted)
     occupancy, full = _occupancy(nbrs.idx, n)
     if bool(full):  # every slot a pair: cannot tell jax-md's occupancy here
         return _canonical(spec, fns.allocate(shifted, extra_capacity=spec.extra))

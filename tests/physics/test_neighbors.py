@@ -140,3 +140,12 @@ def test_the_compiled_allocation_gives_jax_mds_own_list(dim, n, extra):
     moved = x + 0.3 * R
     np.testing.assert_array_equal(np.asarray(jax.jit(lambda nb, y: nb.update(y))(got, moved).idx),
                                   np.asarray(want.update(moved).idx))
+    # a spec that differs only in what jax-md does not depend on (the free list's capacity,
+    # the origin, the rebuild test) reuses the compiled empty list and finds the same pairs
+    import dataclasses
+
+    compiled = nbl._empty_list._cache_size()
+    other = dataclasses.replace(spec, capacity=7, origin=(-1.0,) * dim, rebuild_at=0.4)
+    again = nbl.jaxmd_list(other, nbl.neighbor_fns(other), x)
+    assert nbl._empty_list._cache_size() == compiled
+    np.testing.assert_array_equal(np.asarray(again.idx), np.asarray(got.idx))
