@@ -25,7 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-DENSE_MAX_DOF = 4000  # above this the solve is conjugate gradients, below a dense solve
+DENSE_MAX_DOF = 4000  # above this the solve is a sparse LU factorization, below a dense solve
+_LU: dict = {}  # the last sparse factorization: {digest of the matrix: SuperLU}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,7 +247,7 @@ def _system(model: StaticModel, active: ActiveSet, ratio):
 def _solve(model: StaticModel, rows, cols, vals, rhs, solver: str | None):
     """u with (K + εI) u = rhs; ε = 1e-9 of the mean diagonal removes the free rigid motions
     (the lateral translation; in 3D also the spin about the axis) and isolated particles."""
-    solver = solver or ("dense" if model.n_dof <= DENSE_MAX_DOF else "cg")
+    solver = solver or ("dense" if model.n_dof <= DENSE_MAX_DOF else "sparse")
     n = model.n_dof
     diag = jnp.zeros(n, vals.dtype).at[rows].add(jnp.where(jnp.asarray(rows == cols), vals,
                                                            0.0))
@@ -254,17 +255,49 @@ def _solve(model: StaticModel, rows, cols, vals, rhs, solver: str | None):
     if solver == "dense":
         k = jnp.zeros((n, n), vals.dtype).at[rows, cols].add(vals) + reg * jnp.eye(n)
         return jnp.linalg.solve(k, rhs)
-    if solver != "cg":
-        raise ValueError(f"solver must be 'dense' or 'cg', got {solver!r}")
+    if solver not in ("cg", "sparse"):
+        raise ValueError(f"solver must be 'dense', 'sparse' or 'cg', got {solver!r}")
     r_, c_ = jnp.asarray(rows), jnp.asarray(cols)
 
     def matvec(u):
         return jnp.zeros_like(u).at[r_].add(vals * u[c_]) + reg * u
 
+    if solver == "sparse":
+        def lu_solve(_, b):
+            out = jax.ShapeDtypeStruct(b.shape, b.dtype)
+            return jax.pure_callback(
+                lambda v, e, y: _host_lu(rows, cols, n, v, e).solve(np.asarray(y)).astype(
+                    y.dtype), out, vals, reg, b)
+
+        # K is symmetric: the one factorization serves the solve and its transpose, and
+        # custom_linear_solve differentiates implicitly through matvec
+        return jax.lax.custom_linear_solve(matvec, rhs, lu_solve, symmetric=True)
+
     inv = 1.0 / (diag + reg)
     u, _ = jax.scipy.sparse.linalg.cg(matvec, rhs, tol=1e-12, maxiter=20 * n,
                                       M=lambda v: inv * v)
     return u
+
+
+def _host_lu(rows: np.ndarray, cols: np.ndarray, n: int, vals, reg):
+    """SuperLU of K + εI (host scipy; a minimum-degree ordering on K + Kᵀ, symmetric mode),
+    kept for the next call with the same matrix (the backward pass of the same solve)."""
+    import hashlib
+
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spl
+
+    v = np.asarray(vals, np.float64)
+    e = float(reg)
+    key = hashlib.blake2b(v.tobytes() + np.float64(e).tobytes() + rows.tobytes()
+                          + cols.tobytes(), digest_size=16).digest()
+    if key not in _LU:
+        k = sps.coo_matrix((v, (rows, cols)), shape=(n, n)).tocsc() + e * sps.identity(
+            n, format="csc")
+        _LU.clear()
+        _LU[key] = spl.splu(k, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options=dict(SymmetricMode=True))
+    return _LU[key]
 
 
 def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: str | None = None,
@@ -340,9 +373,10 @@ def tangent_moduli(model: StaticModel, active: ActiveSet, e_c, ratio,
         active: the closed contacts (:func:`closed_set`).
         e_c: contact modulus E_c = Ē_c [Pa] (a JAX scalar: differentiable).
         ratio: stiffness ratio r = k_n/k_s = k̄_n/k̄_s (a JAX scalar: differentiable).
-        solver: 'dense' (jnp.linalg.solve) or 'cg' (Jacobi-preconditioned conjugate
-            gradients, matrix-free); None: dense up to :data:`DENSE_MAX_DOF` unknowns.
-            Both are differentiated implicitly (JAX's rules for solve and cg).
+        solver: 'dense' (jnp.linalg.solve), 'sparse' (scipy's SuperLU on the host, through
+            ``jax.lax.custom_linear_solve``) or 'cg' (Jacobi-preconditioned conjugate
+            gradients, matrix-free); None: dense up to :data:`DENSE_MAX_DOF` unknowns,
+            sparse above. All are differentiated implicitly.
 
     Returns:
         (E′ [Pa], ν′ [-]) as JAX scalars.

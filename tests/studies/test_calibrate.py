@@ -66,6 +66,24 @@ def test_static_moduli_scale_with_e_c_and_differentiate_implicitly(small):
     assert g > 0  # softer shear springs: a larger ν′
 
 
+@pytest.mark.parametrize("solver", ["sparse", "cg"])
+def test_the_sparse_and_iterative_solves_match_the_dense_one(small, solver):
+    """The solvers of large specimens (scipy's sparse LU on the host, the default above
+    DENSE_MAX_DOF unknowns, and conjugate gradients) give the dense solve's E′, ν′, closed
+    set and gradient in the stiffness ratio."""
+    _, m = small
+    act = closed_set(m, 6e-4)
+    other = closed_set(m, 6e-4, solver=solver)
+    for field in ("contacts", "top", "bottom", "stick"):
+        np.testing.assert_array_equal(getattr(other, field), getattr(act, field))
+    want = [float(v) for v in tangent_moduli(m, act, 50e9, 3.0, solver="dense")]
+    got = [float(v) for v in tangent_moduli(m, act, 50e9, 3.0, solver=solver)]
+    assert got == pytest.approx(want, rel=1e-6)
+    grad = [float(jax.grad(lambda r, s=s: tangent_moduli(m, act, 50e9, r, solver=s)[1])(3.0))
+            for s in ("dense", solver)]
+    assert grad[1] == pytest.approx(grad[0], rel=1e-5)
+
+
 def test_static_solve_brackets_the_dynamic_test(small):
     """The dynamic test (bonds that never break, 10–50 % of the final stress) lies between
     the static solve with every closed contact sticking and the one that lets the contacts
