@@ -13,7 +13,7 @@ import argparse
 import math
 import os
 
-from jaxdem.cli.options import THICKNESS
+from jaxdem.cli.options import BEAM_THICKNESS_MM, SWEEP_DISK_THICKNESS_MM, THICKNESS
 from jaxdem.common.kinds import ASSEMBLY_VARIABLES, CURVE_VARIABLES, describe_kind, file_kind
 from jaxdem.common.refusal import Refusal, check_input, check_output, number_text, open_netcdf
 
@@ -396,6 +396,7 @@ def check_sweep(args: argparse.Namespace) -> None:
         raise Refusal("--thickness-mm does not apply to a sweep: its 3D disks are made 10 mm "
                       "thick (jaxdem.studies.maps); run jaxdem brazilian for another "
                       "thickness", "--thickness-mm")
+    args.thickness_mm = SWEEP_DISK_THICKNESS_MM
     if args.dim == 3:
         _thickness(args, args.diameter_mm)
     if args.scheduler is not None:
@@ -509,6 +510,8 @@ def _check_notched_sweep(args: argparse.Namespace) -> None:
         raise Refusal("--rigid-restraint does not apply to sweep notched-beam (the cylinder "
                       "and the supports have friction)", "--rigid-restraint")
     args.specimen = None
+    if args.thickness_mm is None:
+        args.thickness_mm = BEAM_THICKNESS_MM
     a = _notched_beam_source(args)
     if a is not None:
         lo, hi = a.bounds()

@@ -23,6 +23,8 @@ from jaxdem.common.refusal import Range, Refusal, distinct, number_text
 RMAX_MM = 1.66
 SIDE = Range(8 * RMAX_MM, 10_000.0, "mm", low_open=True)  # specimen sides, disk diameters
 THICKNESS = Range(4 * RMAX_MM, 10_000.0, "mm")  # and at most the diameter (checks)
+BEAM_THICKNESS_MM = 25.0  # Section A.3's 3D notched beam, T of 104 x 30 x 25 mm
+SWEEP_DISK_THICKNESS_MM = 10.0  # the 3D slices of a Brazilian sweep (jaxdem.studies.maps)
 BETA = Range(0.0, math.inf, low_open=True)  # Setup, thesis_strengths
 SEED = Range(0, 2**31 - 1, integer=True)  # Setup
 SPEED = Range(0.0, 50.0, "m/s", low_open=True)  # Loading.velocity
@@ -324,9 +326,12 @@ def _brazilian_flags(q: argparse.ArgumentParser, sweep: bool = False) -> None:
     flag(q, "--dim", "2: a disk of unit thickness; 3: a slice of --thickness-mm", 2, type=int,
          choices=(2, 3))
     if sweep:
-        flag(q, "--thickness-mm", "refused when given: a sweep makes its 3D disks 10 mm thick "
-                                  "(jaxdem.studies.maps); jaxdem brazilian takes another", 10.0,
-             rng=THICKNESS)
+        flag(q, "--thickness-mm", "sweep brazilian: refused when given (a sweep makes its 3D "
+                                  "disks 10 mm thick, jaxdem.studies.maps; jaxdem brazilian "
+                                  "takes another); sweep notched-beam: the 3D beam's thickness "
+                                  "T", None, rng=THICKNESS,
+             default_text=f"{SWEEP_DISK_THICKNESS_MM:g} mm disks; {BEAM_THICKNESS_MM:g} mm "
+                          "beams (Section A.3)")
     else:
         flag(q, "--thickness-mm", "3D disk thickness (at most the diameter)", 10.0,
              rng=THICKNESS)
@@ -637,8 +642,8 @@ def _notched_beam_parser(sub, func) -> None:
          default_text="160 mm in 2D, 104 mm in 3D")
     flag(q, "--depth-mm", "beam depth H (when the genesis makes the beam)", None, rng=SIDE,
          default_text="60 mm in 2D, 30 mm in 3D")
-    flag(q, "--thickness-mm", "3D beam thickness T (when the genesis makes the beam)", 25.0,
-         rng=THICKNESS)
+    flag(q, "--thickness-mm", "3D beam thickness T (when the genesis makes the beam)",
+         BEAM_THICKNESS_MM, rng=THICKNESS)
     flag(q, "--span-mm", "span S between the supports", None, rng=STRIPE_MM,
          default_text="146.8/160 L (Section A.4.1's 146.8 mm on 160 mm)")
     flag(q, "--crack-mm", "depth a of the initial crack from the bottom face (below H)",

@@ -655,6 +655,33 @@ def test_seeds_take_a_count_or_a_list(tmp_path, monkeypatch):
     assert e.value.args == ([0.1, 1.0], [3, 4])
 
 
+def test_the_3d_notched_sweep_makes_the_thesis_beam_and_the_brazilian_sweep_its_slices(
+        tmp_path, monkeypatch):
+    """sweep notched-beam --dim 3 makes Section A.3's 104 x 30 x 25 mm beam, as jaxdem
+    notched-beam does (it once took the Brazilian sweep's 10 mm slice thickness), or the
+    --thickness-mm given; sweep brazilian --dim 3 still makes 10 mm slices."""
+    import jaxdem.studies.maps
+    import jaxdem.studies.notched_beam_sweep
+
+    def fake(members, out, beams, *a, **k):
+        raise Captured(beams.length, beams.depth, beams.thickness)
+
+    monkeypatch.setattr(jaxdem.studies.notched_beam_sweep, "sweep", fake)
+    base = ["sweep", "notched-beam", "--dim", "3", "--out", str(tmp_path / "m.nc")]
+    for extra, want in (([], 0.025), (["--thickness-mm", "20"], 0.02)):
+        with pytest.raises(Captured) as e:
+            main([*base, *extra])
+        assert e.value.args == pytest.approx((0.104, 0.03, want))
+
+    def fake_map(members, *a, **k):
+        raise Captured(k.get("thickness"), a)
+
+    monkeypatch.setattr(jaxdem.studies.maps, "sweep", fake_map)
+    with pytest.raises(Captured):
+        main(["sweep", "brazilian", "--dim", "3", "--diameter-mm", "40", "--out",
+              str(tmp_path / "b.nc")])
+
+
 def test_dim_beside_assembly_must_be_the_files(monkeypatch, capsys):
     """--dim beside --assembly is taken when it says the file's dimension (README, the
     Brazilian test's CLI test) and refused when it does not."""
