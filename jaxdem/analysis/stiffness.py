@@ -263,6 +263,12 @@ def _solve(model: StaticModel, rows, cols, vals, rhs, solver: str | None):
         return jnp.zeros_like(u).at[r_].add(vals * u[c_]) + reg * u
 
     if solver == "sparse":
+        if not any(isinstance(v, jax.core.Tracer) for v in (vals, rhs, reg)):
+            # concrete (closed_set, predictions): solved here, not in a callback, whose
+            # thread would wait for its operands on a one-core machine
+            lu = _host_lu(rows, cols, n, np.asarray(vals), float(reg))
+            return jnp.asarray(lu.solve(np.asarray(rhs)))
+
         def lu_solve(_, b):
             out = jax.ShapeDtypeStruct(b.shape, b.dtype)
             return jax.pure_callback(
