@@ -14,7 +14,8 @@ The runs (each on one core; the beam is made by the genesis once and kept in the
         --normal-strength-mpa 10 --strength-ratio 10 --out a6_w4.nc
     jaxdem sweep notched-beam $D --notch-depth-mm 8 --notch-width-mm 3,5,6 \\
         --normal-strength-mpa 10 --strength-ratio 10 --out a6_d8.nc
-    python sweeps/appendix_a_3d.py a4.nc a5.nc a6_w4.nc a6_d8.nc --json appendix_a_3d.json
+    python sweeps/appendix_a_3d.py a4.nc a5.nc a6_w4.nc a6_d8.nc \
+        --beam specimens/beam3d_L104xD30xT25mm_seed0.nc --json appendix_a_3d.json
 
 The thesis states neither β nor, for Tables A.5 and A.6, the strength ratio; β = 0.1 (Section
 A.2: 0.1 or ∞, and softening bonds are shown) and Table A.1's ratio 10 are used. Table A.3's
@@ -22,6 +23,13 @@ stages are the thesis' own (A–D before the crack, E its initiation, F the peak
 the sweep's are the load at 50/70/80/90 % of the peak on the way up, the first broken bond,
 the peak and 90/80 % after it (:data:`jaxdem.studies.notched_beam_sweep.STAGES`), so the
 stage rows compare shapes, not the same instants. Each cell is the mean over the seeds found.
+
+Two read-outs of the FPZ are given: the sweep's own (every AE event of the beam, Section
+A.4.2's bucket rule) and, with ``--beam`` (the beam the sweep cut its notches in), the zone
+grown from the notch tip (:func:`jaxdem.analysis.fpz.attached`: the events within two grain
+diameters of the tip line in the x-y plane, and every event chained to them by links of at
+most two grains; :data:`LINK_GRAINS`), which leaves out isolated events under the loading
+cylinder or at the supports.
 
 Prints the tables and writes them as JSON (atomically).
 """
@@ -47,14 +55,47 @@ TABLE_A5 = {10: 14.30, 20: 14.40, 50: 14.85}
 TABLE_A6 = {(0, 10): 14.90, (4, 10): 15.20, (4, 8): 15.36, (4, 6): 16.30, (4, 4): 16.80,
             (3, 8): 15.20, (5, 8): 14.90, (6, 8): 15.20}
 BETA, SIGMA_N, RATIO = 0.1, 10.0, 10.0  # the cells the thesis' tables hold fixed (see above)
+LINK_GRAINS = 2.0  # the zone's chain link and the anchors' reach, in grain diameters (the
+# bucket length of jaxdem.analysis.fpz)
 
 
-def members(paths: list[str]) -> list[dict]:
+def zone_readout(one, step: int, x_c: float, y_tip: float, y_mouth: float, grain: float
+                 ) -> dict:
+    """The FPZ grown from the notch tip (x_c, y_tip) [m] of one member (seed) at ``step``: its
+    length and width [mm] (the bucket rule on the attached events, lengths from the mouth at
+    y_mouth), their count and the crack's tip above the mouth."""
+    from jaxdem.analysis.fpz import attached, crack_tip_along, fpz_size
+
+    st = np.asarray(one.ae_step.values)
+    brk = np.asarray(one.ae_break_step.values)
+    pos = np.asarray(one.ae_position.values, float).reshape(len(st), -1)
+    ok = (st >= 0) & (st <= step)
+    p, b = pos[ok], (brk[ok] >= 0) & (brk[ok] <= step)
+    link = LINK_GRAINS * grain
+    anchors = np.hypot(p[:, 0] - x_c, p[:, 1] - y_tip) <= link
+    keep = attached(p, anchors, link) if len(p) else np.zeros(0, bool)
+    if not keep.any():
+        return dict(n=0, length_mm=math.nan, width_mm=math.nan, crack_tip_mm=math.nan)
+    axis, across = np.eye(3)[1], np.eye(3)[0]
+    origin = np.r_[x_c, y_mouth, 0.0]
+    tip = crack_tip_along(p[keep & b], axis, origin)
+    r = fpz_size(p[keep], grain, axis=axis, origin=origin, crack_tip=tip, across=across)
+    return dict(n=int(keep.sum()), length_mm=r["length"] / MM, width_mm=r["width"] / MM,
+                crack_tip_mm=math.nan if tip is None else tip / MM)
+
+
+def members(paths: list[str], beam: str | None = None) -> list[dict]:
     """Every member of the datasets with the seed mean of its read-outs: key (notch depth,
     width [mm], beta, sigma_n [MPa], ratio) -> peak FPZ width, length, load, CMOD [mm, N] and
     the stage table."""
     import xarray as xr
 
+    bounds = None
+    if beam is not None:
+        from jaxdem.specimens.assembly import load
+
+        lo, hi = load(beam).bounds()
+        bounds = (np.asarray(lo, float), np.asarray(hi, float))
     rows = {}
     for p in paths:
         ds = xr.open_dataset(p, engine="netcdf4").load()
@@ -74,7 +115,21 @@ def members(paths: list[str]) -> list[dict]:
                 fpz_length_ahead_mm=float(m.stage_fpz_length_ahead[i]) / MM,
                 fpz_width_mm=float(m.stage_fpz_width[i]) / MM,
                 n_events=float(m.stage_n_events[i])) for i, s in enumerate(ds.stage.values)}
-            rows[key] = dict(
+            zone = {}
+            if bounds is not None:
+                lo, hi = bounds
+                g = float(one.grain.mean())
+                steps = {"peak": [int(v) for v in np.atleast_1d(one.peak_catalog_step.values)]}
+                steps.update({str(s): [int(v) for v in np.atleast_1d(
+                    one.stage_step.values[..., i])] for i, s in enumerate(ds.stage.values)})
+                for name, per_seed in steps.items():
+                    reads = [zone_readout(one.isel(seed=k), st, 0.5 * (lo[0] + hi[0]),
+                                          lo[1] + float(one.notch_depth), lo[1], g)
+                             for k, st in enumerate(per_seed) if st >= 0]
+                    zone[name] = {c: float(np.mean([r[c] for r in reads])) if reads else
+                                  math.nan for c in ("n", "length_mm", "width_mm",
+                                                     "crack_tip_mm")}
+            rows[key] = dict(zone=zone,
                 seeds=[int(s) for s in one.seed.values], file=p,
                 peak_load_n=float(m.peak_load), cmod_at_peak_mm=float(m.cmod_at_peak) / MM,
                 fpz_width_mm=float(m.peak_fpz_width) / MM,
@@ -103,7 +158,8 @@ def tables(rows: list[dict]) -> dict:
         mine = None if base is None else base["stages"].get(st)
         out["a3"].append(dict(stage=st, thesis=dict(crack_tip_mm=tip, fpz_length_mm=length,
                                                     fpz_width_mm=width, cmod_mm=cmod),
-                              jaxdem=mine))
+                              jaxdem=mine, zone=None if base is None else
+                              base["zone"].get(st)))
     for q, w in TABLE_A4.items():
         r = find(rows, 10, 0, SIGMA_N, q)
         out["a4"].append(dict(ratio=q, thesis_fpz_width_mm=w, jaxdem=_peak(r)))
@@ -120,9 +176,11 @@ def tables(rows: list[dict]) -> dict:
 def _peak(r):
     if r is None:
         return None
-    return {k: r[k] for k in ("fpz_width_mm", "fpz_width_sd_mm", "fpz_length_mm",
-                              "crack_tip_mm", "peak_load_n", "cmod_at_peak_mm", "n_events",
-                              "n_tensile", "n_shear", "seeds")}
+    out = {k: r[k] for k in ("fpz_width_mm", "fpz_width_sd_mm", "fpz_length_mm",
+                             "crack_tip_mm", "peak_load_n", "cmod_at_peak_mm", "n_events",
+                             "n_tensile", "n_shear", "seeds")}
+    out["zone"] = r["zone"].get("peak")
+    return out
 
 
 def _f(v, fmt=".2f") -> str:
@@ -131,17 +189,20 @@ def _f(v, fmt=".2f") -> str:
 
 def show(t: dict) -> None:
     print("Table A.3 (a = 10 mm, w = 0): stage | thesis CMOD, tip, FPZ length, width (mm) | "
-          "jaxdem CMOD, tip, FPZ length (ahead), width (mm), events")
+          "jaxdem CMOD, tip, FPZ length (ahead), width (mm), events | zone from the notch: "
+          "length, width (mm), events")
     for r in t["a3"]:
-        th, m = r["thesis"], r["jaxdem"] or {}
+        th, m, z = r["thesis"], r["jaxdem"] or {}, r["zone"] or {}
         print(f"  {r['stage']} | {_f(th['cmod_mm'], '.3f')} {_f(th['crack_tip_mm'])} "
               f"{_f(th['fpz_length_mm'])} {_f(th['fpz_width_mm'])} | "
               f"{_f(m.get('cmod_mm'), '.4f')} {_f(m.get('crack_tip_mm'))} "
               f"{_f(m.get('fpz_length_mm'))} ({_f(m.get('fpz_length_ahead_mm'))}) "
-              f"{_f(m.get('fpz_width_mm'))} {_f(m.get('n_events'), '.0f')}")
+              f"{_f(m.get('fpz_width_mm'))} {_f(m.get('n_events'), '.0f')} | "
+              f"{_f(z.get('length_mm'))} {_f(z.get('width_mm'))} {_f(z.get('n'), '.0f')}")
     for name, col in (("a4", "ratio"), ("a5", "normal_strength_mpa")):
         print(f"Table {name.upper().replace('A', 'A.')}: {col} | thesis FPZ width | jaxdem FPZ "
-              "width, length, peak N, CMOD at peak mm, events (tensile/shear at the end)")
+              "width, length, peak N, CMOD at peak mm, events (tensile/shear at the end) | "
+              "zone from the notch: width, length, events")
         for r in t[name]:
             _peak_row(f"{r[col]:g}", r)
     print("Table A.6: notch width, length (mm) | thesis FPZ width | jaxdem (as above)")
@@ -151,18 +212,22 @@ def show(t: dict) -> None:
 
 def _peak_row(label: str, r: dict) -> None:
     m = r["jaxdem"] or {}
+    z = m.get("zone") or {}
     print(f"  {label} | {r['thesis_fpz_width_mm']:.2f} | {_f(m.get('fpz_width_mm'))} "
           f"{_f(m.get('fpz_length_mm'))} {_f(m.get('peak_load_n'), '.1f')} "
           f"{_f(m.get('cmod_at_peak_mm'), '.4f')} {_f(m.get('n_events'), '.0f')} "
-          f"({_f(m.get('n_tensile'), '.0f')}/{_f(m.get('n_shear'), '.0f')})")
+          f"({_f(m.get('n_tensile'), '.0f')}/{_f(m.get('n_shear'), '.0f')}) | "
+          f"{_f(z.get('width_mm'))} {_f(z.get('length_mm'))} {_f(z.get('n'), '.0f')}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sweeps", nargs="+", help="datasets of jaxdem sweep notched-beam --dim 3")
+    ap.add_argument("--beam", default=None, help="the beam file the sweeps cut (for the zone "
+                                                 "grown from the notch tip)")
     ap.add_argument("--json", default=None, help="write the tables here (atomically)")
     args = ap.parse_args()
-    rows = members(args.sweeps)
+    rows = members(args.sweeps, args.beam)
     t = tables(rows)
     show(t)
     if args.json:
@@ -178,8 +243,12 @@ def _spread(t: dict) -> dict:
     for name in ("a4", "a5", "a6"):
         mine = [r["jaxdem"]["fpz_width_mm"] for r in t[name] if r["jaxdem"]]
         th = [r["thesis_fpz_width_mm"] for r in t[name]]
+        zone = [r["jaxdem"]["zone"]["width_mm"] for r in t[name]
+                if r["jaxdem"] and r["jaxdem"]["zone"]]
         out[name] = dict(thesis=[min(th), max(th)],
-                         jaxdem=[float(np.min(mine)), float(np.max(mine))] if mine else None)
+                         jaxdem=[float(np.min(mine)), float(np.max(mine))] if mine else None,
+                         zone=[float(np.nanmin(zone)), float(np.nanmax(zone))] if zone
+                         else None)
     return out
 
 

@@ -144,6 +144,40 @@ def fpz_size(points: np.ndarray, grain: float, axis: np.ndarray | None = None,
                 n_events=int(len(p)))
 
 
+def attached(points: np.ndarray, anchors: np.ndarray, link: float) -> np.ndarray:
+    """The events of a cloud joined to its anchors through chains of events each closer than
+    ``link`` to the next: the process zone grown from a notch tip, without the isolated
+    events elsewhere (under a loading cylinder, at a support) that would stretch its length
+    and narrow its mean bucket width.
+
+    Args:
+        points: [e, d] event positions [m].
+        anchors: [e] bool, the events the zone starts from (e.g. those near the notch tip).
+        link: the largest gap [m] within a chain (e.g. two grain diameters).
+
+    Returns:
+        [e] bool: the anchors and every event chained to one.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    if not link > 0:
+        raise ValueError(f"link must be in (0, inf) m, got {link!r}")
+    p = np.asarray(points, float)
+    p = p.reshape(len(p), -1) if p.size else p.reshape(0, 2)
+    seed = np.asarray(anchors, bool).reshape(-1)
+    if len(seed) != len(p):
+        raise ValueError(f"anchors: one flag per event ({len(p)}), got {len(seed)}")
+    if not seed.any():
+        return np.zeros(len(p), bool)
+    pairs = cKDTree(p).query_pairs(link, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                       shape=(len(p), len(p)))
+    _, label = connected_components(graph, directed=False)
+    return np.isin(label, np.unique(label[seed]))
+
+
 def crack_tip_along(points: np.ndarray, axis: np.ndarray, origin: np.ndarray | None = None
                     ) -> float | None:
     """The tip of a crack along ``axis``: the largest s of its broken bonds ``points`` [m]

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from jaxdem.analysis.fpz import crack_tip_along, fpz_size, principal_axis
+from jaxdem.analysis.fpz import attached, crack_tip_along, fpz_size, principal_axis
 
 G = 1e-3  # [m] mean grain size
 
@@ -95,3 +95,24 @@ def test_process_zone_ahead_of_the_crack():
     assert fpz_size(slab, G, axis=[0.0, 1.0, 0.0])["width"] == pytest.approx(21e-3)
     with pytest.raises(ValueError, match="measure"):
         fpz_size(cloud, G, measure="area")
+
+
+def test_an_isolated_event_is_not_part_of_the_zone_grown_from_the_notch():
+    """A 6 × 10 mm block of events above a notch tip at the origin plus one event 14 mm
+    above it (as under a loading cylinder): the zone grown from the tip with links of two
+    grains leaves the far event out, and with it the 21 → 11 mm length and the bucket of
+    width one grain that halved the mean width; a link reaching it takes it back."""
+    block = grid(6e-3, 10e-3)
+    cloud = np.vstack([block, [[0.0, 24e-3]]])
+    near_tip = np.hypot(cloud[:, 0], cloud[:, 1]) <= 2 * G
+    keep = attached(cloud, near_tip, 2 * G)
+    assert keep.sum() == len(block) and not keep[-1]
+    whole = fpz_size(cloud, G, axis=[0.0, 1.0])
+    zone = fpz_size(cloud[keep], G, axis=[0.0, 1.0])
+    assert whole["length"] == pytest.approx(25e-3)
+    assert zone["length"] == pytest.approx(11e-3) and zone["width"] == pytest.approx(7e-3)
+    assert whole["width"] < zone["width"]
+    assert attached(cloud, near_tip, 15e-3).all()
+    assert not attached(cloud, np.zeros(len(cloud), bool), 2 * G).any()
+    with pytest.raises(ValueError, match="link"):
+        attached(cloud, near_tip, 0.0)
