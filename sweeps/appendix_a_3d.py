@@ -24,12 +24,13 @@ the sweep's are the load at 50/70/80/90 % of the peak on the way up, the first b
 the peak and 90/80 % after it (:data:`jaxdem.studies.notched_beam_sweep.STAGES`), so the
 stage rows compare shapes, not the same instants. Each cell is the mean over the seeds found.
 
-Two read-outs of the FPZ are given: the sweep's own (every AE event of the beam, Section
-A.4.2's bucket rule) and, with ``--beam`` (the beam the sweep cut its notches in), the zone
-grown from the notch tip (:func:`jaxdem.analysis.fpz.attached`: the events within two grain
-diameters of the tip line in the x-y plane, and every event chained to them by links of at
-most two grains; :data:`LINK_GRAINS`), which leaves out isolated events under the loading
-cylinder or at the supports.
+Two read-outs of the FPZ are given, both stored by the sweep: of every AE event of the beam
+(Section A.4.2's bucket rule), and of the zone grown from the notch tip
+(:func:`jaxdem.labtests.notched_beam.notch_zone`: the events within two grain diameters of the
+tip line in the x-y plane, and every event chained to them by links of at most two grains),
+which leaves out isolated events under the loading cylinder or at the supports. For datasets
+written before the sweep stored the zone, ``--beam`` (the beam the sweep cut its notches in)
+lets it be read from their AE catalogs.
 
 Prints the tables and writes them as JSON (atomically).
 """
@@ -55,33 +56,42 @@ TABLE_A5 = {10: 14.30, 20: 14.40, 50: 14.85}
 TABLE_A6 = {(0, 10): 14.90, (4, 10): 15.20, (4, 8): 15.36, (4, 6): 16.30, (4, 4): 16.80,
             (3, 8): 15.20, (5, 8): 14.90, (6, 8): 15.20}
 BETA, SIGMA_N, RATIO = 0.1, 10.0, 10.0  # the cells the thesis' tables hold fixed (see above)
-LINK_GRAINS = 2.0  # the zone's chain link and the anchors' reach, in grain diameters (the
-# bucket length of jaxdem.analysis.fpz)
 
 
 def zone_readout(one, step: int, x_c: float, y_tip: float, y_mouth: float, grain: float
                  ) -> dict:
-    """The FPZ grown from the notch tip (x_c, y_tip) [m] of one member (seed) at ``step``: its
-    length and width [mm] (the bucket rule on the attached events, lengths from the mouth at
-    y_mouth), their count and the crack's tip above the mouth."""
-    from jaxdem.analysis.fpz import attached, crack_tip_along, fpz_size
+    """The FPZ grown from the notch tip (x_c, y_tip) [m] of one member (seed) at ``step``, for
+    datasets written before the sweep stored it: its AE catalog at the end cut at ``step``,
+    read by :func:`jaxdem.labtests.notched_beam.notch_zone`; length and width [mm]."""
+    from jaxdem.labtests.notched_beam import notch_zone
 
     st = np.asarray(one.ae_step.values)
     brk = np.asarray(one.ae_break_step.values)
     pos = np.asarray(one.ae_position.values, float).reshape(len(st), -1)
     ok = (st >= 0) & (st <= step)
-    p, b = pos[ok], (brk[ok] >= 0) & (brk[ok] <= step)
-    link = LINK_GRAINS * grain
-    anchors = np.hypot(p[:, 0] - x_c, p[:, 1] - y_tip) <= link
-    keep = attached(p, anchors, link) if len(p) else np.zeros(0, bool)
-    if not keep.any():
-        return dict(n=0, length_mm=math.nan, width_mm=math.nan, crack_tip_mm=math.nan)
-    axis, across = np.eye(3)[1], np.eye(3)[0]
-    origin = np.r_[x_c, y_mouth, 0.0]
-    tip = crack_tip_along(p[keep & b], axis, origin)
-    r = fpz_size(p[keep], grain, axis=axis, origin=origin, crack_tip=tip, across=across)
-    return dict(n=int(keep.sum()), length_mm=r["length"] / MM, width_mm=r["width"] / MM,
-                crack_tip_mm=math.nan if tip is None else tip / MM)
+    z = notch_zone(pos[ok], (brk[ok] >= 0) & (brk[ok] <= step), x_c, y_mouth,
+                   y_tip - y_mouth, grain)
+    return _mm(z)
+
+
+def _mm(z: dict) -> dict:
+    return dict(n=z["zone_n_events"], length_mm=z["zone_length_m"] / MM,
+                width_mm=z["zone_width_m"] / MM, crack_tip_mm=z["zone_crack_tip_m"] / MM)
+
+
+def stored_zone(one, stages) -> dict:
+    """The zone read-outs the sweep stored (``peak_zone_*``, ``stage_zone_*``), seed means."""
+    m = one.mean("seed")
+    zone = {"peak": dict(n=float(m.peak_zone_n_events),
+                         length_mm=float(m.peak_zone_length) / MM,
+                         width_mm=float(m.peak_zone_width) / MM,
+                         crack_tip_mm=float(m.peak_zone_crack_tip) / MM)}
+    for i, st in enumerate(stages):
+        zone[str(st)] = dict(n=float(m.stage_zone_n_events[i]),
+                             length_mm=float(m.stage_zone_length[i]) / MM,
+                             width_mm=float(m.stage_zone_width[i]) / MM,
+                             crack_tip_mm=math.nan)
+    return zone
 
 
 def members(paths: list[str], beam: str | None = None) -> list[dict]:
@@ -116,7 +126,9 @@ def members(paths: list[str], beam: str | None = None) -> list[dict]:
                 fpz_width_mm=float(m.stage_fpz_width[i]) / MM,
                 n_events=float(m.stage_n_events[i])) for i, s in enumerate(ds.stage.values)}
             zone = {}
-            if bounds is not None:
+            if "peak_zone_width" in ds:
+                zone = stored_zone(one, ds.stage.values)
+            elif bounds is not None:
                 lo, hi = bounds
                 g = float(one.grain.mean())
                 steps = {"peak": [int(v) for v in np.atleast_1d(one.peak_catalog_step.values)]}

@@ -27,7 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxdem.analysis import acoustic_emission as ae
-from jaxdem.analysis.fpz import crack_tip_along, fpz_size
+from jaxdem.analysis.fpz import attached, crack_tip_along, fpz_size
 from jaxdem.common.validation import check_range
 from jaxdem.engine.loop import ChunkEnd
 from jaxdem.labtests import runner
@@ -57,6 +57,8 @@ CRACK_FRACTION = 0.1  # a/H of the initial crack when not given (the thesis give
 NOSE_FRACTION = 1.0 / 6.0  # the loading cylinder's radius / H when not given (none given)
 ZONE_HALF_FRACTION = 0.25  # the refined zone: |x − x_c| ≤ 0.25 H ...
 ZONE_HEIGHT_FRACTION = 0.5  # ... and y ≤ y_bottom + 0.5 H (Fig. A.7 is not in the text)
+LINK_GRAINS = 2.0  # the notch zone's chain link and the anchors' reach, in zone grain
+# diameters (the bucket length of jaxdem.analysis.fpz)
 CHUNK_RECORDS = 10  # records per chunk: the AE onsets are dated to a chunk's end
 
 
@@ -359,10 +361,60 @@ class AEWatch:
         return None
 
 
+def notch_zone(position: np.ndarray, broken: np.ndarray, crack_x: float, y_mouth: float,
+               crack_depth: float, grain: float) -> dict:
+    """The process zone grown from the notch tip: the events within ``LINK_GRAINS`` grain
+    diameters of the tip line (x_c, y_mouth + a) in the x-y plane, and every event chained to
+    them by links of at most that length (:func:`jaxdem.analysis.fpz.attached`); isolated
+    events under the loading cylinder or at the supports are left out.
+
+    Args:
+        position: [e, d] event positions [m] (x along the beam, y up; 3D z through it).
+        broken: [e] bool, the events whose bond is broken.
+        crack_x: x_c of the notch plane [m].
+        y_mouth: y of the crack mouth (the beam's bottom) [m].
+        crack_depth: a, the notch's depth [m].
+        grain: an event's width, the zone's mean particle diameter [m].
+
+    Returns:
+        ``zone_n_events``, ``zone_length_m`` and ``zone_width_m`` (Section A.4.2's bucket
+        rule along y from the mouth, widths across x) and ``zone_crack_tip_m`` (the zone's
+        furthest broken bond above the mouth); NaN with no event attached.
+    """
+    p = np.asarray(position, float)
+    dim = p.shape[1] if p.ndim == 2 and p.size else 2
+    p = p.reshape(-1, dim)
+    b = np.asarray(broken, bool).reshape(-1)
+    link = LINK_GRAINS * grain
+    anchors = np.hypot(p[:, 0] - crack_x, p[:, 1] - (y_mouth + crack_depth)) <= link
+    keep = attached(p, anchors, link) if len(p) else np.zeros(0, bool)
+    if not keep.any():
+        return dict(zone_n_events=0, zone_length_m=math.nan, zone_width_m=math.nan,
+                    zone_crack_tip_m=math.nan)
+    axis, across = np.eye(dim)[1], np.eye(dim)[0]
+    origin = np.r_[crack_x, y_mouth, np.zeros(dim - 2)]
+    tip = crack_tip_along(p[keep & b], axis, origin)
+    r = fpz_size(p[keep], grain, axis=axis, origin=origin, crack_tip=tip, across=across)
+    return dict(zone_n_events=int(keep.sum()), zone_length_m=r["length"],
+                zone_width_m=r["width"], zone_crack_tip_m=math.nan if tip is None else tip)
+
+
 def fpz_readouts(cat: dict, geo: NotchedBeamGeometry, prefix: str) -> dict:
-    """FPZ length and width of an AE catalog: of all its events and of those with
-    E₁ ≤ E ≤ E₂ (Fig. A.16's FPZ), along the crack line from its mouth; the crack's tip
-    (its furthest broken bond) and the process zone's length ahead of it."""
+    """FPZ length and width of an AE catalog: of all its events, of those with
+    E₁ ≤ E ≤ E₂ (Fig. A.16's FPZ), along the crack line from its mouth, and of the zone grown
+    from the notch tip (:func:`notch_zone`); the crack's tip (its furthest broken bond) and
+    the process zone's length ahead of it.
+
+    Args:
+        cat: the catalog: ``position`` [e, d] [m], ``energy`` [e] [J], ``break_step`` [e]
+            (−1: not broken).
+        geo: the beam's geometry (crack x, mouth, depth, the zone's grain).
+        prefix: put before every name (``peak_``, ``end_``).
+
+    Returns:
+        ``{prefix}n_events``, ``n_broken``, ``crack_tip_m``, ``fpz_[e1_e2_]length_m``,
+        ``fpz_[e1_e2_]width_m``, ``fpz_[e1_e2_]length_ahead_m`` and ``zone_*``.
+    """
     axis = np.eye(geo.dim)[1]
     origin = np.r_[geo.crack_x, float(geo.lo[1]), np.zeros(geo.dim - 2)]
     across = np.eye(geo.dim)[0]  # 3D: across the notch plane, not through the thickness
@@ -377,6 +429,8 @@ def fpz_readouts(cat: dict, geo: NotchedBeamGeometry, prefix: str) -> dict:
         out.update({f"{prefix}fpz_{tag}length_m": r["length"],
                     f"{prefix}fpz_{tag}width_m": r["width"],
                     f"{prefix}fpz_{tag}length_ahead_m": r["fpz_length"]})
+    zone = notch_zone(pos, broken, geo.crack_x, float(geo.lo[1]), geo.crack_depth, geo.grain)
+    out.update({f"{prefix}{k}": v for k, v in zone.items()})
     return out
 
 

@@ -256,7 +256,9 @@ def stage_variables(ds, geo: NotchedBeamGeometry) -> dict[str, tuple]:
     """The FPZ at :data:`STAGES` of one member's result ``ds`` (its AE catalog at the end):
     variables over ``stage``: ``stage_step``, ``stage_load``, ``stage_cmod`` [m],
     ``stage_n_events``, ``stage_crack_tip`` [m], ``stage_fpz_length``,
-    ``stage_fpz_width``, ``stage_fpz_length_ahead`` [m]."""
+    ``stage_fpz_width``, ``stage_fpz_length_ahead`` [m], and of the zone grown from the notch
+    tip (:func:`jaxdem.labtests.notched_beam.notch_zone`) ``stage_zone_n_events``,
+    ``stage_zone_length`` and ``stage_zone_width`` [m]."""
     rec = stage_records(np.asarray(ds["load"].values, float),
                         np.asarray(ds["n_broken"].values))
     cat = {"position": np.asarray(ds["ae_position"].values, float).reshape(-1, geo.dim),
@@ -265,7 +267,8 @@ def stage_variables(ds, geo: NotchedBeamGeometry) -> dict[str, tuple]:
     brk = np.asarray(ds["ae_break_step"].values)
     steps = np.asarray(ds["step"].values)
     cols = {k: [] for k in ("step", "load", "cmod", "n_events", "crack_tip", "fpz_length",
-                            "fpz_width", "fpz_length_ahead")}
+                            "fpz_width", "fpz_length_ahead", "zone_n_events", "zone_length",
+                            "zone_width")}
     for name in STAGES:
         k = rec[name]
         if k < 0:
@@ -285,6 +288,9 @@ def stage_variables(ds, geo: NotchedBeamGeometry) -> dict[str, tuple]:
         cols["fpz_length"].append(r["fpz_length_m"])
         cols["fpz_width"].append(r["fpz_width_m"])
         cols["fpz_length_ahead"].append(r["fpz_length_ahead_m"])
+        cols["zone_n_events"].append(r["zone_n_events"])
+        cols["zone_length"].append(r["zone_length_m"])
+        cols["zone_width"].append(r["zone_width_m"])
     unit = "N/m" if geo.dim == 2 else "N"
     meta = {"step": ("1", "step of the stage's record (-1 not reached)"),
             "load": (unit, "load P at the stage"), "cmod": ("m", "CMOD at the stage"),
@@ -292,7 +298,10 @@ def stage_variables(ds, geo: NotchedBeamGeometry) -> dict[str, tuple]:
             "crack_tip": ("m", "furthest broken bond from the crack mouth"),
             "fpz_length": ("m", "FPZ length of the events (Section A.4.2's rule)"),
             "fpz_width": ("m", "FPZ width of the events (buckets along the crack)"),
-            "fpz_length_ahead": ("m", "FPZ length ahead of the crack tip")}
+            "fpz_length_ahead": ("m", "FPZ length ahead of the crack tip"),
+            "zone_n_events": ("1", "events of the zone grown from the notch tip"),
+            "zone_length": ("m", "FPZ length of the zone grown from the notch tip"),
+            "zone_width": ("m", "FPZ width of the zone grown from the notch tip")}
     return {f"stage_{c}": ("stage", np.asarray(v, np.int64 if c == "step" else float),
                            {"units": meta[c][0], "long_name": meta[c][1]})
             for c, v in cols.items()}
@@ -492,6 +501,12 @@ SCALARS = {
                                                              "E1 <= E <= E2"),
     "peak_fpz_e1_e2_length_m": ("peak_fpz_e1_e2_length", "m", "FPZ length at the peak, "
                                                                "events E1 <= E <= E2"),
+    "peak_zone_n_events": ("peak_zone_n_events", "1", "events of the zone grown from the "
+                                                      "notch tip at the peak"),
+    "peak_zone_length_m": ("peak_zone_length", "m", "FPZ length of the notch zone at the peak"),
+    "peak_zone_width_m": ("peak_zone_width", "m", "FPZ width of the notch zone at the peak"),
+    "peak_zone_crack_tip_m": ("peak_zone_crack_tip", "m", "the notch zone's crack tip above "
+                                                          "the mouth at the peak"),
     "end_n_events": ("end_n_events", "1", "AE events at the end"),
     "end_n_broken": ("end_n_broken", "1", "broken bonds at the end"),
     "end_crack_tip_m": ("end_crack_tip", "m", "crack tip above the mouth at the end"),
@@ -525,7 +540,8 @@ EVENTS = {"ae_step": -1, "ae_break_step": -1, "ae_kind": -1, "ae_position": math
           "ae_damage": math.nan, "ae_energy": math.nan}
 STAGE_VARIABLES = ("stage_step", "stage_load", "stage_cmod", "stage_n_events",
                    "stage_crack_tip", "stage_fpz_length", "stage_fpz_width",
-                   "stage_fpz_length_ahead")
+                   "stage_fpz_length_ahead", "stage_zone_n_events", "stage_zone_length",
+                   "stage_zone_width")
 DIMS = ("notch_depth", "notch_width", "beta", "normal_strength", "strength_ratio", "seed")
 
 

@@ -18,6 +18,7 @@ from jaxdem.labtests.notched_beam import (
     appendix_a_strengths,
     default_loading,
     nose_height,
+    notch_zone,
     notched_beam,
     prepare,
 )
@@ -77,6 +78,37 @@ def test_tiny_notched_beam_end_to_end(beam):
     assert 0 < at["peak_fpz_width_m"] <= at["length_m"] + 2 * at["grain_m"]
     assert 0 < at["end_fpz_length_m"] <= at["depth_m"] + 2 * at["grain_m"]
     assert at["end_crack_tip_m"] <= at["depth_m"]
+    # the zone grown from the notch tip is a part of the peak's events, within the beam
+    assert 0 < at["peak_zone_n_events"] <= at["peak_n_events"]
+    assert 0 < at["peak_zone_width_m"] <= at["length_m"] + 2 * at["grain_m"]
+    assert 0 < at["peak_zone_length_m"] <= at["depth_m"] + 2 * at["grain_m"]
+
+
+def test_notch_zone_leaves_out_events_not_chained_to_the_tip():
+    """Events in a 6 × 10 mm block from a notch tip 4 mm above the mouth (x_c = 20 mm, mouth
+    at y = 1 mm), plus one event under the loading nose and one at a support: the zone is the
+    block (width and length its extent plus one grain of 1 mm), its crack tip the highest
+    broken event above the mouth; in 3D the thickness (z) does not widen
+    it; with no event near the tip the zone is empty."""
+    g, xc, y0, a = 1e-3, 20e-3, 1e-3, 4e-3
+    xs = np.arange(-3e-3, 3e-3 + 1e-12, 0.5e-3)
+    ys = np.arange(0.0, 10e-3 + 1e-12, 0.5e-3)
+    block = np.array([(xc + x, y0 + a + y) for y in ys for x in xs])
+    far = np.array([[xc, y0 + 25e-3], [xc - 18e-3, y0]])
+    pos = np.vstack([block, far])
+    broken = np.zeros(len(pos), bool)
+    broken[: 3 * len(xs)] = True  # the block's three lowest rows broke
+    z = notch_zone(pos, broken, xc, y0, a, g)
+    assert z["zone_n_events"] == len(block)
+    assert z["zone_width_m"] == pytest.approx(7e-3)
+    assert z["zone_length_m"] == pytest.approx(11e-3)  # the block's 10 mm plus one grain
+    assert z["zone_crack_tip_m"] == pytest.approx(a + 1e-3)
+    thick = np.array([(x, y, t) for x, y in block for t in (0.0, 5e-3, 10e-3)])
+    z3 = notch_zone(thick, np.zeros(len(thick), bool), xc, y0, a, g)
+    assert z3["zone_n_events"] == len(thick) and z3["zone_width_m"] == pytest.approx(7e-3)
+    assert math.isnan(z3["zone_crack_tip_m"])
+    none = notch_zone(far, np.zeros(2, bool), xc, y0, a, g)
+    assert none["zone_n_events"] == 0 and math.isnan(none["zone_width_m"])
 
 
 def beam3d() -> Assembly:

@@ -122,7 +122,8 @@ def test_tiny_sweep_batched_member_equals_a_lone_run_and_resumes(beam, tmp_path,
     assert e == int(sel.ae_total_count) > 0
     np.testing.assert_array_equal(sel.ae_step.values[:e], one.ae_step.values)
     np.testing.assert_allclose(sel.ae_energy.values[:e], one.ae_energy.values, rtol=1e-9)
-    for name in ("peak_fpz_width", "peak_fpz_length", "cmod_at_peak", "ae_total_energy"):
+    for name in ("peak_fpz_width", "peak_fpz_length", "cmod_at_peak", "ae_total_energy",
+                 "peak_zone_width", "peak_zone_length"):
         key = {"ae_total_energy": "ae_total_energy_j"}.get(name, name + "_m")
         assert float(sel[name]) == pytest.approx(one.attrs[key], rel=1e-9), name
     assert float(sel.peak_load) == pytest.approx(one.attrs["peak_load_n_per_m"], rel=1e-9)
