@@ -78,6 +78,15 @@ def main() -> None:
     ap.add_argument("--contact-3d", choices=("series", "literal"), default="series",
                     help="the 3D point-contact stiffness: 'series' 4E_c R_A R_B/(R_A + R_B) "
                          "(jaxdem's default), 'literal' Eq. 1's 2E_c(R_A + R_B) (PFC3D's)")
+    ap.add_argument("--start-beta", type=float, default=0.1,
+                    help="calibrate: the first estimate of β")
+    ap.add_argument("--start-sigma-mpa", type=float, default=None,
+                    help="calibrate: the first estimate of σ̄_c [MPa] (default 2 UTS)")
+    ap.add_argument("--static-e-factor", type=float, default=1.0,
+                    help="calibrate: E_dyn/E_static of the static predictor, as an earlier "
+                         "calibration on the same specimen measured it (a warm start)")
+    ap.add_argument("--spread", type=float, default=2.0,
+                    help="calibrate: the first round's candidates are β × 1/spread … spread")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     key = (args.model, args.dim)
@@ -136,9 +145,11 @@ def main() -> None:
     else:
         e, ucs, uts = LAB_TARGET[args.model]
         targets = Targets(e * GPA, None, ucs * MPA, uts * MPA)
+        sigma0 = 2 * targets.uts if args.start_sigma_mpa is None else args.start_sigma_mpa * MPA
         ds = calibrate(a, targets, beta=None, seeds=seeds, max_simulations=args.max_simulations,
-                       start=Micro(ratio=4.0, sigma_c=2 * targets.uts,
-                                   tau_c=SHEAR_RATIO * 2 * targets.uts, beta=0.1),
+                       start=Micro(ratio=4.0, sigma_c=sigma0, tau_c=SHEAR_RATIO * sigma0,
+                                   beta=args.start_beta),
+                       static_correction=(args.static_e_factor, 0.0), spread=args.spread,
                        progress=True)
         vals = {k: ds[k].values for k in ("young_modulus", "poisson_ratio", "ucs", "uts")}
     ref = (dict(zip(("E_gpa", "ucs_mpa", "uts_mpa"), THESIS_MACRO[key], strict=True))

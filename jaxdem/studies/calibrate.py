@@ -276,7 +276,8 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
               seeds: list[int] = (0, 1, 2), tolerance: float = 0.05,
               max_simulations: int = 30, start: Micro | None = None,
               loading: Loading | None = None, base: Material = Material(),
-              candidates: int = 3, progress: bool = False):
+              candidates: int = 3, static_correction: tuple[float, float] = (1.0, 0.0),
+              spread: float = 2.0, progress: bool = False):
     """Calibrate E_c = Ē_c, r, σ̄_c, τ̄_c (and β when ``beta`` is None) to ``targets``.
 
     Args:
@@ -293,6 +294,11 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
         loading: one loading for both modes (None: each mode's default).
         base: the other micro-parameters (friction, λ̄, density).
         candidates: candidates per batched round (≥ 2).
+        static_correction: the static solve's correction (E_dyn/E_static, ν_dyn − ν_static)
+            at the start, as an earlier calibration on the same specimen measured it (a warm
+            start); (1, 0) uncorrected.
+        spread: the first round's spread of the candidates around the estimate: factors
+            1/spread … spread on β (or τ̄_c/σ̄_c), (1, 16].
         progress: print a line per round.
 
     Returns:
@@ -306,6 +312,10 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
     check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
     check_range("max_simulations", max_simulations, 2, 10**6)
     check_range("candidates", candidates, 2, 64)
+    check_range("spread", spread, 1.0, 16.0, low_open=True)
+    check_range("static_correction[0] (E_dyn/E_static)", static_correction[0], 0.0, 100.0,
+                low_open=True)
+    check_range("static_correction[1] (ν_dyn − ν_static)", static_correction[1], -1.0, 1.0)
     seeds = list(dict.fromkeys(int(s) for s in seeds))
     if not seeds:
         raise ValueError("seeds: give at least one seed")
@@ -318,6 +328,7 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
                       beta=0.1 if find_beta else beta)
     runner = Runner(a, loading, base)
     fit = ElasticFit(a, targets, start, base)
+    fit.e_factor, fit.nu_shift = float(static_correction[0]), float(static_correction[1])
     e_c, ratio = fit.fit(start.e_c, start.ratio)
     ratio_target = targets.ucs / targets.uts
     s, q, b = start.sigma_c, start.tau_c / start.sigma_c, start.beta
@@ -326,7 +337,6 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
     rounds = 0
     log = print if progress else (lambda *_: None)
     # the spread of the round's candidates around the estimate, narrowed as it converges
-    spread = 2.0
     while runner.simulations + 2 * candidates <= max_simulations - 2 * len(seeds):
         rounds += 1
         factors = np.geomspace(1.0 / spread, spread, candidates)

@@ -158,3 +158,19 @@ def test_bad_targets_are_refused():
         Targets(50e9, 1.2, 100e6, 10e6)
     with pytest.raises(ValueError, match="tolerance"):
         calibrate(load(SMALL_2D), Targets(50e9, 0.3, 100e6, 10e6), tolerance=0.0)
+    with pytest.raises(ValueError, match="spread"):
+        calibrate(load(SMALL_2D), Targets(50e9, 0.3, 100e6, 10e6), spread=1.0)
+    with pytest.raises(ValueError, match="E_dyn/E_static"):
+        calibrate(load(SMALL_2D), Targets(50e9, 0.3, 100e6, 10e6), static_correction=(0, 0))
+
+
+def test_a_warm_start_correction_moves_the_first_fit(small):
+    """A static correction measured earlier (E_dyn/E_static = f) divides the first fit's
+    E_c by f: with no ν′ target the fit is E_c · E′_target / (f · E′_static)."""
+    a, _ = small
+    targets = Targets(30e9, None, 100e6, 10e6)
+    fit = ElasticFit(a, targets, Micro(ratio=2.5))
+    cold, _ = fit.fit(50e9, 2.5)
+    fit.e_factor = 1.8
+    warm, _ = fit.fit(50e9, 2.5)
+    assert warm == pytest.approx(cold / 1.8, rel=1e-9)
