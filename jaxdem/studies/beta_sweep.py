@@ -14,12 +14,13 @@ from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.runner import run_tests
 from jaxdem.labtests.setup import Setup
 from jaxdem.labtests.uniaxial import MODES, Uniaxial
-from jaxdem.physics.materials import Material
+from jaxdem.physics.materials import Material, Strength
 from jaxdem.specimens.assembly import Assembly
 
 
 def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
                modes: tuple[str, ...] = MODES, material: Material = Material(),
+               strengths: tuple[Strength, Strength] | None = None,
                loading: Loading | None = None, dtype=jnp.float64, progress: bool = False):
     """UCS and UTS of one specimen for every β × seed, each mode as one batched call
     (:func:`jaxdem.labtests.runner.run_tests`: one compiled program for all members; the
@@ -32,6 +33,8 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
         seeds: bond-strength seeds.
         modes: 'compression' and/or 'tension'.
         material: micro-parameters.
+        strengths: the (normal, shear) bond-strength laws [Pa]; None: Setup's default
+            (:func:`jaxdem.labtests.setup.thesis_strengths` of β).
         loading: one loading for both modes; None: each mode's default.
         dtype: float64 or float32 (refused for tension).
         progress: show a progress bar.
@@ -55,7 +58,8 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
     members = [(b, s) for b in betas for s in seeds]
     runs = {}
     for mode in modes:
-        setups = [Setup(a, beta=b, material=material, seed=s, loading=loading,
+        setups = [Setup(a, beta=b, material=material, strengths=strengths, seed=s,
+                        loading=loading,
                         dtype=str(jnp.dtype(dtype)), softening=soft) for b, s in members]
         for (b, s), ds in zip(members, run_tests(Uniaxial(mode), setups, progress=progress),
                               strict=True):

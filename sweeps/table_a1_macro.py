@@ -1,0 +1,83 @@
+"""The macro-properties of Appendix A's 3D material (Table A.1) against β: unconfined
+compression and direct tension of the shipped 40 × 80 mm cylinder, β = 0.01, 0.02, 0.05,
+0.1, 1, ∞ with σ̄_c = 10 ± 1 MPa and τ̄_c = 100 ± 10 MPa held (Section A.3: "the normal bond
+strength is not scaled"), bond-strength seeds 0 … N−1 on the one packing, the uniaxial
+tests' default loadings (issue 22, item 2).
+
+    taskset -c 0 python sweeps/table_a1_macro.py --betas 0.01,0.02,0.05,0.1,1,inf \\
+        --seeds 1 --json results/table_a1_macro_3d.json
+
+Each β is one batched call per mode (its seeds together); after each β the rows so far are
+written (atomically) to the JSON, so a stopped sweep keeps what it measured. Prints one line
+per β: UCS, UTS, E′, ν′ and UCS/UTS (mean ± std over the seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+SPECIMEN = "cyl3d_40x80mm_seed0.nc"
+
+
+def _floats(text: str) -> list[float]:
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--betas", type=_floats, default=_floats("0.01,0.02,0.05,0.1,1,inf"))
+    ap.add_argument("--seeds", type=int, default=3, help="bond-strength seeds 0 ... N-1")
+    ap.add_argument("--json", default="table_a1_macro_3d.json")
+    args = ap.parse_args()
+
+    from jaxdem.bench.throughput import write_json
+    from jaxdem.labtests.notched_beam import table_a1_material, table_a1_strengths
+    from jaxdem.specimens.assembly import load
+    from jaxdem.specimens.shipped import shipped_path
+    from jaxdem.studies.beta_sweep import beta_sweep
+
+    a = load(shipped_path(SPECIMEN))
+    material, strengths = table_a1_material(), table_a1_strengths()
+    seeds = list(range(args.seeds))
+    t0 = time.perf_counter()
+    rows = []
+    for beta in args.betas:
+        t = time.perf_counter()
+        summary, runs = beta_sweep(a, [beta], seeds=seeds, material=material,
+                                   strengths=strengths)
+        peak = summary.peak_stress.sel(beta=beta)
+        ucs = np.abs(peak.sel(mode="compression").values) / 1e6
+        uts = np.abs(peak.sel(mode="tension").values) / 1e6
+        e = summary.young_modulus.sel(mode="compression", beta=beta).values / 1e9
+        nu = summary.poisson_ratio.sel(mode="compression", beta=beta).values
+        stopped = {f"{m}_stopped_by": [str(runs[(m, float(beta), s)].attrs.get("stopped_by"))
+                                       for s in seeds] for m in ("compression", "tension")}
+
+        def stat(v):
+            return {"mean": float(np.mean(v)),
+                    "std": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+                    "values": [float(x) for x in v]}
+
+        row = {"beta": "inf" if math.isinf(beta) else beta, "ucs_mpa": stat(ucs),
+               "uts_mpa": stat(uts), "e_gpa": stat(e), "nu": stat(nu),
+               "ucs_over_uts": stat(ucs / uts), "wall_time_s": time.perf_counter() - t,
+               **stopped}
+        rows.append(row)
+        print(f"beta {beta:g}: UCS {row['ucs_mpa']['mean']:.2f} ± {row['ucs_mpa']['std']:.2f}"
+              f" MPa, UTS {row['uts_mpa']['mean']:.2f} ± {row['uts_mpa']['std']:.2f} MPa, "
+              f"E' {row['e_gpa']['mean']:.2f} GPa, nu' {row['nu']['mean']:.3f}, UCS/UTS "
+              f"{row['ucs_over_uts']['mean']:.2f} ({row['wall_time_s']:.0f} s; "
+              f"{stopped['compression_stopped_by']} / {stopped['tension_stopped_by']})",
+              flush=True)
+        write_json({"specimen": SPECIMEN, "particles": int(a.n_particles),
+                    "bonds": int(a.n_bonds), "seeds": seeds, "rows": rows,
+                    "wall_time_s": time.perf_counter() - t0}, args.json)
+
+
+if __name__ == "__main__":
+    main()
