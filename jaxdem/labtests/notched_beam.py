@@ -187,13 +187,18 @@ class NotchedBeam:
     zone_half: float | None = None
     zone_height: float | None = None
     cmod_reach: float | None = None
+    force_balance: float | None = None
     velocity_attr = "load_velocity_m_s"
     name = "notched three-point bending"
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if v is not None:
+            if v is None:
+                continue
+            if f.name == "force_balance":
+                check_range("force_balance (relative tolerance)", v, 0.0, 1.0, low_open=True)
+            else:
                 check_range(f"{f.name} [m]", v, 0.0, 100.0, low_open=True)
 
     def default_loading(self) -> Loading:
@@ -251,7 +256,9 @@ class NotchedBeam:
 
     def stage(self, setup: Setup, geo: NotchedBeamGeometry, name: str, dt: float | None
               ) -> Stage:
-        """Wall 0 the loading cylinder moving down at the loading speed (ramped), walls 1
+        """Wall 0 the loading cylinder moving down at the loading speed (ramped; with
+        ``force_balance`` only while its load matches the supports' reactions within that
+        relative tolerance, Section A.5, :func:`jaxdem.physics.walls.move_walls`), walls 1
         and 2 the held support stripes; the CMOD probe; the AE onsets dated every
         :data:`CHUNK_RECORDS` records."""
         loading = loading_of(self, setup)
@@ -264,8 +271,10 @@ class NotchedBeam:
             z, axis = (float(geo.centre[2]),), (0.0, 0.0, 1.0)
             down, up = (0.0, -loading.velocity, 0.0), (0.0, 1.0, 0.0)
             half = (geo.thickness, geo.support_half)
+        balance = {} if self.force_balance is None else dict(
+            balance_with=(1, 2), balance_tolerance=self.force_balance)
         walls = [Wall.cylinder((geo.nose_x, geo.nose_y, *z), geo.nose_radius, axis=axis,
-                               inside=False, velocity=down, friction=mu)]
+                               inside=False, velocity=down, friction=mu, **balance)]
         walls += [Wall.plane((float(x), float(y), *z), up, velocity=(0.0,) * geo.dim,
                              half_extent=half, friction=mu)
                   for x, y in zip(geo.support_x, geo.support_y, strict=True)]
@@ -449,14 +458,15 @@ def ae_readouts(cat: dict) -> dict:
 
 
 def prepare(a: Assembly, test: NotchedBeam, refine_level: int = 0, phi: float = 1.0,
-            seed: int = 0, notch_width: float = 0.0) -> Assembly:
+            seed: int = 0, notch_width: float = 0.0, notch_offset: float = 0.0) -> Assembly:
     """The beam refined around the crack (``refine_level`` > 0, Eqs. 42–43; 2D) and cut by
     the initial crack (the bonds crossing the segment, 3D the plane, x = x_c,
     y ≤ y_bottom + a removed; with ``notch_width`` [m] > 0 also the particles reaching into
-    the slot)."""
+    the slot); x_c is the beam's middle plus ``notch_offset`` [m] (Section A.5's s =
+    ζ S/2: an eccentric notch)."""
     lo, hi = a.bounds()
     depth = float(hi[1] - lo[1])
-    xc = 0.5 * float(lo[0] + hi[0])
+    xc = 0.5 * float(lo[0] + hi[0]) + float(notch_offset)
     if refine_level:
         zh = ZONE_HALF_FRACTION * depth if test.zone_half is None else test.zone_half
         zt = ZONE_HEIGHT_FRACTION * depth if test.zone_height is None else test.zone_height
@@ -509,7 +519,8 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
                  notch_width: float = 0.0, refine_level: int = 0, phi: float = 1.0,
                  material: Material | None = None,
                  strengths=None, seed: int = 0, loading: Loading | None = None,
-                 dt: float | None = None, dtype=jnp.float64, progress: bool = False):
+                 dt: float | None = None, dtype=jnp.float64, notch_offset: float = 0.0,
+                 force_balance: float | None = None, progress: bool = False):
     """Appendix A's notched beam of ``a``: refined (optional, 2D), cut, run, with its AE
     catalog and FPZ read-outs.
 
@@ -531,6 +542,11 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
         loading: default :func:`default_loading`.
         dt: time step [s].
         dtype: float64 or float32.
+        notch_offset: s [m], the notch's distance from mid-span (Section A.5: s = ζ S/2;
+            |s| < S/2 − the notch's half-width; 0: centred).
+        force_balance: the loading cylinder's relative force-balance tolerance (Section A.5:
+            its speed lowered while its load and the supports' reactions differ by more;
+            None: constant speed).
         progress: show a progress bar.
 
     Returns:
@@ -549,9 +565,15 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
     check_range("refine_level", refine_level, 0, 4)
     t0 = time.perf_counter()
     test = beam_test(a, span, crack_depth, nose_radius)
+    if force_balance is not None:
+        test = dataclasses.replace(test, force_balance=force_balance)
+    if not abs(notch_offset) < 0.5 * test.span - 0.5 * notch_width:
+        raise ValueError(f"notch_offset: |s| must be below half the span less half the notch "
+                         f"width, {(0.5 * test.span - 0.5 * notch_width) * 1e3:.4g} mm; got "
+                         f"{notch_offset * 1e3:.4g} mm")
     if refine_level and a.dim != 2:
         raise ValueError("refine_level: the refined zone is 2D (Section A.4); give 0 in 3D")
-    b = prepare(a, test, refine_level, phi, seed, notch_width)
+    b = prepare(a, test, refine_level, phi, seed, notch_width, notch_offset)
     mat, laws = default_laws(a.dim)
     setup = Setup(b, beta=beta, material=mat if material is None else material,
                   strengths=laws if strengths is None else strengths, seed=seed,
@@ -567,7 +589,10 @@ def notched_beam(a: Assembly, beta: float = 0.1, span: float | None = None,
     ds = result_dataset(test, setup, res, geo, stages, time.perf_counter() - t0,
                         call=runner._call(test, setup))
     ds = with_ae(ds, res, geo, watch[0])
-    ds.attrs.update(prepared_attrs(b, refine_level, phi, notch_width))
+    ds.attrs.update(prepared_attrs(b, refine_level, phi, notch_width),
+                    notch_offset_m=float(notch_offset),
+                    force_balance_tolerance=math.nan if force_balance is None
+                    else float(force_balance))
     return ds
 
 

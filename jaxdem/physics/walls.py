@@ -39,28 +39,31 @@ from jaxdem.physics.geometry import (
 )
 
 PLANE, CYLINDER = "plane", "cylinder"
-VELOCITY, SERVO = "velocity", "servo"
+VELOCITY, SERVO, BALANCE = "velocity", "servo", "balance"
 
 
 @dataclasses.dataclass(frozen=True)
 class WallSpec:
     """Static description of one wall (part of the compiled configuration).
 
-    ``kind`` 'plane' or 'cylinder'; ``control`` 'velocity' or 'servo'; ``finite`` whether a
-    plane has finite half-extents along its tangents (a segment/strip); ``inside`` whether the
-    particles are inside a cylinder (confining sleeve) or outside (loading nose, support).
+    ``kind`` 'plane' or 'cylinder'; ``control`` 'velocity', 'servo' or 'balance'; ``finite``
+    whether a plane has finite half-extents along its tangents (a segment/strip); ``inside``
+    whether the particles are inside a cylinder (confining sleeve) or outside (loading nose,
+    support); ``partners`` the walls whose reactions a 'balance' wall's load is held to.
     """
 
     kind: str = PLANE
     control: str = VELOCITY
     finite: bool = False
     inside: bool = False
+    partners: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in (PLANE, CYLINDER):
             raise ValueError(f"wall kind must be 'plane' or 'cylinder', got {self.kind!r}")
-        if self.control not in (VELOCITY, SERVO):
-            raise ValueError(f"wall control must be 'velocity' or 'servo', got {self.control!r}")
+        if self.control not in (VELOCITY, SERVO, BALANCE):
+            raise ValueError(f"wall control must be 'velocity', 'servo' or 'balance', got "
+                             f"{self.control!r}")
 
 
 @pytree
@@ -71,7 +74,9 @@ class WallParams:
     [w, d−1, d] plane tangents; ``half_extent`` [w, d−1] half-lengths along them (finite planes);
     ``velocity`` [w, d] terminal velocity; ``target`` [w] servo target load P [N]; ``gain`` [w]
     servo gain [m/(s·N)]; ``vmax`` [w] servo speed limit [m/s]; ``kn_factor`` [w] stiffness
-    factor; ``mu`` [w] wall friction.
+    factor; ``mu`` [w] wall friction; ``tolerance`` [w] a balance wall's relative force
+    imbalance allowed, ``rate`` [w] its speed's change per step (a fraction of the terminal
+    speed).
     """
 
     normal: Array
@@ -83,6 +88,8 @@ class WallParams:
     vmax: Array
     kn_factor: Array
     mu: Array
+    tolerance: Array
+    rate: Array
 
 
 @pytree
@@ -142,6 +149,9 @@ class Wall:
     Cylinder: ``point`` on the axis, ``axis`` (3D), ``radius``, ``inside``.
     ``velocity`` terminal velocity [m/s] (or, for a servo, ``target_load`` [N], ``gain``,
     ``vmax``); ``kn_factor`` stiffness factor, ``friction`` μ_w (frictionless by default, A16).
+    ``balance_with`` (walls' indices): the wall moves at its velocity only while its load is
+    balanced by theirs (:func:`move_walls`; Section A.5's control), within
+    ``balance_tolerance``, its speed changed by ``balance_rate`` per step.
     """
 
     kind: str
@@ -157,6 +167,9 @@ class Wall:
     vmax: float = 1.0
     kn_factor: float = 1.0
     friction: float = 0.0
+    balance_with: tuple[int, ...] = ()
+    balance_tolerance: float = 0.05
+    balance_rate: float = 0.01
 
     @staticmethod
     def plane(point, normal, velocity=None, half_extent=None, **kw) -> Wall:
@@ -171,8 +184,9 @@ class Wall:
                     else tuple(velocity), **kw)
 
     def spec(self) -> WallSpec:
-        return WallSpec(self.kind, SERVO if self.servo else VELOCITY,
-                        self.half_extent is not None, self.inside)
+        control = SERVO if self.servo else BALANCE if self.balance_with else VELOCITY
+        return WallSpec(self.kind, control, self.half_extent is not None, self.inside,
+                        tuple(int(j) for j in self.balance_with))
 
 
 def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
@@ -185,7 +199,7 @@ def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
     vel = np.zeros((w, dim))
     origin = np.zeros((w, dim))
     radius = np.zeros((w,))
-    target, gain, vmax, knf, mu = (np.zeros((w,)) for _ in range(5))
+    target, gain, vmax, knf, mu, tol, rate = (np.zeros((w,)) for _ in range(7))
     for k, wall in enumerate(walls):
         if len(wall.point) != dim:
             raise ValueError(f"wall {k}: point must have {dim} components")
@@ -214,12 +228,26 @@ def build_walls(walls: list[Wall], n_particles: int, dim: int, dtype
         if wall.servo:
             check_range(f"wall {k} servo gain", wall.gain, 0.0, math.inf, low_open=True)
             check_range(f"wall {k} target_load", wall.target_load, 0.0, math.inf)
+        if wall.balance_with:
+            if wall.servo:
+                raise ValueError(f"wall {k}: a servo cannot also be held to a force balance")
+            bad = [j for j in wall.balance_with if not 0 <= int(j) < w or int(j) == k]
+            if bad:
+                raise ValueError(f"wall {k} balance_with: wall indices in [0, {w}) other "
+                                 f"than {k}, got {list(wall.balance_with)}")
+            if not np.linalg.norm(vel[k]) > 0:
+                raise ValueError(f"wall {k}: a force-balance wall needs a non-zero velocity "
+                                 f"[m/s]")
+            check_range(f"wall {k} balance_tolerance", wall.balance_tolerance, 0.0, 1.0,
+                        low_open=True)
+            check_range(f"wall {k} balance_rate", wall.balance_rate, 0.0, 1.0, low_open=True)
         target[k], gain[k], vmax[k] = wall.target_load, wall.gain, wall.vmax
         knf[k], mu[k] = wall.kn_factor, wall.friction
+        tol[k], rate[k] = wall.balance_tolerance, wall.balance_rate
     f = lambda a: jnp.asarray(a, dtype)  # noqa: E731
     params = WallParams(normal=f(normal), tangents=f(tang), half_extent=f(half),
                         velocity=f(vel), target=f(target), gain=f(gain), vmax=f(vmax),
-                        kn_factor=f(knf), mu=f(mu))
+                        kn_factor=f(knf), mu=f(mu), tolerance=f(tol), rate=f(rate))
     zeros = np.zeros((w, dim))
     state = WallState(origin=f(origin), disp=f(zeros), vel=f(zeros), radius=f(radius),
                       force=f(zeros),
@@ -418,12 +446,29 @@ def wall_work(specs: tuple[WallSpec, ...], old: WallState, new: WallState) -> Ar
 def move_walls(specs: tuple[WallSpec, ...], wp: WallParams, ws: WallState, ramp: Array,
                dt: Array) -> WallState:
     """Prescribed velocity ramped to its terminal value, or servo on the normal load:
-    v = clip(G (P_target − P), ±v_max) along the normal (a servo cylinder changes its radius)."""
+    v = clip(G (P_target − P), ±v_max) along the normal (a servo cylinder changes its radius),
+    or held to a force balance (Section A.5: the velocity "adjusted after each cycle" so that
+    the force on the loading wall matches the reactions of its partners within a tolerance):
+    with v̂ the terminal direction, P = −F·v̂ the particles' push against the wall's motion and
+    R = Σ F_j·v̂ its partners' (the supports') reactions, the speed fraction s = v·v₀/|v₀|²
+    grows by ``rate`` (to at most the ramp) while |P − R| ≤ tol·max(|P|, |R|), and shrinks by
+    the factor 1 − ``rate`` while not (additive increase, multiplicative decrease)."""
     if not specs:
         return ws
     vel = wp.velocity * ramp
     rate = jnp.zeros_like(ws.radius)
     for k, spec in enumerate(specs):
+        if spec.control == BALANCE:
+            v0 = wp.velocity[k]
+            u2 = jnp.sum(v0 * v0)
+            frac = jnp.sum(ws.vel[k] * v0) / u2
+            push = -jnp.sum(ws.force[k] * v0) / jnp.sqrt(u2)
+            react = sum(jnp.sum(ws.force[j] * v0) for j in spec.partners) / jnp.sqrt(u2)
+            ok = jnp.abs(push - react) <= wp.tolerance[k] * jnp.maximum(jnp.abs(push),
+                                                                        jnp.abs(react))
+            frac = jnp.where(ok, frac + wp.rate[k], frac * (1.0 - wp.rate[k]))
+            vel = vel.at[k].set(jnp.clip(frac, 0.0, ramp) * v0)
+            continue
         if spec.control != SERVO:
             continue
         speed = jnp.clip(wp.gain[k] * (wp.target[k] - ws.load[k]), -wp.vmax[k], wp.vmax[k])

@@ -84,6 +84,33 @@ def test_tiny_notched_beam_end_to_end(beam):
     assert 0 < at["peak_zone_length_m"] <= at["depth_m"] + 2 * at["grain_m"]
 
 
+
+def test_eccentric_notch_under_force_balance(beam):
+    """Section A.5 on the tiny beam: the notch at s = ζ S/2 (ζ = 0.33) off mid-span, the
+    cylinder held to the supports' reactions within 5 %. The crack is cut and read where the
+    notch is; before the peak the load and the reactions differ by at most 10 % of the peak
+    after the ramp; the cylinder travels less than at its constant speed in the same steps;
+    the process zone grows from the eccentric tip. A notch off the span is refused."""
+    loading = dataclasses.replace(default_loading(), max_steps=40_000)
+    s = 0.33 * 0.02
+    ds = notched_beam(beam, span=0.04, crack_depth=0.0025, loading=loading, notch_offset=s,
+                      force_balance=0.05)
+    at = ds.attrs
+    lo, hi = beam.bounds()
+    assert at["crack_x_m"] == pytest.approx(0.5 * float(lo[0] + hi[0]) + s, abs=1e-12)
+    assert at["notch_offset_m"] == s and at["force_balance_tolerance"] == 0.05
+    assert at["unstable"] == 0 and at["peak_load_n_per_m"] > 0
+    k = at["peak_index"]
+    steps = np.asarray(ds.step.values)
+    after_ramp = steps >= loading.ramp_steps
+    imbalance = np.abs(ds["load"].values - ds["reaction"].values) / at["peak_load_n_per_m"]
+    assert imbalance[: k + 1][after_ramp[: k + 1]].max() <= 0.10
+    nominal = loading.velocity * at["dt_s"] * (steps[k] - 0.5 * loading.ramp_steps)
+    assert at["deflection_at_peak_m"] < 0.9 * nominal
+    assert 0 < at["peak_zone_n_events"] <= at["peak_n_events"]
+    with pytest.raises(ValueError, match="notch_offset"):
+        notched_beam(beam, span=0.04, crack_depth=0.0025, notch_offset=0.021)
+
 def test_notch_zone_leaves_out_events_not_chained_to_the_tip():
     """Events in a 6 × 10 mm block from a notch tip 4 mm above the mouth (x_c = 20 mm, mouth
     at y = 1 mm), plus one event under the loading nose and one at a support: the zone is the

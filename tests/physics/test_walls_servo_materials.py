@@ -148,3 +148,43 @@ def test_the_project_materials_pass_the_ranges():
     Material(contact_modulus=1e13, bond_modulus=1e-3, density=1e5, friction=100.0,
              unload_alpha=1.0, moment_factor=1.0, radius_multiplier=10.0,
              contact_stiffness_ratio=1e3, bond_stiffness_ratio=1e-3)
+
+
+def test_force_balance_wall_speeds_up_while_balanced_and_slows_while_not():
+    """Section A.5's control (walls.move_walls): a loading plane moving down at 0.04 m/s
+    held to the reactions of two supports. Balanced (top 10 N, supports 4.9 + 5 N, within 5 %)
+    its speed fraction grows by the rate per step up to the ramp; unbalanced (supports 2 + 2 N)
+    it shrinks by the factor 1 − rate; a wall list with a bad partner is refused."""
+    import jax.numpy as jnp
+
+    from jaxdem.physics.walls import BALANCE, build_walls, move_walls
+
+    walls = [Wall.plane((0.0, 1.0), (0.0, -1.0), velocity=(0.0, -0.04), balance_with=(1, 2),
+                        balance_rate=0.1),
+             Wall.plane((-1.0, 0.0), (0.0, 1.0)), Wall.plane((1.0, 0.0), (0.0, 1.0))]
+    specs, wp, ws = build_walls(walls, 4, 2, jnp.float64)
+    assert specs[0].control == BALANCE and specs[0].partners == (1, 2)
+
+    def after(force_y, steps, ramp=1.0, state=ws):
+        # the particles push the top wall up and the supports down
+        f = jnp.asarray([[0.0, force_y[0]], [0.0, -force_y[1]], [0.0, -force_y[2]]])
+        for _ in range(steps):
+            state = move_walls(specs, wp, state.set(force=f), jnp.asarray(ramp), 1e-6)
+        return state
+
+    up = after((10.0, 4.9, 5.0), 3)
+    assert float(up.vel[0, 1]) == pytest.approx(-0.04 * 0.3)
+    assert float(after((10.0, 4.9, 5.0), 30).vel[0, 1]) == pytest.approx(-0.04)
+    assert float(after((10.0, 4.9, 5.0), 30, ramp=0.5).vel[0, 1]) == pytest.approx(-0.02)
+    down = after((10.0, 2.0, 2.0), 2, state=up)
+    assert float(down.vel[0, 1]) == pytest.approx(-0.04 * 0.3 * 0.81)
+    # the supports do not move; the top wall's displacement is the sum of its steps
+    assert float(jnp.abs(down.vel[1:]).max()) == 0.0
+    assert float(down.disp[0, 1]) == pytest.approx(-0.04 * 1e-6 * (0.1 + 0.2 + 0.3 + 0.27
+                                                                    + 0.243))
+    with pytest.raises(ValueError, match="balance_with"):
+        build_walls([dataclasses.replace(walls[0], balance_with=(0, 5))] + walls[1:], 4, 2,
+                    jnp.float64)
+    with pytest.raises(ValueError, match="balance_tolerance"):
+        build_walls([dataclasses.replace(walls[0], balance_tolerance=0.0)] + walls[1:], 4, 2,
+                    jnp.float64)
