@@ -901,6 +901,12 @@ def _notched_layout(args: argparse.Namespace, length: float, depth: float, x_lo:
     if nose >= 0.5 * span:
         raise Refusal(f"--nose-radius-mm {number_text(nose * 1e3)} must be below S/2 = "
                       f"{number_text(round(0.5 * span * 1e3, 3))} mm", "--nose-radius-mm")
+    offset = getattr(args, "notch_offset_mm", None)  # notched-beam only (one notch width)
+    if offset is not None and not abs(offset * 1e-3) < (
+            reach := 0.5 * span - 0.5 * (args.notch_width_mm or 0.0) * 1e-3):
+        raise Refusal(f"--notch-offset-mm {number_text(offset)} must lie within "
+                      f"+-{number_text(round(reach * 1e3, 3))} mm (S/2 less half the notch "
+                      f"width)", "--notch-offset-mm")
     half = 0.5 * default_width(depth, dbar)
     xc = x_lo + 0.5 * length
     why = layout_problem([(xc - 0.5 * span, 1.0, half), (xc + 0.5 * span, 1.0, half)],

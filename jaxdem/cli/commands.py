@@ -773,13 +773,15 @@ def cmd_notched_beam(args: argparse.Namespace) -> int:
     ds = notched_beam(a, beta=args.beta, span=mm(args.span_mm), crack_depth=mm(args.crack_mm),
                       nose_radius=mm(args.nose_radius_mm), notch_width=args.notch_width_mm
                       * 1e-3, refine_level=args.refine_level, phi=args.phi, seed=args.seed,
-                      loading=loading, progress=True)
+                      loading=loading, notch_offset=args.notch_offset_mm * 1e-3,
+                      force_balance=args.force_balance, progress=True)
     at = ds.attrs
     peak = (f"{at['peak_load_n_per_m'] / 1e3:.2f} kN/m" if at["dim"] == 2 else
             f"{at['peak_load_n']:.1f} N")
     size = f"T={at['thickness_m'] * 1e3:.1f} " if at["dim"] == 3 else ""
     print(f"notched beam L={at['length_m'] * 1e3:.1f} H={at['depth_m'] * 1e3:.1f} {size}"
-          f"S={at['span_m'] * 1e3:.1f} a={at['crack_depth_m'] * 1e3:.2f} mm beta={at['beta']} "
+          f"S={at['span_m'] * 1e3:.1f} a={at['crack_depth_m'] * 1e3:.2f} mm (s="
+          f"{at['notch_offset_m'] * 1e3:.2f} mm) beta={at['beta']} "
           f"seed={at['seed']}: peak {peak} at CMOD "
           f"{at['cmod_at_peak_m'] * 1e3:.4f} mm; at the peak {at['peak_n_events']} AE events "
           f"({at['peak_n_broken']} broken), FPZ width {at['peak_fpz_width_m'] * 1e3:.2f} mm, "

@@ -582,6 +582,8 @@ def _scratch_sweep_flags(q: argparse.ArgumentParser) -> None:
 CRACK_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below D (checks)
 REFINE_LEVEL = Range(0, 4, "levels", integer=True)  # labtests.notched_beam.notched_beam
 PHI = Range(0.0, 1.0)  # specimens.refine.split_radii
+NOTCH_OFFSET_MM = Range(-10_000.0, 10_000.0, "mm")  # and within S/2 (checks)
+BALANCE_TOLERANCE = Range(0.0, 1.0, low_open=True)  # physics.walls.build_walls
 
 
 NOTCH_DEPTH_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below H (checks)
@@ -652,6 +654,13 @@ def _notched_beam_parser(sub, func) -> None:
                                 "particle)", 0.0, rng=NOTCH_WIDTH_MM)
     flag(q, "--nose-radius-mm", "radius of the loading cylinder (below S/2)", None,
          rng=STRIPE_MM, default_text="H/6")
+    flag(q, "--notch-offset-mm", "distance s of the notch from mid-span, + towards +x "
+                                 "(Section A.5's eccentric notch: s = zeta S/2; |s| below "
+                                 "S/2 less half the notch width)", 0.0, rng=NOTCH_OFFSET_MM)
+    flag(q, "--force-balance", "relative tolerance of the loading cylinder's force balance "
+                               "(Section A.5: its speed lowered while its load and the "
+                               "supports' reactions differ by more)", None,
+         rng=BALANCE_TOLERANCE, unit=False, default_text="none: constant speed")
     flag(q, "--refine-level", "l of Eqs. 42-43: each particle of the zone around the crack "
                               "split l times (0: no refined zone; 2D only)", None,
          rng=REFINE_LEVEL, default_text="2 in 2D, 0 in 3D")
