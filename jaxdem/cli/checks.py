@@ -657,11 +657,12 @@ PLOT_SUFFIXES = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif",
 def check_plot(args: argparse.Namespace) -> None:
     ds = open_netcdf(args.file, "FILE", "result file")
     kind = file_kind(ds)
-    curves = CURVE_VARIABLES["brazilian" if ds.attrs.get("test") == "brazilian" else "uniaxial"]
+    curves = CURVE_VARIABLES.get(ds.attrs.get("test"), CURVE_VARIABLES["uniaxial"])
     if kind == "other" or (kind == "result" and not set(curves) <= set(ds.variables)):
         raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
-                      f"uniaxial, triaxial or brazilian, a map of sweep, an assembly, a "
-                      f"beta-sweep summary or an envelope): it is {describe_kind(ds)}", "FILE")
+                      f"uniaxial, triaxial, brazilian or notched-beam, a map of sweep, an "
+                      f"assembly, a beta-sweep summary or an envelope): it is "
+                      f"{describe_kind(ds)}", "FILE")
     if kind != "map" and given(args, "mean_diameter_mm"):
         raise Refusal(f"--mean-diameter-mm applies only to a map file (jaxdem sweep): FILE "
                       f"{args.file} is {describe_kind(ds)}", "--mean-diameter-mm")

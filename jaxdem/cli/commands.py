@@ -528,18 +528,21 @@ def cmd_plot(args: argparse.Namespace) -> int:
     normalised, the size effect on log-log axes against D/d (``--mean-diameter-mm``) with
     Bazant's law fitted per beta, and the failure-mechanism map); an assembly (particles and
     bonds); a beta-sweep summary (UCS, UTS and UCS/UTS against beta); an envelope (sigma1
-    against sigma3 and its Hoek-Brown curve)."""
+    against sigma3 and its Hoek-Brown curve); a notched beam (force against CMOD, the
+    damaged-bond cloud coloured by onset, the AE energy histogram)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from jaxdem.plots.figures import (
+        NOTCHED_BEAM,
         assembly_figure,
         beta_sweep_figure,
         bts_size_effect,
         envelope_figure,
         failure_map,
+        notched_beam_figure,
         result_crack_map,
         save_figure,
         stress_strain,
@@ -577,6 +580,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     elif kind == "envelope":
         fig, ax = plt.subplots(figsize=(7, 5.5))
         envelope_figure(ds, ax=ax)
+        fig.tight_layout()
+    elif ds.attrs.get("test") == NOTCHED_BEAM:
+        fig, axes = plt.subplots(1, 3, figsize=(17, 5))
+        notched_beam_figure(ds, axes=axes)
         fig.tight_layout()
     else:
         brazilian = ds.attrs.get("test") == "brazilian"

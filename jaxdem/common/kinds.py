@@ -20,7 +20,8 @@ ASSEMBLY_VARIABLES = ("position", "radius", "bonds")
 CRACK_VARIABLES = ("crack_position", "crack_normal", "crack_step", "crack_mode", "crack_rbar",
                    "crack_damage", "crack_energy")
 CURVE_VARIABLES = {"brazilian": ("displacement", "nominal_stress"),
-                   "uniaxial": ("axial_strain", "axial_stress")}
+                   "uniaxial": ("axial_strain", "axial_stress"),
+                   "notched three-point bending": ("cmod", "load")}
 KINDS = ("assembly", "map", "beta-sweep", "envelope", "result", "other")
 HB_ATTRS = ("hb_m", "hb_s", "hb_sigma_c_pa")
 

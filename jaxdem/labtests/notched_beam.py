@@ -340,6 +340,7 @@ class NotchedBeam:
             n_tensile=int(np.sum(mode == 1)), n_shear=int(np.sum(mode == 2)),
             length_m=geo.length, depth_m=geo.depth, thickness_m=geo.thickness,
             span_m=geo.span, crack_x_m=geo.crack_x, crack_depth_m=geo.crack_depth,
+            mouth_y_m=float(geo.lo[1]),
             nose_radius_m=geo.nose_radius, support_width_m=2.0 * geo.support_half,
             mean_diameter_m=geo.mean_diameter, grain_m=geo.grain,
             zone_half_width_m=geo.zone_half, zone_height_m=geo.zone_height)

@@ -289,6 +289,104 @@ def result_crack_map(ds: Any, ax: Axes | None = None, color_by: str = "mode") ->
     return ax
 
 
+NOTCHED_BEAM = "notched three-point bending"  # labtests.notched_beam.NotchedBeam.name
+
+
+def ae_cloud(ds: Any, ax: Axes | None = None, color_by: str = "time") -> Axes:
+    """The damaged-bond cloud of a notched beam's result (its AE catalog at the end) in the
+    beam's x–y plane, in mm: one dot per event (a bond softened or broken), broken bonds
+    ringed, coloured by the step it became a source (``color_by='time'``) or by its damage ξ
+    at the end ('damage'); the notch drawn from the mouth to its tip (Appendix A, Figs. A.4,
+    A.13, A.20(c)).
+
+    Args:
+        ds: a result Dataset with ``ae_position`` [event, axis] [m], ``ae_step``,
+            ``ae_break_step``, ``ae_damage`` and the attributes ``crack_x_m``,
+            ``crack_depth_m`` and ``mouth_y_m`` (the notch, drawn when all are there); a 3D
+            beam is projected on x–y.
+        ax: the Axes to draw on (a new figure when None).
+        color_by: 'time' or 'damage'.
+
+    Returns:
+        The Axes, titled with the number of events.
+    """
+    if color_by not in ("time", "damage"):
+        raise ValueError(f"color_by must be 'time' or 'damage', got {color_by!r}")
+    ax = _new_axes() if ax is None else ax
+    n = ds.sizes.get("event", 0)
+    at = getattr(ds, "attrs", {})
+    pos = np.asarray(ds["ae_position"].values, float).reshape(n, -1) if n else np.zeros((0, 2))
+    if n:
+        c = (np.asarray(ds["ae_step"].values, float) if color_by == "time"
+             else np.asarray(ds["ae_damage"].values, float))
+        sc = ax.scatter(pos[:, 0] * 1e3, pos[:, 1] * 1e3, c=c, s=10, cmap="viridis",
+                        linewidths=0)
+        broken = np.asarray(ds["ae_break_step"].values) >= 0
+        ax.scatter(pos[broken, 0] * 1e3, pos[broken, 1] * 1e3, s=22, facecolors="none",
+                   edgecolors="k", linewidths=0.6, label="broken")
+        ax.figure.colorbar(sc, ax=ax, label="step of onset" if color_by == "time"
+                           else "damage xi at the end")
+        if broken.any():
+            ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+    if all(k in at for k in ("crack_x_m", "crack_depth_m", "mouth_y_m")):
+        y0, x = float(at["mouth_y_m"]), float(at["crack_x_m"]) * 1e3
+        ax.plot([x, x], [y0 * 1e3, (y0 + float(at["crack_depth_m"])) * 1e3], "r-", lw=2,
+                label="notch")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"{n} AE events")
+    return ax
+
+
+def ae_energy_histogram(ds: Any, ax: Axes | None = None, bins: int = 30) -> Axes:
+    """The events' energies (Eq. 40) as a histogram of log10 E [J], the classes' bounds E₁
+    and E₂ of Section A.4.2 marked."""
+    from jaxdem.analysis.acoustic_emission import E1, E2
+
+    ax = _new_axes() if ax is None else ax
+    e = np.asarray(ds["ae_energy"].values, float) if ds.sizes.get("event", 0) else np.zeros(0)
+    e = e[np.isfinite(e) & (e > 0)]
+    if len(e):
+        ax.hist(np.log10(e), bins=bins, color="0.5")
+    for v, name in ((E1, "E1"), (E2, "E2")):
+        ax.axvline(np.log10(v), color="r", ls="--", lw=1)
+        ax.annotate(name, (np.log10(v), 1), xycoords=("data", "axes fraction"),
+                    va="top", ha="left", fontsize="small")
+    ax.set_xlabel("log10 E [J]")
+    ax.set_ylabel("events")
+    ax.set_title(f"{len(e)} events with E > 0")
+    return ax
+
+
+def notched_beam_figure(ds: Any, axes=None):
+    """A notched beam's result: force against CMOD (the peak marked), the damaged-bond cloud
+    coloured by onset (:func:`ae_cloud`) and the energy histogram
+    (:func:`ae_energy_histogram`).
+
+    Returns:
+        The three Axes.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 3, figsize=(17, 5))
+    at = getattr(ds, "attrs", {})
+    dim = int(at.get("dim", 2))
+    scale, unit = (1e-3, "kN/m") if dim == 2 else (1.0, "N")
+    cmod, load = ds["cmod"].values * 1e3, ds["load"].values * scale
+    axes[0].plot(cmod, load, "k-", lw=1)
+    k = int(at.get("peak_index", int(np.argmax(load)) if len(load) else 0))
+    if len(load):
+        axes[0].plot(cmod[k], load[k], "ro", label=f"peak {load[k]:.4g} {unit}")
+        axes[0].legend(loc="best", fontsize="small")
+    axes[0].set_xlabel("CMOD [mm]")
+    axes[0].set_ylabel(f"load P [{unit}]")
+    ae_cloud(ds, ax=axes[1])
+    ae_energy_histogram(ds, ax=axes[2])
+    return axes
+
+
 def assembly_plane(position: np.ndarray) -> tuple[int, int]:
     """The plane an assembly is drawn in: x–y in 2D; in 3D x–z, or for a thin slice (its
     smallest extent under half the next one) the plane of its two largest extents."""

@@ -88,6 +88,23 @@ def brazilian3d_result(c: int = 40) -> xr.Dataset:
                "diameter_m": 0.024, "thickness_m": 0.005, "centre_m": [0.012, 0.012, 0.0025]})
 
 
+def notched_result(n: int = 30) -> xr.Dataset:
+    """A notched beam's result: a load-CMOD curve and an AE cloud above a notch at x = 40 mm
+    (mouth at y = 0, a = 6 mm), a third of the events broken."""
+    rng = np.random.default_rng(2)
+    pos = np.stack([0.040 + rng.normal(0, 0.002, n), 0.006 + rng.uniform(0, 0.02, n)], 1)
+    rec = np.linspace(0, 1, 40)
+    return xr.Dataset(
+        {"cmod": ("record", rec * 1e-4), "load": ("record", 2e5 * np.sin(np.pi * rec)),
+         "ae_position": (("event", "axis"), pos), "ae_step": ("event", np.arange(n) * 100),
+         "ae_break_step": ("event", np.where(np.arange(n) % 3 == 0, np.arange(n) * 100, -1)),
+         "ae_damage": ("event", rng.uniform(0, 1, n)),
+         "ae_energy": ("event", 10 ** rng.uniform(-5, -3, n))},
+        attrs={"test": "notched three-point bending", "dim": 2, "beta": 0.1,
+               "peak_index": 20, "crack_x_m": 0.040, "crack_depth_m": 0.006,
+               "mouth_y_m": 0.0})
+
+
 def _plot(tmp_path, path):
     png = tmp_path / (path.stem + ".png")
     assert main(["plot", str(path), "--out", str(png)]) == 0
@@ -193,3 +210,25 @@ def test_crack_map_mm_modes_and_slice_plane():
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert legend[0].startswith("tension") and legend[1].startswith("shear")
     plt.close(ax.figure)
+
+
+def test_notched_beam_figures(tmp_path):
+    """`jaxdem plot` draws a notched beam's result (force-CMOD, the AE cloud, the energy
+    histogram); the cloud has one dot per event and the notch from the mouth to its tip, in
+    mm, and refuses an unknown colouring."""
+    from jaxdem.plots.figures import ae_cloud, ae_energy_histogram
+
+    ds = notched_result()
+    ds.to_netcdf(tmp_path / "nb.nc", engine="netcdf4")
+    _plot(tmp_path, tmp_path / "nb.nc")
+    ax = ae_cloud(ds, color_by="damage")
+    dots = ax.collections[0].get_offsets()
+    assert len(dots) == 30 and float(np.min(dots[:, 1])) >= 6.0
+    (notch,) = [ln for ln in ax.get_lines() if ln.get_label() == "notch"]
+    np.testing.assert_allclose(notch.get_xydata(), [[40.0, 0.0], [40.0, 6.0]])
+    assert ax.get_title() == "30 AE events"
+    h = ae_energy_histogram(ds)
+    assert sum(p.get_height() for p in h.patches) == 30
+    with pytest.raises(ValueError, match="color_by"):
+        ae_cloud(ds, color_by="energy")
+    plt.close("all")
