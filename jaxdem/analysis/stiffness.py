@@ -77,12 +77,16 @@ class StaticModel:
 class ActiveSet:
     """Which point contacts (``contacts`` [m]) and platen candidates (``top``, ``bottom``)
     are closed, and which closed contacts stick (``stick`` [m]; a sliding one, |F_s| at
-    μF_n, Eq. 3, has no shear stiffness)."""
+    μF_n, Eq. 3, has no shear stiffness); ``iterations`` and ``converged``: how
+    :func:`closed_set` found it (False: it stopped at ``max_iter`` with the set still
+    changing)."""
 
     contacts: np.ndarray
     top: np.ndarray
     bottom: np.ndarray
     stick: np.ndarray | None = None
+    iterations: int = 0
+    converged: bool = True
 
     def counts(self, model: StaticModel) -> dict:
         """Closed bonded contacts, closed free contacts and particles on each platen."""
@@ -322,8 +326,11 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
         max_iter: the most iterations.
 
     Returns:
-        The :class:`ActiveSet`.
+        The :class:`ActiveSet`, with its ``iterations`` and whether the set stopped changing
+        (``converged``; a warning when not).
     """
+    import warnings
+
     check = float(strain)
     if not (check > 0 and math.isfinite(check)):
         raise ValueError(f"strain must be a positive number, got {strain!r}")
@@ -332,7 +339,9 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
                     np.ones(len(model.g0), bool))
     friction_load = np.zeros((len(model.g0), model.bt.shape[1]))
     bn, bt = model.bn, model.bt
-    for _ in range(max_iter):
+    same, it = False, 0
+    while it < max_iter:
+        it += 1
         rows, cols, vals = _system(model, act, ratio)
         # locked-in overlaps: energy ½k(g0 + bn·q)² gives the load −k g0 bnᵀ; platens
         # ½k(u + Δ − g_top)² and ½k(u + g_bottom)²; sliding contacts: their friction force
@@ -365,7 +374,11 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
         act = new
         if same:
             break
-    return act
+    if not same:
+        warnings.warn(f"closed_set: the closed set still changed after {max_iter} iterations "
+                      f"({int(act.top.sum())} top and {int(act.bottom.sum())} bottom platen "
+                      f"contacts closed in the last)", stacklevel=2)
+    return dataclasses.replace(act, iterations=it, converged=bool(same))
 
 
 def tangent_moduli(model: StaticModel, active: ActiveSet, e_c, ratio,

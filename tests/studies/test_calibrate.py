@@ -174,3 +174,16 @@ def test_a_warm_start_correction_moves_the_first_fit(small):
     fit.e_factor = 1.8
     warm, _ = fit.fit(50e9, 2.5)
     assert warm == pytest.approx(cold / 1.8, rel=1e-9)
+
+
+def test_closed_set_says_whether_it_converged(small):
+    """The unilateral iteration reports its iterations; stopped after one while the set still
+    changes, it warns and says it did not converge."""
+    from jaxdem.analysis.stiffness import closed_set
+
+    _, model = small
+    act = closed_set(model, 1e-3)
+    assert act.converged and 1 < act.iterations <= 30
+    with pytest.warns(UserWarning, match="still changed"):
+        one = closed_set(model, 1e-3, max_iter=1)
+    assert not one.converged and one.iterations == 1
