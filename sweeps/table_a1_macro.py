@@ -7,6 +7,9 @@ tests' default loadings (issue 22, item 2).
     taskset -c 0 python sweeps/table_a1_macro.py --betas 0.01,0.02,0.05,0.1,1,inf \\
         --seeds 1 --json results/table_a1_macro_3d.json
 
+``--seed-list 1,2 --separate`` runs the given seeds, each as its own call (a lone run, not a
+batch member).
+
 Each β is one batched call per mode (its seeds together); after each β the rows so far are
 written (atomically) to the JSON, so a stopped sweep keeps what it measured. Prints one line
 per β: UCS, UTS, E′, ν′ and UCS/UTS (mean ± std over the seeds).
@@ -32,6 +35,11 @@ def main() -> None:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--betas", type=_floats, default=_floats("0.01,0.02,0.05,0.1,1,inf"))
     ap.add_argument("--seeds", type=int, default=3, help="bond-strength seeds 0 ... N-1")
+    ap.add_argument("--seed-list", type=lambda t: [int(v) for v in t.split(",") if v.strip()],
+                    default=None, help="bond-strength seeds, comma-separated (overrides "
+                    "--seeds)")
+    ap.add_argument("--separate", action="store_true",
+                    help="run each seed as its own call instead of one batch per mode")
     ap.add_argument("--json", default="table_a1_macro_3d.json")
     args = ap.parse_args()
 
@@ -43,18 +51,23 @@ def main() -> None:
 
     a = load(shipped_path(SPECIMEN))
     material, strengths = table_a1_material(), table_a1_strengths()
-    seeds = list(range(args.seeds))
+    seeds = args.seed_list if args.seed_list is not None else list(range(args.seeds))
     t0 = time.perf_counter()
     rows = []
     for beta in args.betas:
         t = time.perf_counter()
-        summary, runs = beta_sweep(a, [beta], seeds=seeds, material=material,
-                                   strengths=strengths)
-        peak = summary.peak_stress.sel(beta=beta)
-        ucs = np.abs(peak.sel(mode="compression").values) / 1e6
-        uts = np.abs(peak.sel(mode="tension").values) / 1e6
-        e = summary.young_modulus.sel(mode="compression", beta=beta).values / 1e9
-        nu = summary.poisson_ratio.sel(mode="compression", beta=beta).values
+        calls = [[s] for s in seeds] if args.separate else [seeds]
+        ucs, uts, e, nu, runs = [], [], [], [], {}
+        for group in calls:
+            summary, out = beta_sweep(a, [beta], seeds=group, material=material,
+                                      strengths=strengths)
+            runs.update(out)
+            peak = summary.peak_stress.sel(beta=beta)
+            ucs += list(np.abs(peak.sel(mode="compression").values) / 1e6)
+            uts += list(np.abs(peak.sel(mode="tension").values) / 1e6)
+            e += list(summary.young_modulus.sel(mode="compression", beta=beta).values / 1e9)
+            nu += list(summary.poisson_ratio.sel(mode="compression", beta=beta).values)
+        ucs, uts, e, nu = (np.asarray(v) for v in (ucs, uts, e, nu))
         stopped = {f"{m}_stopped_by": [str(runs[(m, float(beta), s)].attrs.get("stopped_by"))
                                        for s in seeds] for m in ("compression", "tension")}
 

@@ -18,6 +18,12 @@ from jaxdem.specimens.disks import pad
 
 STEPS = 2000
 HEAVIER = 1.69  # density factor of the second member: its PFC step is 1.3 x the first's
+# A batch member and its lone run are not bitwise equal on every CPU (the vmapped program
+# rounds differently), and the seating disk's contacts amplify any roundoff: one ulp in one
+# coordinate of a lone run moves its force records by up to ~1e-3 of their largest value
+# by step 2,000, with no bond broken (docs/engine_notes.md, "Batch members and lone runs").
+EARLY = 300  # [steps] records compared at roundoff level
+CHAOS = 1e-2  # relative tolerance of the whole record and the peak
 
 
 def _denser(a: Assembly, factor: float) -> Assembly:
@@ -40,6 +46,7 @@ def pair():
 
 
 def test_each_member_of_a_batch_runs_at_its_own_time_step_as_alone(pair):
+    """The members' steps, times and records are those of their runs alone."""
     _, alone, batch = pair
     dts = [ds.attrs["dt_s"] for ds in batch]
     assert dts[1] / dts[0] == pytest.approx(np.sqrt(HEAVIER), rel=1e-12)
@@ -50,12 +57,18 @@ def test_each_member_of_a_batch_runs_at_its_own_time_step_as_alone(pair):
         assert ds.sizes["record"] == STEPS // 100
         np.testing.assert_allclose(ds["time"].values, ds["step"].values * ds.attrs["dt_s"],
                                    rtol=1e-15)
+        early = one["step"].values <= EARLY
+        assert early.sum() >= 3
         for v in ("force", "displacement"):
             top = float(np.max(np.abs(one[v].values)))
             assert top > 0
-            np.testing.assert_allclose(ds[v].values, one[v].values, rtol=1e-9,
+            # roundoff-level until the contacts' chaos amplifies it: a member at another
+            # member's step (1.3x apart) would be off by tens of % from the first record
+            np.testing.assert_allclose(ds[v].values[early], one[v].values[early], rtol=1e-9,
                                        atol=1e-9 * top)
-        assert ds.attrs["bts_peak_pa"] == pytest.approx(one.attrs["bts_peak_pa"], rel=1e-9)
+            np.testing.assert_allclose(ds[v].values, one[v].values, rtol=0,
+                                       atol=CHAOS * top)
+        assert ds.attrs["bts_peak_pa"] == pytest.approx(one.attrs["bts_peak_pa"], rel=CHAOS)
     # the longer step moves the walls further in the same steps: the members differ
     travel = [float(ds["displacement"].values[-1]) for ds in batch]
     assert travel[1] / travel[0] == pytest.approx(np.sqrt(HEAVIER), rel=0.05)
