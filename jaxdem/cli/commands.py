@@ -196,12 +196,13 @@ def cmd_genesis(args: argparse.Namespace) -> int:
 
 
 def cmd_beta_sweep(args: argparse.Namespace) -> int:
-    """UCS and UTS for every beta x seed, one batched call per mode."""
+    """UCS and UTS for every beta x seed, in batched calls of --batch-size members."""
     from jaxdem.studies.beta_sweep import beta_sweep
 
     betas = args.beta  # checked: distinct, each > 0
     summary, _ = beta_sweep(_assembly(args), betas, seeds=args.seeds,
-                            loading=_loading(args), progress=True)
+                            loading=_loading(args), progress=True,
+                            batch_size=args.batch_size)
     for b in betas:
         ucs = summary.peak_stress.sel(mode="compression", beta=b).mean().item() / 1e6
         uts = summary.peak_stress.sel(mode="tension", beta=b).mean().item() / 1e6

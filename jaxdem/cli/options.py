@@ -732,6 +732,8 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
          rng=BETA, type=numbers(BETA))
     flag(s, "--seeds", "bond-strength seeds: a count N (seeds 0 ... N-1) or a comma list "
                        "(3,4)", [0], type=SEEDS, default_text="1 (seed 0)")
+    flag(s, "--batch-size", "members per batched call", None, rng=BATCH,
+         default_text="one per CPU device, 64 on a GPU")
     _out(s, "netCDF summary file")
 
     e = _command(sub, "envelope", "failure envelope and Hoek-Brown fit (Table 2.4)",

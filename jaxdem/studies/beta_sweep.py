@@ -1,4 +1,4 @@
-"""UCS and UTS of one specimen over β × bond-strength seeds, each mode as one batched call
+"""UCS and UTS of one specimen over β × bond-strength seeds, each mode in batched calls
 (Fig. 2.13's strength ratio)."""
 
 from __future__ import annotations
@@ -16,16 +16,18 @@ from jaxdem.labtests.setup import Setup
 from jaxdem.labtests.uniaxial import MODES, Uniaxial
 from jaxdem.physics.materials import Material, Strength
 from jaxdem.specimens.assembly import Assembly
+from jaxdem.studies.maps import default_batch_size
 
 
 def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
                modes: tuple[str, ...] = MODES, material: Material = Material(),
                strengths: tuple[Strength, Strength] | None = None,
-               loading: Loading | None = None, dtype=jnp.float64, progress: bool = False):
-    """UCS and UTS of one specimen for every β × seed, each mode as one batched call
-    (:func:`jaxdem.labtests.runner.run_tests`: one compiled program for all members; the
-    softening branch is compiled for all when any β is finite, and β = ∞ members run it with
-    1/β = 0).
+               loading: Loading | None = None, dtype=jnp.float64, progress: bool = False,
+               batch_size: int | None = None):
+    """UCS and UTS of one specimen for every β × seed, each mode in batched calls of
+    ``batch_size`` members (:func:`jaxdem.labtests.runner.run_tests`: one compiled program for
+    all members; the softening branch is compiled for all when any β is finite, and β = ∞
+    members run it with 1/β = 0).
 
     Args:
         a: the specimen.
@@ -38,6 +40,10 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
         loading: one loading for both modes; None: each mode's default.
         dtype: float64 or float32 (refused for tension).
         progress: show a progress bar.
+        batch_size: members per batched call; None: one per CPU device (a member alone
+            runs at its lone speed; a batch on one CPU core is slower per member,
+            docs/engine_notes.md), 64 on an accelerator
+            (:func:`jaxdem.studies.maps.default_batch_size`).
 
     Returns:
         ``(summary, runs)``: an xarray Dataset over (``mode``, ``beta``, ``seed``) with
@@ -56,13 +62,16 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
             raise ValueError(f"mode must be one of {MODES}, got {m!r}")
     soft = any(not math.isinf(b) for b in betas)
     members = [(b, s) for b in betas for s in seeds]
+    if batch_size is None:
+        batch_size = default_batch_size()
+    check_range("batch_size", batch_size, 1, 100000)
     runs = {}
     for mode in modes:
         setups = [Setup(a, beta=b, material=material, strengths=strengths, seed=s,
                         loading=loading,
                         dtype=str(jnp.dtype(dtype)), softening=soft) for b, s in members]
-        for (b, s), ds in zip(members, run_tests(Uniaxial(mode), setups, progress=progress),
-                              strict=True):
+        done = run_tests(Uniaxial(mode), setups, progress=progress, batch_size=batch_size)
+        for (b, s), ds in zip(members, done, strict=True):
             runs[(mode, b, s)] = ds
     shape = (len(modes), len(betas), len(seeds))
     fields = {k: np.full(shape, np.nan) for k in ("peak_stress", "young_modulus",
@@ -80,7 +89,7 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
     summary = xr.Dataset({k: (dims, v, {"units": units[k]}) for k, v in fields.items()},
                          coords={"mode": list(modes), "beta": betas, "seed": seeds},
                          attrs={"n_particles": a.n_particles, "n_bonds": a.n_bonds,
-                                "batched": int(len(members) > 1),
+                                "batched": int(min(batch_size, len(members)) > 1),
                                 **{k: first[k] for k in ("dtype", "ramp_steps",
                                                          "stop_fraction", "record_every",
                                                          "density_scale", "safety")},

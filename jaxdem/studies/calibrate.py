@@ -100,11 +100,18 @@ class Runner:
         loading: one loading for both modes (None: each mode's default).
         base: the material the micro-parameters are put into (friction, λ̄, density, ...).
         method: the name written in each history row.
+        batch_size: members per batched call; None: one per CPU device, 64 on an
+            accelerator (:func:`jaxdem.studies.maps.default_batch_size`).
     """
 
     def __init__(self, a: Assembly, loading: Loading | None = None,
-                 base: Material = Material(), method: str = "calibrate") -> None:
+                 base: Material = Material(), method: str = "calibrate",
+                 batch_size: int | None = None) -> None:
+        from jaxdem.studies.maps import default_batch_size
+
         self.a, self.loading, self.base, self.method = a, loading, base, method
+        self.batch_size = default_batch_size() if batch_size is None else batch_size
+        check_range("batch_size", self.batch_size, 1, 100000)
         self.history: list[dict] = []
         self.t0 = time.perf_counter()
 
@@ -113,7 +120,8 @@ class Runner:
         return len(self.history)
 
     def run(self, micros: list[Micro], seeds: list[int] | None = None, stage: str = "") -> list:
-        """Compression and tension of every candidate (and seed): two batched calls.
+        """Compression and tension of every candidate (and seed), in batched calls of
+        ``batch_size`` members.
 
         Returns:
             Per candidate × seed (candidate-major): the macro dict (E′, ν′ from the
@@ -134,7 +142,8 @@ class Runner:
             # one time step for the batch: the stiffest member's
             dt = min(time_step(test, s)[0] for s in _distinct(setups))
             t = time.perf_counter()
-            results = run_tests(test, [s.replace(dt=dt) for s in setups])
+            results = run_tests(test, [s.replace(dt=dt) for s in setups],
+                                batch_size=self.batch_size)
             wall = (time.perf_counter() - t) / len(setups)
             for k, ds in enumerate(results):
                 at = ds.attrs
@@ -277,7 +286,7 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
               max_simulations: int = 30, start: Micro | None = None,
               loading: Loading | None = None, base: Material = Material(),
               candidates: int = 3, static_correction: tuple[float, float] = (1.0, 0.0),
-              spread: float = 2.0, progress: bool = False):
+              spread: float = 2.0, progress: bool = False, batch_size: int | None = None):
     """Calibrate E_c = Ē_c, r, σ̄_c, τ̄_c (and β when ``beta`` is None) to ``targets``.
 
     Args:
@@ -300,6 +309,9 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
         spread: the first round's spread of the candidates around the estimate: factors
             1/spread … spread on β (or τ̄_c/σ̄_c), (1, 16].
         progress: print a line per round.
+        batch_size: members per batched call; None: one per CPU device (a batch on one
+            CPU core is slower per member than its members alone, docs/engine_notes.md),
+            64 on an accelerator.
 
     Returns:
         An xarray Dataset: the calibrated micro-parameters (attributes ``e_c_pa``, ``ratio``,
@@ -326,7 +338,7 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
     if start is None:
         start = Micro(sigma_c=2.0 * targets.uts, tau_c=20.0 * targets.uts,
                       beta=0.1 if find_beta else beta)
-    runner = Runner(a, loading, base)
+    runner = Runner(a, loading, base, batch_size=batch_size)
     fit = ElasticFit(a, targets, start, base)
     fit.e_factor, fit.nu_shift = float(static_correction[0]), float(static_correction[1])
     e_c, ratio = fit.fit(start.e_c, start.ratio)

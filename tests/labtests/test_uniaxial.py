@@ -44,8 +44,11 @@ def test_triangular_lattice_elastic_constants(ratio):
 @pytest.fixture(scope="module")
 def small_runs():
     a = load(SMALL_2D)
+    # one batch of both members (the CPU default runs them one by one)
     summary, runs = beta_sweep(a, [0.1, math.inf], seeds=[0],
-                               loading=Loading(stop_fraction=0.6, max_steps=120_000))
+                               loading=Loading(stop_fraction=0.6, max_steps=120_000),
+                               batch_size=2)
+    assert summary.attrs["batched"] == 1
     return a, summary, runs
 
 
