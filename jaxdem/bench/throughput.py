@@ -87,7 +87,7 @@ def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = 
       Section 2.3, 1,149 disks);
     * ``brazilian2d-D280``: the 280 mm Brazilian disk (packed, 10,133 disks), made and cached
       in ``$JAXDEM_DISKS`` on first use;
-    * ``cylinder3d``: unconfined compression of the shipped 40 × 80 mm cylinder (6,546
+    * ``cylinder3d``: unconfined compression of the shipped 40 × 80 mm cylinder
       spheres).
 
     ``records`` replaces the scene's records (``()`` records the step number only),

@@ -1,0 +1,64 @@
+"""A batch on one CPU core against its members run alone: the loading stage of the shipped
+40 × 80 mm cylinder (``cylinder3d`` of ``jaxdem bench``, float64, β = 0.1) through the serial
+chunk, and through the batched chunk with 1 and with 3 members (identical copies), in
+alternating rounds; prints the particle-steps/s of all members together and writes them as
+JSON (atomically).
+
+    taskset -c 0 python sweeps/batch_vs_serial.py --json results/batch_vs_serial_cylinder3d.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scene", default="cylinder3d",
+                    help="a jaxdem.bench.throughput.lab_scene name")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--json", default="batch_vs_serial.json")
+    args = ap.parse_args()
+
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+
+    from jaxdem.bench.throughput import lab_scene, machine, write_json
+    from jaxdem.engine.chunks import compiled_chunk
+    from jaxdem.engine.loop import stack_members
+
+    sc = lab_scene(args.scene, 0.1, jnp.float64)
+    every = sc.config.record_every
+
+    def make(batch: int):
+        prm, st = sc.params, sc.state
+        if batch:
+            prm, st = stack_members([prm] * batch), stack_members([st] * batch)
+        fn, _ = compiled_chunk(sc.config, 2, prm, st, batched=bool(batch))
+        st, _ = fn(prm, st)
+        jax.block_until_ready(st)
+        return fn, prm, st, max(batch, 1)
+
+    runs = {"serial chunk": make(0), "batched chunk, 1 member": make(1),
+            "batched chunk, 3 members": make(3)}
+    out: dict = {}
+    for rnd in range(args.rounds):
+        for name, (fn, prm, st, b) in runs.items():
+            t = time.perf_counter()
+            for _ in range(3):
+                st, _ = fn(prm, st)
+            jax.block_until_ready(st)
+            rate = 3 * 2 * every * b * sc.n_particles / (time.perf_counter() - t)
+            out.setdefault(name, []).append(rate)
+            print(f"round {rnd}: {name}: {rate:.3g} particle-steps/s", flush=True)
+    write_json({"scene": args.scene, "particles": sc.n_particles, "machine": machine(),
+                "unit": "particle-steps/s of all members together", "rounds": out},
+               args.json)
+
+
+if __name__ == "__main__":
+    main()
