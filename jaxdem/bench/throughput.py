@@ -84,11 +84,10 @@ def lab_scene(scene: str, beta: float, dtype, records: tuple[str, ...] | None = 
     """The loading stage of a thesis scene, walls or grips moving at the test's velocity:
 
     * ``uniaxial2d``: unconfined compression of the shipped 60 × 120 mm specimen (genesis of
-      Section 2.3, 1,149 disks);
+      Section 2.3);
     * ``brazilian2d-D280``: the 280 mm Brazilian disk (packed, 10,133 disks), made and cached
       in ``$JAXDEM_DISKS`` on first use;
-    * ``cylinder3d``: unconfined compression of the shipped 40 × 80 mm cylinder
-      spheres).
+    * ``cylinder3d``: unconfined compression of the shipped 40 × 80 mm cylinder.
 
     ``records`` replaces the scene's records (``()`` records the step number only),
     ``free_contacts=False`` leaves the neighbor list out (and with it the walls' candidate
