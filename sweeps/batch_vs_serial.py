@@ -5,6 +5,10 @@ alternating rounds; prints the particle-steps/s of all members together and writ
 JSON (atomically).
 
     taskset -c 0 python sweeps/batch_vs_serial.py --json results/batch_vs_serial_cylinder3d.json
+
+``--token-ab`` adds the batched chunks as they were before the chunk's materialisation token
+(:func:`jaxdem.common.struct.materialize_token` replaced by a null context: the 3D
+kinematics' conditional turns into a select under ``vmap``), side by side.
 """
 
 from __future__ import annotations
@@ -19,8 +23,12 @@ def main() -> None:
     ap.add_argument("--scene", default="cylinder3d",
                     help="a jaxdem.bench.throughput.lab_scene name")
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--token-ab", action="store_true",
+                    help="also the batched chunks without the materialisation token")
     ap.add_argument("--json", default="batch_vs_serial.json")
     args = ap.parse_args()
+
+    import contextlib
 
     import jax
 
@@ -28,23 +36,33 @@ def main() -> None:
     import jax.numpy as jnp
 
     from jaxdem.bench.throughput import lab_scene, machine, write_json
-    from jaxdem.engine.chunks import compiled_chunk
+    from jaxdem.engine import chunks
     from jaxdem.engine.loop import stack_members
 
     sc = lab_scene(args.scene, 0.1, jnp.float64)
     every = sc.config.record_every
 
-    def make(batch: int):
+    token = chunks.materialize_token
+
+    def make(batch: int, with_token: bool = True):
+        chunks.materialize_token = token if with_token else (
+            lambda t: contextlib.nullcontext())
+        chunks.batched_chunk_fn.cache_clear()
+        chunks.compiled_chunk.cache_clear()
         prm, st = sc.params, sc.state
         if batch:
             prm, st = stack_members([prm] * batch), stack_members([st] * batch)
-        fn, _ = compiled_chunk(sc.config, 2, prm, st, batched=bool(batch))
+        fn, _ = chunks.compiled_chunk(sc.config, 2, prm, st, batched=bool(batch))
+        chunks.materialize_token = token
         st, _ = fn(prm, st)
         jax.block_until_ready(st)
         return fn, prm, st, max(batch, 1)
 
     runs = {"serial chunk": make(0), "batched chunk, 1 member": make(1),
             "batched chunk, 3 members": make(3)}
+    if args.token_ab:
+        runs["batched chunk, 1 member, no token"] = make(1, False)
+        runs["batched chunk, 3 members, no token"] = make(3, False)
     out: dict = {}
     for rnd in range(args.rounds):
         for name, (fn, prm, st, b) in runs.items():

@@ -6,6 +6,7 @@ tree structure (hashable, compile-time constants).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from typing import Any, TypeVar
 
@@ -28,6 +29,22 @@ def static_field(default: Any = dataclasses.MISSING) -> Any:
     return dataclasses.field(default=default, metadata={"static": True})
 
 
+_TOKENS: list = []  # the tokens of the enclosing materialize_token contexts
+
+
+@contextlib.contextmanager
+def materialize_token(token: Any):
+    """While tracing inside this context, :func:`materialize` uses ``token`` instead of its
+    own: a traced boolean, true at run time, computed outside a ``vmap``. Under ``vmap`` a
+    conditional on a batched predicate becomes a select, which materialises nothing; one on
+    this unbatched token stays a conditional."""
+    _TOKENS.append(token)
+    try:
+        yield
+    finally:
+        _TOKENS.pop()
+
+
 def materialize(tree: Any, token: Any) -> Any:
     """Return ``tree`` unchanged, computed once into memory.
 
@@ -39,5 +56,7 @@ def materialize(tree: Any, token: Any) -> Any:
     """
     import jax.numpy as jnp
 
+    if _TOKENS:
+        token = _TOKENS[-1]
     return jax.lax.cond(token, lambda t: t,
                         lambda t: jax.tree_util.tree_map(jnp.zeros_like, t), tree)

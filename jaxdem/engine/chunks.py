@@ -13,6 +13,7 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 
+from jaxdem.common.struct import materialize_token
 from jaxdem.engine.records import make_record_fn
 from jaxdem.engine.state import Config, Params, State
 from jaxdem.engine.step import make_rebuild, make_step, rebuild_due
@@ -89,6 +90,10 @@ def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
     return fn, time.perf_counter() - t0
 
 
+# dropped with the lru caches by jaxdem.common.compiled.release_compiled_programs
+compiled_chunk.cache_clear = _COMPILED.clear
+
+
 def _member_axes(prm: Params):
     return jax.tree_util.tree_map(lambda _: 0, prm)
 
@@ -149,7 +154,10 @@ def batched_chunk_fn(cfg: Config, n_records: int):
             return s, jnp.maximum(worst, vmoved(prm, s))
 
         zero = jnp.zeros_like(need, s.particles.ref.dtype)
-        s, worst = jax.lax.fori_loop(0, every, body, (s, zero))
+        # the step's materialised values stay materialised under vmap: their conditional
+        # is taken on a token computed outside it (docs/engine_notes.md, chunks)
+        with materialize_token(jnp.max(prm.dt) > 0):
+            s, worst = jax.lax.fori_loop(0, every, body, (s, zero))
         stale = worst > (0.5 * spec.skin) ** 2
         return s.set(free=s.free.set(stale=s.free.stale | stale))
 

@@ -37,3 +37,19 @@ def test_release_drops_jax_programs_and_jaxdem_caches(monkeypatch):
     cached(1)  # its cache was cleared: computed again
     assert calls == [1, 1]
     assert float(f(jnp.ones(3))[0]) == 2.0  # and the function still runs
+
+
+def test_release_drops_the_ahead_of_time_compiled_chunks():
+    """A chunk compiled ahead of time is compiled again after the release."""
+    from helpers import bonded_pair
+
+    from jaxdem.engine.chunks import compiled_chunk
+
+    sc = bonded_pair(2)
+    release_compiled_programs()  # whatever an earlier test of this process compiled
+    _, first = compiled_chunk(sc.config, 1, sc.params, sc.state)
+    _, again = compiled_chunk(sc.config, 1, sc.params, sc.state)
+    assert first > 0 and again == 0.0  # cached
+    release_compiled_programs()
+    _, after = compiled_chunk(sc.config, 1, sc.params, sc.state)
+    assert after > 0
