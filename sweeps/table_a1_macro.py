@@ -8,7 +8,9 @@ tests' default loadings (issue 22, item 2).
         --seeds 1 --json results/table_a1_macro_3d.json
 
 ``--seed-list 1,2 --separate`` runs the given seeds, each as its own call (a lone run, not a
-batch member).
+batch member; `beta_sweep`'s default on a CPU now does the same). ``--merge A.json B.json
+--json C.json`` writes the rows of earlier runs over the union of their seeds (per β, each
+seed's values from the first file that has it) and prints them; it runs nothing.
 
 Each β is one batched call per mode (its seeds together); after each β the rows so far are
 written (atomically) to the JSON, so a stopped sweep keeps what it measured. Prints one line
@@ -30,6 +32,48 @@ def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v.strip()]
 
 
+def _stat(v) -> dict:
+    return {"mean": float(np.mean(v)), "std": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+            "values": [float(x) for x in v]}
+
+
+def _print_row(row: dict) -> None:
+    print(f"beta {row['beta']}: UCS {row['ucs_mpa']['mean']:.2f} ± {row['ucs_mpa']['std']:.2f}"
+          f" MPa, UTS {row['uts_mpa']['mean']:.2f} ± {row['uts_mpa']['std']:.2f} MPa, "
+          f"E' {row['e_gpa']['mean']:.2f} GPa, nu' {row['nu']['mean']:.3f}, UCS/UTS "
+          f"{row['ucs_over_uts']['mean']:.2f} ± {row['ucs_over_uts']['std']:.2f} "
+          f"(seeds {row['seeds']})", flush=True)
+
+
+def merge(paths: list[str], out: str) -> None:
+    """Rows over the union of the files' seeds (each seed's values from the first file that
+    has it for that β), written atomically to ``out``."""
+    import json
+
+    from jaxdem.bench.throughput import write_json
+
+    per: dict = {}
+    for path in paths:
+        with open(path) as fh:
+            d = json.load(fh)
+        for row in d["rows"]:
+            got = per.setdefault(str(row["beta"]), {})
+            for k, s in enumerate(d["seeds"]):
+                if s not in got:
+                    got[s] = {q: row[q]["values"][k] for q in ("ucs_mpa", "uts_mpa", "e_gpa",
+                                                                "nu")}
+    rows = []
+    for beta, got in per.items():
+        seeds = sorted(got)
+        v = {q: np.array([got[s][q] for s in seeds]) for q in ("ucs_mpa", "uts_mpa", "e_gpa",
+                                                                 "nu")}
+        row = {"beta": beta, "seeds": seeds, **{q: _stat(x) for q, x in v.items()},
+               "ucs_over_uts": _stat(v["ucs_mpa"] / v["uts_mpa"])}
+        rows.append(row)
+        _print_row(row)
+    write_json({"specimen": SPECIMEN, "merged_from": paths, "rows": rows}, out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -41,7 +85,12 @@ def main() -> None:
     ap.add_argument("--separate", action="store_true",
                     help="run each seed as its own call instead of one batch per mode")
     ap.add_argument("--json", default="table_a1_macro_3d.json")
+    ap.add_argument("--merge", nargs="+", default=None,
+                    help="JSON files of earlier runs to merge (runs nothing)")
     args = ap.parse_args()
+    if args.merge:
+        merge(args.merge, args.json)
+        return
 
     from jaxdem.bench.throughput import write_json
     from jaxdem.labtests.notched_beam import table_a1_material, table_a1_strengths
