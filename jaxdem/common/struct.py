@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import threading
 from typing import Any, TypeVar
 
 import jax
@@ -29,20 +30,26 @@ def static_field(default: Any = dataclasses.MISSING) -> Any:
     return dataclasses.field(default=default, metadata={"static": True})
 
 
-_TOKENS: list = []  # the tokens of the enclosing materialize_token contexts
+_LOCAL = threading.local()  # .tokens: the enclosing materialize_token contexts' tokens
+
+
+def _tokens() -> list:
+    if not hasattr(_LOCAL, "tokens"):
+        _LOCAL.tokens = []
+    return _LOCAL.tokens
 
 
 @contextlib.contextmanager
 def materialize_token(token: Any):
     """While tracing inside this context, :func:`materialize` uses ``token`` instead of its
-    own: a traced boolean, true at run time, computed outside a ``vmap``. Under ``vmap`` a
-    conditional on a batched predicate becomes a select, which materialises nothing; one on
-    this unbatched token stays a conditional."""
-    _TOKENS.append(token)
+    own (in this thread): a traced boolean, true at run time, computed outside a ``vmap``.
+    Under ``vmap`` a conditional on a batched predicate becomes a select, which materialises
+    nothing; one on this unbatched token stays a conditional."""
+    _tokens().append(token)
     try:
         yield
     finally:
-        _TOKENS.pop()
+        _tokens().pop()
 
 
 def materialize(tree: Any, token: Any) -> Any:
@@ -56,7 +63,7 @@ def materialize(tree: Any, token: Any) -> Any:
     """
     import jax.numpy as jnp
 
-    if _TOKENS:
-        token = _TOKENS[-1]
+    if _tokens():
+        token = _tokens()[-1]
     return jax.lax.cond(token, lambda t: t,
                         lambda t: jax.tree_util.tree_map(jnp.zeros_like, t), tree)
