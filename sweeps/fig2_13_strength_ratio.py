@@ -1,4 +1,4 @@
-"""Figure 2.13: UCS/UTS against β for the 2D 60 × 120 mm specimen, one batched call per mode.
+"""Figure 2.13: UCS/UTS against β for the 2D 60 × 120 mm specimen, each mode through beta_sweep.
 
     .venv/bin/python sweeps/fig2_13_strength_ratio.py [--seeds N] [--out FILE.nc]
 

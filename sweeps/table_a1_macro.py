@@ -12,7 +12,8 @@ batch member; `beta_sweep`'s default on a CPU now does the same). ``--merge A.js
 --json C.json`` writes the rows of earlier runs over the union of their seeds (per β, each
 seed's values from the first file that has it) and prints them; it runs nothing.
 
-Each β is one batched call per mode (its seeds together); after each β the rows so far are
+Each β is one `beta_sweep` call per mode (its seeds one by one on a CPU unless batched by its
+`batch_size`; `--separate`: one call per seed); after each β the rows so far are
 written (atomically) to the JSON, so a stopped sweep keeps what it measured. Prints one line
 per β: UCS, UTS, E′, ν′ and UCS/UTS (mean ± std over the seeds).
 """
