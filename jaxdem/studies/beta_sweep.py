@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -40,10 +41,10 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
         loading: one loading for both modes; None: each mode's default.
         dtype: float64 or float32 (refused for tension).
         progress: show a progress bar.
-        batch_size: members per batched call; None: one per CPU device (a member alone
-            runs at its lone speed; a batch on one CPU core is slower per member,
-            docs/engine_notes.md), 64 on an accelerator
-            (:func:`jaxdem.studies.maps.default_batch_size`).
+        batch_size: members per batched call, sharded over the local devices where they
+            divide it; None: one per CPU device (a member alone runs at its lone speed; a
+            batch on one CPU core is slower per member, docs/engine_notes.md), 64 on an
+            accelerator (:func:`jaxdem.studies.maps.default_batch_size`).
 
     Returns:
         ``(summary, runs)``: an xarray Dataset over (``mode``, ``beta``, ``seed``) with
@@ -70,7 +71,8 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
         setups = [Setup(a, beta=b, material=material, strengths=strengths, seed=s,
                         loading=loading,
                         dtype=str(jnp.dtype(dtype)), softening=soft) for b, s in members]
-        done = run_tests(Uniaxial(mode), setups, progress=progress, batch_size=batch_size)
+        done = run_tests(Uniaxial(mode), setups, progress=progress, batch_size=batch_size,
+                         devices=jax.local_device_count())
         for (b, s), ds in zip(members, done, strict=True):
             runs[(mode, b, s)] = ds
     shape = (len(modes), len(betas), len(seeds))

@@ -100,8 +100,9 @@ class Runner:
         loading: one loading for both modes (None: each mode's default).
         base: the material the micro-parameters are put into (friction, λ̄, density, ...).
         method: the name written in each history row.
-        batch_size: members per batched call; None: one per CPU device, 64 on an
-            accelerator (:func:`jaxdem.studies.maps.default_batch_size`).
+        batch_size: members per batched call, sharded over the local devices where they
+            divide it; None: one per CPU device, 64 on an accelerator
+            (:func:`jaxdem.studies.maps.default_batch_size`).
     """
 
     def __init__(self, a: Assembly, loading: Loading | None = None,
@@ -127,6 +128,8 @@ class Runner:
             Per candidate × seed (candidate-major): the macro dict (E′, ν′ from the
             compression test, UCS, UTS).
         """
+        import jax
+
         from jaxdem.labtests.runner import run_tests, time_step
         from jaxdem.labtests.uniaxial import Uniaxial
 
@@ -143,7 +146,7 @@ class Runner:
             dt = min(time_step(test, s)[0] for s in _distinct(setups))
             t = time.perf_counter()
             results = run_tests(test, [s.replace(dt=dt) for s in setups],
-                                batch_size=self.batch_size)
+                                batch_size=self.batch_size, devices=jax.local_device_count())
             wall = (time.perf_counter() - t) / len(setups)
             for k, ds in enumerate(results):
                 at = ds.attrs
