@@ -7,15 +7,15 @@ tests' default loadings (issue 22, item 2).
     taskset -c 0 python sweeps/table_a1_macro.py --betas 0.01,0.02,0.05,0.1,1,inf \\
         --seeds 1 --json results/table_a1_macro_3d.json
 
-``--seed-list 1,2 --separate`` runs the given seeds, each as its own call (a lone run, not a
-batch member; `beta_sweep`'s default on a CPU now does the same). ``--merge A.json B.json
---json C.json`` writes the rows of earlier runs over the union of their seeds (per β, each
-seed's values from the first file that has it) and prints them; it runs nothing.
+``--seed-list 1,2 --separate`` runs the given seeds, each alone (``--batch-size 1``: a lone
+run, not a batch member; `beta_sweep`'s default on a one-device CPU does the same).
+``--merge A.json B.json --json C.json`` writes the rows of earlier runs over the union of
+their seeds (per β, each seed's values from the first file that has it) and prints them; it
+runs nothing.
 
-Each β is one `beta_sweep` call per mode (its seeds one by one on a CPU unless batched by its
-`batch_size`; `--separate`: one call per seed); after each β the rows so far are
-written (atomically) to the JSON, so a stopped sweep keeps what it measured. Prints one line
-per β: UCS, UTS, E′, ν′ and UCS/UTS (mean ± std over the seeds).
+Each β is one `beta_sweep` call (its seeds in batches of ``--batch-size``); after each β the
+rows so far are written (atomically) to the JSON, so a stopped sweep keeps what it measured.
+Prints one line per β: UCS, UTS, E′, ν′ and UCS/UTS (mean ± std over the seeds).
 """
 
 from __future__ import annotations
@@ -38,12 +38,12 @@ def _stat(v) -> dict:
             "values": [float(x) for x in v]}
 
 
-def _print_row(row: dict) -> None:
+def _print_row(row: dict, extra: str = "") -> None:
     print(f"beta {row['beta']}: UCS {row['ucs_mpa']['mean']:.2f} ± {row['ucs_mpa']['std']:.2f}"
           f" MPa, UTS {row['uts_mpa']['mean']:.2f} ± {row['uts_mpa']['std']:.2f} MPa, "
           f"E' {row['e_gpa']['mean']:.2f} GPa, nu' {row['nu']['mean']:.3f}, UCS/UTS "
           f"{row['ucs_over_uts']['mean']:.2f} ± {row['ucs_over_uts']['std']:.2f} "
-          f"(seeds {row['seeds']})", flush=True)
+          f"(seeds {row['seeds']}{extra})", flush=True)
 
 
 def merge(paths: list[str], out: str) -> None:
@@ -83,8 +83,10 @@ def main() -> None:
     ap.add_argument("--seed-list", type=lambda t: [int(v) for v in t.split(",") if v.strip()],
                     default=None, help="bond-strength seeds, comma-separated (overrides "
                     "--seeds)")
+    ap.add_argument("--batch-size", type=int, default=None,
+                    help="members per batched call (beta_sweep's default: one per CPU device)")
     ap.add_argument("--separate", action="store_true",
-                    help="run each seed as its own call instead of one batch per mode")
+                    help="each seed alone: --batch-size 1")
     ap.add_argument("--json", default="table_a1_macro_3d.json")
     ap.add_argument("--merge", nargs="+", default=None,
                     help="JSON files of earlier runs to merge (runs nothing)")
@@ -102,41 +104,27 @@ def main() -> None:
     a = load(shipped_path(SPECIMEN))
     material, strengths = table_a1_material(), table_a1_strengths()
     seeds = args.seed_list if args.seed_list is not None else list(range(args.seeds))
+    batch_size = 1 if args.separate else args.batch_size
     t0 = time.perf_counter()
     rows = []
     for beta in args.betas:
         t = time.perf_counter()
-        calls = [[s] for s in seeds] if args.separate else [seeds]
-        ucs, uts, e, nu, runs = [], [], [], [], {}
-        for group in calls:
-            summary, out = beta_sweep(a, [beta], seeds=group, material=material,
-                                      strengths=strengths)
-            runs.update(out)
-            peak = summary.peak_stress.sel(beta=beta)
-            ucs += list(np.abs(peak.sel(mode="compression").values) / 1e6)
-            uts += list(np.abs(peak.sel(mode="tension").values) / 1e6)
-            e += list(summary.young_modulus.sel(mode="compression", beta=beta).values / 1e9)
-            nu += list(summary.poisson_ratio.sel(mode="compression", beta=beta).values)
-        ucs, uts, e, nu = (np.asarray(v) for v in (ucs, uts, e, nu))
+        summary, runs = beta_sweep(a, [beta], seeds=seeds, material=material,
+                                   strengths=strengths, batch_size=batch_size)
+        peak = summary.peak_stress.sel(beta=beta)
+        ucs = np.abs(peak.sel(mode="compression").values) / 1e6
+        uts = np.abs(peak.sel(mode="tension").values) / 1e6
+        e = summary.young_modulus.sel(mode="compression", beta=beta).values / 1e9
+        nu = summary.poisson_ratio.sel(mode="compression", beta=beta).values
         stopped = {f"{m}_stopped_by": [str(runs[(m, float(beta), s)].attrs.get("stopped_by"))
                                        for s in seeds] for m in ("compression", "tension")}
-
-        def stat(v):
-            return {"mean": float(np.mean(v)),
-                    "std": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
-                    "values": [float(x) for x in v]}
-
-        row = {"beta": "inf" if math.isinf(beta) else beta, "ucs_mpa": stat(ucs),
-               "uts_mpa": stat(uts), "e_gpa": stat(e), "nu": stat(nu),
-               "ucs_over_uts": stat(ucs / uts), "wall_time_s": time.perf_counter() - t,
+        row = {"beta": "inf" if math.isinf(beta) else beta, "seeds": seeds, "ucs_mpa": _stat(ucs),
+               "uts_mpa": _stat(uts), "e_gpa": _stat(e), "nu": _stat(nu),
+               "ucs_over_uts": _stat(ucs / uts), "wall_time_s": time.perf_counter() - t,
                **stopped}
         rows.append(row)
-        print(f"beta {beta:g}: UCS {row['ucs_mpa']['mean']:.2f} ± {row['ucs_mpa']['std']:.2f}"
-              f" MPa, UTS {row['uts_mpa']['mean']:.2f} ± {row['uts_mpa']['std']:.2f} MPa, "
-              f"E' {row['e_gpa']['mean']:.2f} GPa, nu' {row['nu']['mean']:.3f}, UCS/UTS "
-              f"{row['ucs_over_uts']['mean']:.2f} ({row['wall_time_s']:.0f} s; "
-              f"{stopped['compression_stopped_by']} / {stopped['tension_stopped_by']})",
-              flush=True)
+        _print_row(row, f"; {row['wall_time_s']:.0f} s; {stopped['compression_stopped_by']} / "
+                        f"{stopped['tension_stopped_by']}")
         write_json({"specimen": SPECIMEN, "particles": int(a.n_particles),
                     "bonds": int(a.n_bonds), "seeds": seeds, "rows": rows,
                     "wall_time_s": time.perf_counter() - t0}, args.json)
