@@ -14,6 +14,7 @@ import time
 import jax.numpy as jnp
 import numpy as np
 
+from jaxdem.common.validation import check_range
 from jaxdem.engine.checkpoint import checkpoint_scene, load_state
 from jaxdem.engine.checkpoint import save_state as save_checkpoint
 from jaxdem.engine.loop import (
@@ -138,6 +139,15 @@ def _carry(scene: Scene, res: RunResult) -> Scene:
         scene.config, neighbors=res.scene.config.neighbors))
 
 
+def batch_length(n_members: int, batch_size: int | None) -> int:
+    """Members per batched call: ``batch_size`` (refused outside 1 … 100,000 members) or, when
+    None, all ``n_members``."""
+    if batch_size is None:
+        return n_members
+    check_range("batch_size", batch_size, 1, 100_000)
+    return int(batch_size)
+
+
 def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devices: int = 1,
                neighbors: NeighborSpec | None = None, batch_size: int | None = None,
                on_batch=None, on_load=None, chunk_ends_every: int | None = None
@@ -169,6 +179,7 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
     """
     for s in setups:
         test.check(s)
+    size = batch_length(len(setups), batch_size)
     own = [time_step(test, s) for s in setups]
     setups = [s if s.dt is not None else s.replace(dt=dt)
               for s, (dt, _) in zip(setups, own, strict=True)]
@@ -184,7 +195,6 @@ def run_staged(test: LabTest, setups: list[Setup], progress: bool = False, devic
         if len(names) == 1:
             loads = firsts
     out = []
-    size = len(setups) if batch_size is None else batch_size
     for lo in range(0, len(setups), size):
         part = slice(lo, lo + size)
         res = _stages(test, names, setups[part], geos[part], loads[part], firsts[part],

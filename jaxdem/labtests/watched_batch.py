@@ -27,7 +27,7 @@ from jaxdem.engine.loop import (
 )
 from jaxdem.labtests.energy import energy_guard
 from jaxdem.labtests.protocol import LabTest, loading_of
-from jaxdem.labtests.runner import build_stage, time_step
+from jaxdem.labtests.runner import batch_length, build_stage, time_step
 from jaxdem.labtests.setup import Setup
 from jaxdem.physics.neighbors import NeighborSpec
 
@@ -75,6 +75,7 @@ def run_watched(test: LabTest, setups: list[Setup], on_load, devices: int = 1,
     """
     for s in setups:
         test.check(s)
+    size = batch_length(len(setups), batch_size)
     names = test.stages(setups[0])
     if len(names) != 1:
         raise ValueError(f"run_watched: one-stage tests only, not {names}")
@@ -84,7 +85,6 @@ def run_watched(test: LabTest, setups: list[Setup], on_load, devices: int = 1,
     built = [sc for _, sc in steps]
     setups = [s if s.dt is not None else s.replace(dt=dt)
               for s, (dt, _) in zip(setups, steps, strict=True)]
-    size = len(setups) if batch_size is None else batch_size
     out: list = [None] * len(setups)
     for lo in range(0, len(setups), size):
         idx = list(range(lo, min(len(setups), lo + size)))

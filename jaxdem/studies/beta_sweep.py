@@ -65,7 +65,6 @@ def beta_sweep(a: Assembly, betas: list[float], seeds: list[int] = (0,),
     members = [(b, s) for b in betas for s in seeds]
     if batch_size is None:
         batch_size = default_batch_size()
-    check_range("batch_size", batch_size, 1, 100000)
     runs = {}
     for mode in modes:
         setups = [Setup(a, beta=b, material=material, strengths=strengths, seed=s,

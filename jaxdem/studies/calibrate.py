@@ -108,11 +108,13 @@ class Runner:
     def __init__(self, a: Assembly, loading: Loading | None = None,
                  base: Material = Material(), method: str = "calibrate",
                  batch_size: int | None = None) -> None:
+        from jaxdem.labtests.runner import batch_length
         from jaxdem.studies.maps import default_batch_size
 
         self.a, self.loading, self.base, self.method = a, loading, base, method
         self.batch_size = default_batch_size() if batch_size is None else batch_size
-        check_range("batch_size", self.batch_size, 1, 100000)
+        # checked here, not only by run_tests: calibrate's static solve comes first
+        batch_length(1, self.batch_size)
         self.history: list[dict] = []
         self.t0 = time.perf_counter()
 
