@@ -46,6 +46,12 @@ def _print_row(row: dict, extra: str = "") -> None:
           f"(seeds {row['seeds']}{extra})", flush=True)
 
 
+def _end_over_peak(ds) -> float:
+    """|axial stress| at the last record over its peak [-] (1: the run ended at its peak)."""
+    s = np.abs(np.asarray(ds["axial_stress"].values, float))
+    return float(s[-1] / s.max()) if s.size and s.max() > 0 else float("nan")
+
+
 def merge(paths: list[str], out: str) -> None:
     """Rows over the union of the files' seeds (each seed's values from the first file that
     has it for that β), written atomically to ``out``."""
@@ -118,6 +124,9 @@ def main() -> None:
         nu = summary.poisson_ratio.sel(mode="compression", beta=beta).values
         stopped = {f"{m}_stopped_by": [str(runs[(m, float(beta), s)].attrs.get("stopped_by"))
                                        for s in seeds] for m in ("compression", "tension")}
+        # a run stopped by its step limit still has its peak when the last record is below it
+        stopped.update({f"{m}_end_over_peak": [_end_over_peak(runs[(m, float(beta), s)])
+                                               for s in seeds] for m in ("compression", "tension")})
         row = {"beta": "inf" if math.isinf(beta) else beta, "seeds": seeds, "ucs_mpa": _stat(ucs),
                "uts_mpa": _stat(uts), "e_gpa": _stat(e), "nu": _stat(nu),
                "ucs_over_uts": _stat(ucs / uts), "wall_time_s": time.perf_counter() - t,

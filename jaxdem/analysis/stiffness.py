@@ -232,11 +232,14 @@ def static_model(setup, reach: float | None = None) -> StaticModel:
         height=float(geo.height), area=float(geo.area), n_bonds=int(nb), n_dof=n_p * per)
 
 
-def _system(model: StaticModel, active: ActiveSet, ratio):
+def _system(model: StaticModel, active: ActiveSet, ratio, shear: np.ndarray | None = None):
     """The COO entries (rows, cols, values) of A + B/r for the closed set ``active``, with
-    the platen springs on the diagonal."""
+    the platen springs on the diagonal; ``shear`` [m]: the fraction of each closed
+    contact's shear spring kept (None: 1 where it sticks, 0 where it slides)."""
     c = jnp.asarray(active.contacts, float)[:, None, None]
-    cs = jnp.asarray(active.contacts & active.sticking, float)[:, None, None]
+    keep = (active.contacts & active.sticking) if shear is None else np.where(
+        active.contacts, shear, 0.0)
+    cs = jnp.asarray(keep, float)[:, None, None]
     vals = (jnp.asarray(model.ke_a) + c * jnp.asarray(model.kc_a)
             + (jnp.asarray(model.ke_b) + cs * jnp.asarray(model.kc_b)) / ratio)
     d = model.dofs
@@ -311,12 +314,20 @@ def _host_lu(rows: np.ndarray, cols: np.ndarray, n: int, vals, reg):
 
 
 def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: str | None = None,
-               max_iter: int = 30) -> ActiveSet:
+               max_iter: int = 30, rtol: float = 1e-3) -> ActiveSet:
     """The contacts and platen contacts closed at an axial strain ``strain`` (top platen
-    moved down by strain × H, bottom held), found by iterating the unilateral contacts
-    (no tension, Eq. 3): solve with the closed set, re-close where the gap is negative,
-    until the set stops changing. The locked-in overlaps are part of the load (the specimen
-    relaxes from them as the dynamic test's does in its first steps).
+    moved down by strain × H, bottom held), found by iterating the unilateral, frictional
+    contacts (no tension, Coulomb's limit |F_s| ≤ μF_n, Eq. 3): solve with the closed set,
+    re-close where the gap is negative, and give each sliding contact the secant fraction
+    μF_n/(k_s|u_s|) of its shear spring, so that it carries exactly its friction limit.
+    The locked-in overlaps are part of the load (the specimen relaxes from them as the
+    dynamic test's does in its first steps).
+
+    The secant shear springs keep every solve positive definite. Applying the friction
+    forces of the previous iterate as loads instead (no shear spring on a sliding contact)
+    leaves a particle whose contacts all slide held by the regularization alone; on the
+    40 × 80 mm cylinder that iteration diverged (platen forces of 10¹⁷ N by the sixth
+    solve, docs/calibration.md).
 
     Args:
         model: the :class:`StaticModel`.
@@ -324,10 +335,15 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
         ratio: stiffness ratio r (the set depends on it weakly).
         solver: see :func:`tangent_moduli`.
         max_iter: the most iterations.
+        rtol: [-] the set has settled when the platen force and the lateral probe change by
+            less than this (relative) from one solve to the next, though a few contacts at
+            the threshold may still open and close (on large 3D packings a cycle of about
+            1.5 % of them).
 
     Returns:
-        The :class:`ActiveSet`, with its ``iterations`` and whether the set stopped changing
-        (``converged``; a warning when not).
+        The :class:`ActiveSet` of the last solve (a closed contact sticks where its secant
+        fraction is 1), with its ``iterations`` and whether the set stopped changing or
+        settled (``converged``; a warning when not).
     """
     import warnings
 
@@ -337,17 +353,15 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
     delta = check * model.height
     act = ActiveSet(model.g0 <= 0.0, model.top_gap <= delta, model.bottom_gap <= 0.0,
                     np.ones(len(model.g0), bool))
-    friction_load = np.zeros((len(model.g0), model.bt.shape[1]))
+    shear = np.ones(len(model.g0))
     bn, bt = model.bn, model.bt
-    same, it = False, 0
+    same, it, last = False, 0, None
     while it < max_iter:
         it += 1
-        rows, cols, vals = _system(model, act, ratio)
+        rows, cols, vals = _system(model, act, ratio, shear)
         # locked-in overlaps: energy ½k(g0 + bn·q)² gives the load −k g0 bnᵀ; platens
-        # ½k(u + Δ − g_top)² and ½k(u + g_bottom)²; sliding contacts: their friction force
-        # (from the previous iterate) as a load
+        # ½k(u + Δ − g_top)² and ½k(u + g_bottom)²
         load = -(act.contacts * model.kc_n * model.g0)[:, None] * bn
-        load = load - np.einsum("mt,mtk->mk", friction_load, bt)
         rhs = np.zeros(model.n_dof)
         np.add.at(rhs, model.dofs.reshape(-1), load.reshape(-1))
         np.add.at(rhs, model.top_dof, -np.where(act.top, model.top_k * (delta - model.top_gap),
@@ -357,22 +371,26 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
         u = np.asarray(_solve(model, rows, cols, vals, jnp.asarray(rhs), solver))
         q = u[model.dofs]
         gap = model.g0 + np.einsum("mk,mk->m", bn, q)
-        slip = np.einsum("mtk,mk->mt", bt, q)
-        fn = np.maximum(-gap, 0.0) * model.kc_n
-        fs = slip * (model.kc_s / ratio)[:, None]
-        mag = np.linalg.norm(fs, axis=1)
+        slip = np.linalg.norm(np.einsum("mtk,mk->mt", bt, q), axis=1)
+        limit = model.friction * np.maximum(-gap, 0.0) * model.kc_n
+        trial = slip * model.kc_s / ratio
         closed = gap < 0.0
-        stick = mag <= model.friction * fn
-        direction = fs / np.where(mag > 0, mag, 1.0)[:, None]
-        friction_load = np.where((closed & ~stick)[:, None],
-                                 model.friction * fn[:, None] * direction, 0.0)
-        top = (delta - model.top_gap + u[model.top_dof]) > 0.0
-        bottom = (-u[model.bottom_dof] - model.bottom_gap) > 0.0
-        new = ActiveSet(closed, top, bottom, stick | ~closed)
+        shear = np.where(closed & (trial > limit), limit / np.where(trial > 0, trial, 1.0),
+                         1.0)
+        push_top = delta - model.top_gap + u[model.top_dof]
+        push_bottom = -u[model.bottom_dof] - model.bottom_gap
+        top, bottom = push_top > 0.0, push_bottom > 0.0
+        read = np.array([np.sum(np.where(act.top, model.top_k * push_top, 0.0))
+                         + np.sum(np.where(act.bottom, model.bottom_k * push_bottom, 0.0)),
+                         np.dot(model.probe, u)])
+        new = ActiveSet(closed, top, bottom, ~closed | (shear >= 1.0))
         same = all(np.array_equal(getattr(new, f), getattr(act, f))
                    for f in ("contacts", "top", "bottom", "stick"))
-        act = new
-        if same:
+        settled = last is not None and bool(np.all(np.abs(read - last)
+                                                   <= rtol * np.abs(read)))
+        act, last = new, read
+        if same or settled:
+            same = True
             break
     if not same:
         warnings.warn(f"closed_set: the closed set still changed after {max_iter} iterations "

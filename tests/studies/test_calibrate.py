@@ -187,3 +187,19 @@ def test_closed_set_says_whether_it_converged(small):
     with pytest.warns(UserWarning, match="still changed"):
         one = closed_set(model, 1e-3, max_iter=1)
     assert not one.converged and one.iterations == 1
+
+
+def test_closed_set_of_a_3d_cylinder_settles_with_its_platens_closed():
+    """On the 20 × 25 mm cylinder (3D, 3,390 unknowns) the frictional iteration settles in a
+    few solves (the friction forces applied as loads still changed after 30), and every
+    particle that starts within 1 µm of a platen stays pressed by it: the platen moves
+    37.5 µm, so none can lose it (on 40 × 80 mm the diverging iteration kept 42 of 169)."""
+    from jaxdem.specimens.shipped import shipped_path
+
+    m = static_model(Setup(load(shipped_path("cyl3d_20x25mm_seed0.nc")), beta=0.1))
+    act = closed_set(m, 1.5e-3)
+    assert act.converged and act.iterations <= 15
+    near_top, near_bottom = m.top_gap < 1e-6, m.bottom_gap < 1e-6
+    assert near_top.sum() > 20 and near_bottom.sum() > 20
+    assert act.top[near_top].all() and act.bottom[near_bottom].all()
+    assert 0 < act.counts(m)["sliding"] < act.contacts.sum()
