@@ -8,7 +8,9 @@ JSON (atomically).
 
 ``--token-ab`` adds the batched chunks as they were before the chunk's materialisation token
 (:func:`jaxdem.common.struct.materialize_token` replaced by a null context: the 3D
-kinematics' conditional turns into a select under ``vmap``), side by side.
+kinematics' conditional turns into a select under ``vmap``), side by side. ``--walls-ab``
+adds the batched chunks with the walls evaluated on every particle (the state's wall
+candidate lists removed), as the batched chunk did before it kept the lists.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--token-ab", action="store_true",
                     help="also the batched chunks without the materialisation token")
+    ap.add_argument("--walls-ab", action="store_true",
+                    help="also the batched chunks with the walls on every particle")
     ap.add_argument("--json", default="batch_vs_serial.json")
     args = ap.parse_args()
 
@@ -44,12 +48,14 @@ def main() -> None:
 
     token = chunks.materialize_token
 
-    def make(batch: int, with_token: bool = True):
+    def make(batch: int, with_token: bool = True, wall_lists: bool = True):
         chunks.materialize_token = token if with_token else (
             lambda t: contextlib.nullcontext())
         chunks.batched_chunk_fn.cache_clear()
         chunks.compiled_chunk.cache_clear()
         prm, st = sc.params, sc.state
+        if not wall_lists:
+            st = st.set(walls=st.walls.set(near=None))
         if batch:
             prm, st = stack_members([prm] * batch), stack_members([st] * batch)
         fn, _ = chunks.compiled_chunk(sc.config, 2, prm, st, batched=bool(batch))
@@ -63,6 +69,9 @@ def main() -> None:
     if args.token_ab:
         runs["batched chunk, 1 member, no token"] = make(1, False)
         runs["batched chunk, 3 members, no token"] = make(3, False)
+    if args.walls_ab:
+        runs["batched chunk, 1 member, walls on every particle"] = make(1, wall_lists=False)
+        runs["batched chunk, 3 members, walls on every particle"] = make(3, wall_lists=False)
     out: dict = {}
     for rnd in range(args.rounds):
         for name, (fn, prm, st, b) in runs.items():

@@ -16,8 +16,9 @@ import jax.numpy as jnp
 from jaxdem.common.struct import materialize_token
 from jaxdem.engine.records import make_record_fn
 from jaxdem.engine.state import Config, Params, State
-from jaxdem.engine.step import make_rebuild, make_step, rebuild_due
+from jaxdem.engine.step import make_rebuild, make_step, rebuild_due, rebuild_lists
 from jaxdem.physics import neighbors as nbl
+from jaxdem.physics.walls import wall_moved
 
 
 @functools.lru_cache(maxsize=64)
@@ -110,17 +111,18 @@ def exact_batched_chunk_fn(cfg: Config, n_records: int):
 @functools.lru_cache(maxsize=32)
 def batched_chunk_fn(cfg: Config, n_records: int):
     """The chunk over a leading member axis, with scalar loop control: the steps of a block
-    (``record_every`` steps) are a plain loop of the ``vmap``ped step; the free-contact lists
-    are rebuilt at block starts, for the members that moved more than a quarter of the skin
-    since their last build. A member that moves more than half the skin within a block
-    (the list's validity) is flagged ``stale`` and the host redoes the chunk with
-    :func:`exact_batched_chunk_fn`. Records are [member, record, ...]."""
+    (``record_every`` steps) are a plain loop of the ``vmap``ped step; the free-contact lists,
+    and the walls' candidate lists where the state has them, are rebuilt at block starts for
+    the members whose particles or walls moved more than a quarter of the skin since their
+    last build. A member that moves more than half the skin within a block (the lists'
+    validity, :func:`jaxdem.engine.step.wall_skin`) is flagged ``stale`` and the host redoes
+    the chunk with :func:`exact_batched_chunk_fn`. Records are [member, record, ...]."""
     if cfg.neighbors is None:
         return jax.jit(jax.vmap(chunk_fn(cfg, n_records)))
     spec = cfg.neighbors
     every = cfg.record_every
     record = make_record_fn(cfg)
-    step = make_step(cfg, rebuild=False, wall_list=False)
+    step = make_step(cfg, rebuild=False)  # the walls on their candidates, where listed
 
     def each(f):
         return lambda prm, s: jax.vmap(f, in_axes=(_member_axes(prm), 0))(prm, s)
@@ -128,23 +130,28 @@ def batched_chunk_fn(cfg: Config, n_records: int):
     vstep = each(step)
     vrecord = each(record)
 
-    def _x(s: State):
-        return s.particles.ref + s.particles.disp
+    def moved2(prm, s: State):
+        """The squared most a particle or (with lists) a wall moved since the last build."""
+        m = nbl.moved2(s.free, s.particles.ref + s.particles.disp)
+        if s.walls is not None and s.walls.near is not None:
+            m = jnp.maximum(m, wall_moved(s.walls) ** 2)
+        return m
 
-    vmoved = each(lambda prm, s: nbl.moved2(s.free, _x(s)))
-    vrebuild = each(lambda prm, s: s.set(free=nbl.rebuild(spec, s.free, _x(s),
-                                                          s.particles.radius,
-                                                          prm.bond_keys)))
+    vmoved = each(moved2)
+    vrebuild = each(lambda prm, s: rebuild_lists(cfg, prm, s))
 
     def block(prm: Params, s: State) -> State:
         need = vmoved(prm, s) > (0.25 * spec.skin) ** 2
 
         def rebuild_some(s: State) -> State:
             r = vrebuild(prm, s)
-            free = jax.tree_util.tree_map(
-                lambda a, b: jnp.where(need.reshape((-1,) + (1,) * (a.ndim - 1)), a, b),
-                r.free, s.free)
-            return s.set(free=free)
+
+            def pick(a, b):
+                return jnp.where(need.reshape((-1,) + (1,) * (a.ndim - 1)), a, b)
+
+            walls = s.walls if s.walls is None or s.walls.near is None else \
+                jax.tree_util.tree_map(pick, r.walls, s.walls)
+            return s.set(free=jax.tree_util.tree_map(pick, r.free, s.free), walls=walls)
 
         s = jax.lax.cond(jnp.any(need), rebuild_some, lambda s: s, s)
 

@@ -12,6 +12,7 @@ far (all from before that step).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -27,7 +28,7 @@ from jaxdem.engine.chunks import (
     exact_batched_chunk_fn,
 )
 from jaxdem.engine.scene import Scene
-from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, State
+from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, Params, State
 from jaxdem.engine.step import fresh_wall_contacts, wall_capacity, with_wall_contacts
 from jaxdem.physics import neighbors as nbl
 
@@ -487,6 +488,28 @@ def _regrown(scenes: list[Scene], live: list[int], cfg: Config, st: State, overf
     return members[0].config, _place(stack_members(states_b), devices)
 
 
+@functools.lru_cache(maxsize=16)
+def _batch_wall_builder(cfg: Config, capacity: int):
+    return jax.jit(jax.vmap(lambda prm, st: with_wall_contacts(cfg, prm, st, capacity)))
+
+
+def _fresh_batch_walls(cfg: Config, params: Params, st: State,
+                       capacity: int | None = None) -> State:
+    """The stacked ``st`` with every member's wall candidate lists built again (``capacity``
+    slots; None: as many as now) when ``capacity`` is given, or when some member's lists
+    were made for another free-contact list or overflowed (:func:`fresh_wall_contacts`, for
+    a batch); ``st`` itself otherwise, or when the walls carry no lists."""
+    near = None if st.walls is None else st.walls.near
+    if near is None or cfg.neighbors is None:
+        return st
+    if capacity is None:
+        if np.array_equal(np.asarray(near.build), np.asarray(st.free.n_builds)) and not \
+                np.any(np.asarray(near.overflow)):
+            return st
+        capacity = int(near.idx.shape[-1])
+    return _batch_wall_builder(cfg, int(capacity))(params, st)
+
+
 def run_batch(scenes: list[Scene], n_steps: int,
               stops: list[Callable[[dict[str, np.ndarray]], bool] | None] | None = None,
               chunk_records: int = 50, states: list[State] | None = None,
@@ -568,6 +591,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
             active[b] = False
             break
         k = min(chunk_records, n_records_total - done)
+        st = _fresh_batch_walls(cfg, params, st)
         fn, c_s = compiled_chunk(cfg, k, params, st, batched=True)
         compile_s += c_s
         new, rec, dt = _timed(fn, params, st)
@@ -580,6 +604,14 @@ def run_batch(scenes: list[Scene], n_steps: int,
         if new.free is not None and bool(np.any(np.asarray(new.free.overflow))):
             regrowth.grow()
             cfg, st = _regrown(scenes, live, cfg, st, new.free, devices)
+            continue
+        if new.walls is not None and new.walls.near is not None \
+                and bool(np.any(np.asarray(new.walls.near.overflow))):
+            # a member's wall outgrew its list inside the chunk: every member's lists made
+            # again at the chunk's start, with room for twice the most candidates found
+            regrowth.grow(" (a wall's candidate list)")
+            st = _fresh_batch_walls(cfg, params, st, wall_capacity(
+                np.asarray(new.walls.near.count), st.particles.radius.shape[-1]))
             continue
         regrowth.reset()
         t_run += dt

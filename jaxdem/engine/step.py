@@ -229,10 +229,10 @@ def make_step(cfg: Config, rebuild: bool = True, wall_list: bool = True):
     :func:`jaxdem.engine.chunks.chunk_fn`).
 
     A state whose walls carry candidate lists (:func:`with_wall_contacts`) has each wall
-    evaluated on its candidates only, unless ``wall_list=False`` (every particle): the
-    batched chunks, whose rebuilds leave the lists behind. The lists must be current at the
-    start (:func:`fresh_wall_contacts`, which the run loop calls before every chunk); the
-    rebuilds keep them so, and flag an overflow that the run loop redoes the chunk for.
+    evaluated on its candidates only, unless ``wall_list=False`` (every particle: the exact
+    batched chunk). The lists must be current at the start (:func:`fresh_wall_contacts`,
+    which the run loops call before every chunk); the rebuilds (:func:`rebuild_lists`) keep
+    them so, and flag an overflow that the run loops redo the chunk for.
 
     A scene with the energy ledger (and ``params.energy_allowance``) also goes bad, with
     :data:`CAUSE_ENERGY`, at the first step whose kinetic energy exceeds
@@ -344,21 +344,24 @@ def rebuild_due(cfg: Config, st: State) -> Array:
     return due
 
 
-def make_rebuild(cfg: Config):
-    """``rebuild_fn(params, state) -> state``: rebuild the free-contact list, and the walls'
-    candidate lists where the state has them, if it is due."""
+def rebuild_lists(cfg: Config, prm: Params, st: State) -> State:
+    """``st`` with the free-contact list rebuilt at the particles' current positions, and the
+    walls' candidate lists where the state has them (their slots kept, an earlier overflow
+    kept flagged)."""
+    p = st.particles
+    x = p.ref + p.disp
+    st = st.set(free=nbl.rebuild(cfg.neighbors, st.free, x, p.radius, prm.bond_keys))
+    if st.walls is not None and st.walls.near is not None:
+        st = with_wall_contacts(cfg, prm, st, st.walls.near.idx.shape[1], keep_overflow=True)
+    return st
 
-    def rebuild(prm: Params, st: State) -> State:
-        p = st.particles
-        x = p.ref + p.disp
-        st = st.set(free=nbl.rebuild(cfg.neighbors, st.free, x, p.radius, prm.bond_keys))
-        if st.walls is not None and st.walls.near is not None:
-            st = with_wall_contacts(cfg, prm, st, st.walls.near.idx.shape[1],
-                                    keep_overflow=True)
-        return st
+
+def make_rebuild(cfg: Config):
+    """``rebuild_fn(params, state) -> state``: :func:`rebuild_lists` if it is due."""
 
     def rebuild_fn(prm: Params, st: State) -> State:
-        return jax.lax.cond(rebuild_due(cfg, st), lambda s: rebuild(prm, s), lambda s: s, st)
+        return jax.lax.cond(rebuild_due(cfg, st), lambda s: rebuild_lists(cfg, prm, s),
+                            lambda s: s, st)
 
     return rebuild_fn
 

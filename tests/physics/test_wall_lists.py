@@ -8,7 +8,7 @@ import functools
 import numpy as np
 import pytest
 
-from jaxdem.engine.loop import run
+from jaxdem.engine.loop import run, run_batch
 from jaxdem.engine.scene import build_scene
 from jaxdem.engine.step import wall_skin, with_wall_contacts
 from jaxdem.physics.materials import Strength
@@ -25,16 +25,17 @@ def _block():
     return x, r, install_bonds(x, r)
 
 
-def _scene(wall_lists: bool, tilt: float = 0.0):
+def _scene(wall_lists: bool, tilt: float = 0.0, sigma: float = 5e6):
     """The block on a frictional floor, pressed by a platen at 0.5 m/s (tilted by ``tilt``
     [rad], so that it first meets the block's top left corner) and by a circular nose at
-    0.3 m/s from one side: particles enter and leave the walls' lists."""
+    0.3 m/s from one side: particles enter and leave the walls' lists. ``sigma`` [Pa]: the
+    mean normal bond strength."""
     x, r, pairs = _block()
     walls = [Wall.plane((0.0, 0.0), (0.0, 1.0), friction=0.5),
              Wall.plane((0.0, H), (np.sin(tilt), -np.cos(tilt)), velocity=(0.0, -0.5)),
              Wall.cylinder((W + 0.004, 0.5 * H), 0.004, velocity=(-0.3, 0.0), friction=0.3)]
     return build_scene(make_particles(x, r), pairs, beta=0.1,
-                       normal_strength=Strength.gaussian(5e6, 5e5),
+                       normal_strength=Strength.gaussian(sigma, 0.1 * sigma),
                        shear_strength=Strength.gaussian(20e6, 2e6), walls=walls,
                        ramp_steps=200, record_every=100,
                        records=("wall_load", "bond_counts", "kinetic_energy"),
@@ -103,3 +104,35 @@ def test_a_list_that_overflows_in_a_chunk_is_redone_larger():
     assert near.idx.shape[1] >= int(near.count.max()) and not bool(near.overflow)
     assert _close(res.records["wall_load"], full.records["wall_load"])
     assert _close(res.state.particles.disp, full.state.particles.disp)
+
+
+def test_a_batch_evaluates_its_walls_on_the_lists_as_a_lone_run_on_every_particle(everywhere):
+    """Two members (bond strengths 5 and 4 MPa) batched: the batched chunk rebuilds each
+    member's wall lists with its free-contact list, and each member's records are those of
+    its lone run with every wall on every particle."""
+    _, full = everywhere
+    other = run(_scene(False, sigma=4e6), 3000, chunk_records=10)
+    res = run_batch([_scene(True), _scene(True, sigma=4e6)], 3000, chunk_records=10)
+    for r, lone in zip(res, (full, other), strict=True):
+        st = r.state
+        assert st.walls.near.idx.shape[1] < st.particles.radius.shape[0]
+        assert int(st.free.n_builds) > 1 and int(st.walls.near.build) == int(st.free.n_builds)
+        for key in ("wall_load", "bond_counts"):
+            assert _close(r.records[key], lone.records[key]), key
+        assert _close(st.particles.disp, lone.state.particles.disp)
+    assert not _close(res[0].records["bond_counts"], res[1].records["bond_counts"], 0.0)
+
+
+def test_a_batch_whose_wall_list_overflows_is_redone_larger():
+    tilt = 0.004
+    full = run(_scene(False, tilt), 4000, chunk_records=10)
+    sc = _scene(True, tilt)
+    counts = np.asarray(sc.state.walls.near.count)
+    st = with_wall_contacts(sc.config, sc.params, sc.state, int(counts.max()))
+    res = run_batch([sc, _scene(True, tilt)], 4000, chunk_records=10, states=[st, st])
+    for r in res:
+        near = r.state.walls.near
+        assert int(near.count[1]) > counts.max()  # the list did outgrow its slots
+        assert near.idx.shape[1] >= int(near.count.max()) and not bool(near.overflow)
+        assert _close(r.records["wall_load"], full.records["wall_load"])
+        assert _close(r.state.particles.disp, full.state.particles.disp)
