@@ -286,6 +286,37 @@ def _secant(xs: np.ndarray, ys: np.ndarray, target: float, lo: float, hi: float)
     return float(np.clip(math.exp((math.log(target) - icpt) / slope), lo, hi))
 
 
+def _next_strengths(near: list[tuple[float, float, float, dict]], targets: Targets,
+                    find_beta: bool) -> tuple[float, float]:
+    """The next round's (q = τ̄_c/σ̄_c, or β when ``find_beta``) and σ̄_c [Pa] from the last
+    round's points (σ̄_c, q, β, macro-properties of seed 0).
+
+    q (or β) is the least-squares secant of log(UCS/UTS) against its log that reaches the
+    target ratio (:func:`_secant`). UTS/σ̄_c and the ratio ρ are read there (interpolated; ρ
+    from the secant's line), and σ̄_c is set so that UCS and UTS miss their targets by equal
+    and opposite relative errors (the errors the tolerance is on): with ρ* the target ratio,
+    σ̄_c = (UTS_target / (UTS/σ̄_c)) · 2ρ*/(ρ* + ρ), so that UTS/UTS_target = 2ρ*/(ρ* + ρ)
+    and UCS/UCS_target = 2ρ/(ρ* + ρ). Where the ratio reaches its target this is the σ̄_c
+    that gives the target UTS; where it cannot (at β = ∞ the UCS of these packings does not
+    respond to τ̄_c, docs/calibration.md), it is the σ̄_c with the smallest worse error of the
+    two, not the one that puts the whole miss on the UCS.
+    """
+    target = targets.ucs / targets.uts
+    ratios = np.array([p[3]["ucs"] / p[3]["uts"] for p in near])
+    xs = np.array([p[2] if find_beta else p[1] for p in near])
+    x = _secant(xs, ratios, target, xs.min() / 4, xs.max() * 4)
+    order = np.argsort(xs)
+    lx = np.log(xs[order])
+    per_s = float(np.exp(np.interp(math.log(x), lx,
+                                   np.log([near[k][3]["uts"] / near[k][0] for k in order]))))
+    if len(np.unique(lx)) > 1:
+        slope, icpt = np.polyfit(np.log(xs), np.log(ratios), 1)
+        there = float(np.exp(icpt + slope * math.log(x)))
+    else:
+        there = float(ratios.mean())
+    return x, targets.uts / per_s * 2.0 * target / (target + there)
+
+
 def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
               seeds: list[int] = (0, 1, 2), tolerance: float = 0.05,
               max_simulations: int = 30, start: Micro | None = None,
@@ -347,7 +378,6 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
     fit = ElasticFit(a, targets, start, base)
     fit.e_factor, fit.nu_shift = float(static_correction[0]), float(static_correction[1])
     e_c, ratio = fit.fit(start.e_c, start.ratio)
-    ratio_target = targets.ucs / targets.uts
     s, q, b = start.sigma_c, start.tau_c / start.sigma_c, start.beta
     points: list[tuple[float, float, float, dict]] = []  # (s, q, beta, macro) of seed 0
     best: tuple[Micro, dict] | None = None
@@ -378,22 +408,12 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
         mean = {k: float(np.mean([mc[k] for mc in macros])) for k in KEYS}
         fit.correct(e_c, ratio, mean)
         e_c, ratio = fit.fit(e_c, ratio, steps=40)
-        # strengths: the ratio's secant in q (or β), then UTS scales s
-        near = points[-candidates:]
-        ratios = np.array([p[3]["ucs"] / p[3]["uts"] for p in near])
+        # strengths: the ratio's secant in q (or β), then s from UTS and UCS together
+        x, s = _next_strengths(points[-candidates:], targets, find_beta)
         if find_beta:
-            xs = np.array([p[2] for p in near])
-            b = _secant(xs, ratios, ratio_target, xs.min() / 4, xs.max() * 4)
-            ys = np.array([p[3]["uts"] / p[0] for p in near])
-            per_s = float(np.exp(np.interp(math.log(b), np.log(xs), np.log(ys))))
+            b = x
         else:
-            xs = np.array([p[1] for p in near])
-            q = _secant(xs, ratios, ratio_target, xs.min() / 4, xs.max() * 4)
-            ys = np.array([p[3]["uts"] / p[0] for p in near])
-            order = np.argsort(xs)
-            per_s = float(np.exp(np.interp(math.log(q), np.log(xs[order]),
-                                           np.log(ys[order]))))
-        s = targets.uts / per_s
+            q = x
         spread = max(1.0 + 0.5 * (spread - 1.0), 1.1)
         best_err = _worst(targets, best[1])
         spread = min(spread, 1.0 + max(best_err, 0.5 * tolerance))

@@ -203,3 +203,32 @@ def test_closed_set_of_a_3d_cylinder_settles_with_its_platens_closed():
     assert near_top.sum() > 20 and near_bottom.sum() > 20
     assert act.top[near_top].all() and act.bottom[near_bottom].all()
     assert 0 < act.counts(m)["sliding"] < act.contacts.sum()
+
+
+def test_strengths_split_the_miss_where_the_ratio_cannot_reach_its_target():
+    """Synthetic rounds with UCS = c σ̄_c f(q) and UTS = k σ̄_c. Where UCS/UTS reaches its
+    target the next σ̄_c gives the target UTS (and so the target UCS); where the ratio does not
+    respond to q (β = ∞ here) the next σ̄_c makes UCS and UTS miss by equal and opposite
+    relative errors, and no other σ̄_c has a smaller worse error."""
+    from jaxdem.studies.calibrate import _next_strengths
+
+    t = Targets(50e9, None, 63.05e6, 16.42e6)
+
+    def macro(s, q, slope):
+        uts = 0.39 * s
+        return {"uts": uts, "ucs": uts * 3.0 * (q / 5.0) ** slope}
+
+    s0 = 40e6
+    near = [(s0, q, math.inf, macro(s0, q, 0.2)) for q in (2.5, 5.0, 10.0)]
+    q, s = _next_strengths(near, t, find_beta=False)
+    assert macro(s, q, 0.2)["uts"] == pytest.approx(t.uts, rel=1e-9)
+    assert macro(s, q, 0.2)["ucs"] == pytest.approx(t.ucs, rel=1e-9)
+    flat = [(s0, q, math.inf, macro(s0, q, 0.0)) for q in (2.5, 5.0, 10.0)]
+    q, s = _next_strengths(flat, t, find_beta=False)
+    got = macro(s, q, 0.0)
+    assert got["ucs"] / t.ucs - 1 == pytest.approx(1 - got["uts"] / t.uts, rel=1e-9)
+    assert got["ucs"] < t.ucs  # the ratio 3 is below the target 3.84
+    worst = max(abs(got["ucs"] / t.ucs - 1), abs(got["uts"] / t.uts - 1))
+    for f in (0.97, 0.99, 1.01, 1.03):
+        other = macro(f * s, q, 0.0)
+        assert max(abs(other["ucs"] / t.ucs - 1), abs(other["uts"] / t.uts - 1)) > worst
