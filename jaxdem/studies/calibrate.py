@@ -14,7 +14,10 @@ Method:
   nearly homogeneous of degree one in the strengths; β sets g's plateau). Each round runs a
   few candidates (s, q) as one batched compression call and one batched tension call
   (:func:`jaxdem.labtests.runner.run_tests`); a log–log secant on the measured ratio gives q
-  (or β when β is to be found), and the measured UTS scales s.
+  (or β when β is to be found), and the measured UTS and UCS scale s
+  (:func:`_next_strengths`). When a round's candidates, differing in q only, give one ratio
+  (the UCS does not respond to τ̄_c, as at β = ∞), q is left as it is and later rounds run
+  one candidate.
 * final check: the best candidate over the bond-strength seeds, mean and spread.
 
 Every simulation is recorded (parameters, read-outs, wall time) in the result's history.
@@ -286,6 +289,12 @@ def _secant(xs: np.ndarray, ys: np.ndarray, target: float, lo: float, hi: float)
     return float(np.clip(math.exp((math.log(target) - icpt) / slope), lo, hi))
 
 
+def _flat(ratios, tol: float = 1e-3) -> bool:
+    """Whether a round's UCS/UTS ratios agree within ``tol`` (relative)."""
+    r = np.asarray(ratios, float)
+    return bool(r.max() <= (1.0 + tol) * r.min())
+
+
 def _next_strengths(near: list[tuple[float, float, float, dict]], targets: Targets,
                     find_beta: bool) -> tuple[float, float]:
     """The next round's (q = τ̄_c/σ̄_c, or β when ``find_beta``) and σ̄_c [Pa] from the last
@@ -384,9 +393,10 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
     rounds = 0
     log = print if progress else (lambda *_: None)
     # the spread of the round's candidates around the estimate, narrowed as it converges
-    while runner.simulations + 2 * candidates <= max_simulations - 2 * len(seeds):
+    n_cand = candidates  # 1 once the ratio is found not to respond to q
+    while runner.simulations + 2 * n_cand <= max_simulations - 2 * len(seeds):
         rounds += 1
-        factors = np.geomspace(1.0 / spread, spread, candidates)
+        factors = np.geomspace(1.0 / spread, spread, n_cand) if n_cand > 1 else np.ones(1)
         if find_beta:
             micros = [Micro(e_c, ratio, s, q * s, float(b * f)) for f in factors]
         else:
@@ -409,7 +419,10 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
         fit.correct(e_c, ratio, mean)
         e_c, ratio = fit.fit(e_c, ratio, steps=40)
         # strengths: the ratio's secant in q (or β), then s from UTS and UCS together
-        x, s = _next_strengths(points[-candidates:], targets, find_beta)
+        near = points[-n_cand:]
+        x, s = _next_strengths(near, targets, find_beta)
+        if not find_beta and n_cand > 1 and _flat([p[3]["ucs"] / p[3]["uts"] for p in near]):
+            n_cand, x = 1, q  # no response to q: it stays, one candidate a round
         if find_beta:
             b = x
         else:

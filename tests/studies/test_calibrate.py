@@ -232,3 +232,43 @@ def test_strengths_split_the_miss_where_the_ratio_cannot_reach_its_target():
     for f in (0.97, 0.99, 1.01, 1.03):
         other = macro(f * s, q, 0.0)
         assert max(abs(other["ucs"] / t.ucs - 1), abs(other["uts"] / t.uts - 1)) > worst
+
+
+def test_a_calibration_whose_ucs_ignores_the_shear_strength(small, monkeypatch):
+    """A material (closed-form stand-in for the simulations) whose UTS is 0.39 σ̄_c and UCS
+    3.5 UTS whatever τ̄_c is, as Table 2.2's β = ∞ packing behaves: the target ratio 3.84
+    cannot be met, yet both strengths can be within 5 % (±4.6 %). The calibration splits the
+    miss, stops varying τ̄_c after the first round and converges within 16 simulations; had
+    it set σ̄_c for the UTS alone, the UCS would stay 8.9 % low."""
+    from jaxdem.studies import calibrate as cal
+
+    a, _ = small
+    k_e = ElasticFit(a, Targets(50e9, None, 100e6, 10e6), Micro()).predict(1.0, 4.0)[0]
+
+    class Closed(cal.Runner):
+        def run(self, micros, seeds=None, stage=""):
+            out = []
+            for m in micros:
+                for s in ([0] if seeds is None else seeds):
+                    uts = 0.39 * m.sigma_c
+                    mac = dict(young_modulus=1.05 * k_e * m.e_c, poisson_ratio=0.3,
+                               ucs=3.5 * uts, uts=uts)
+                    for mode in ("compression", "tension"):
+                        self.history.append(dict(
+                            method=self.method, stage=stage, mode=mode, seed=s, e_c=m.e_c,
+                            ratio=m.ratio, sigma_c=m.sigma_c, tau_c=m.tau_c, beta=m.beta,
+                            peak_stress=mac["ucs" if mode == "compression" else "uts"],
+                            young_modulus=mac["young_modulus"], poisson_ratio=0.3,
+                            wall_time=0.0, elapsed=0.0))
+                    out.append(mac)
+            return out
+
+    monkeypatch.setattr(cal, "Runner", Closed)
+    t = Targets(1.05 * k_e * 40e9, None, 63.05e6, 16.42e6)
+    ds = calibrate(a, t, beta=math.inf)
+    assert bool(ds.attrs["converged"]) and int(ds.attrs["simulations"]) <= 16
+    err_ucs, err_uts = ds.attrs["ucs_error"], ds.attrs["uts_error"]
+    assert abs(err_ucs) <= 0.05 and abs(err_uts) <= 0.05 and err_ucs < 0 < err_uts
+    assert ds.attrs["e_c_pa"] == pytest.approx(40e9, rel=0.05)
+    stages = list(ds["history_stage"].values)
+    assert stages.count("round 1") == 6 and stages.count("round 2") == 2
