@@ -355,7 +355,7 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
                     np.ones(len(model.g0), bool))
     shear = np.ones(len(model.g0))
     bn, bt = model.bn, model.bt
-    same, it, last = False, 0, None
+    same, settled, it, last = False, False, 0, None
     while it < max_iter:
         it += 1
         rows, cols, vals = _system(model, act, ratio, shear)
@@ -390,13 +390,13 @@ def closed_set(model: StaticModel, strain: float, ratio: float = 4.0, solver: st
                                                    <= rtol * np.abs(read)))
         act, last = new, read
         if same or settled:
-            same = True
             break
-    if not same:
+    converged = same or settled
+    if not converged:
         warnings.warn(f"closed_set: the closed set still changed after {max_iter} iterations "
                       f"({int(act.top.sum())} top and {int(act.bottom.sum())} bottom platen "
                       f"contacts closed in the last)", stacklevel=2)
-    return dataclasses.replace(act, iterations=it, converged=bool(same))
+    return dataclasses.replace(act, iterations=it, converged=converged)
 
 
 def tangent_moduli(model: StaticModel, active: ActiveSet, e_c, ratio,
