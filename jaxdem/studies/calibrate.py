@@ -296,9 +296,10 @@ def _flat(ratios, tol: float = 1e-3) -> bool:
 
 
 def _next_strengths(near: list[tuple[float, float, float, dict]], targets: Targets,
-                    find_beta: bool) -> tuple[float, float]:
+                    find_beta: bool, at: float | None = None) -> tuple[float, float]:
     """The next round's (q = τ̄_c/σ̄_c, or β when ``find_beta``) and σ̄_c [Pa] from the last
-    round's points (σ̄_c, q, β, macro-properties of seed 0).
+    round's points (σ̄_c, q, β, macro-properties of seed 0); ``at``: hold q (or β) there
+    instead of moving it along the secant.
 
     q (or β) is the least-squares secant of log(UCS/UTS) against its log that reaches the
     target ratio (:func:`_secant`). UTS/σ̄_c and the ratio ρ are read there (interpolated; ρ
@@ -313,7 +314,7 @@ def _next_strengths(near: list[tuple[float, float, float, dict]], targets: Targe
     target = targets.ucs / targets.uts
     ratios = np.array([p[3]["ucs"] / p[3]["uts"] for p in near])
     xs = np.array([p[2] if find_beta else p[1] for p in near])
-    x = _secant(xs, ratios, target, xs.min() / 4, xs.max() * 4)
+    x = _secant(xs, ratios, target, xs.min() / 4, xs.max() * 4) if at is None else float(at)
     order = np.argsort(xs)
     lx = np.log(xs[order])
     per_s = float(np.exp(np.interp(math.log(x), lx,
@@ -420,9 +421,12 @@ def calibrate(a: Assembly, targets: Targets, beta: float | None = 0.1,
         e_c, ratio = fit.fit(e_c, ratio, steps=40)
         # strengths: the ratio's secant in q (or β), then s from UTS and UCS together
         near = points[-n_cand:]
-        x, s = _next_strengths(near, targets, find_beta)
-        if not find_beta and n_cand > 1 and _flat([p[3]["ucs"] / p[3]["uts"] for p in near]):
-            n_cand, x = 1, q  # no response to q: it stays, one candidate a round
+        # no response to q: it stays, and later rounds run one candidate
+        hold = not find_beta and n_cand > 1 and _flat([p[3]["ucs"] / p[3]["uts"]
+                                                        for p in near])
+        x, s = _next_strengths(near, targets, find_beta, at=q if hold else None)
+        if hold:
+            n_cand = 1
         if find_beta:
             b = x
         else:
