@@ -38,9 +38,11 @@ def first_crack_fraction(ds) -> float:
 
 def first_cracks(ds, a, n: int = 10) -> dict:
     """The first ``n`` broken bonds of the crack catalog in break order: the platen stress at
-    their record over the peak, their mode (1 tension, 2 shear) and their distance [mm] to
-    the nearest platen and the nearest side; and the counts of breaks before the peak
-    (all, in shear, within 5 mm of a platen)."""
+    their record over the peak, their mode (``crack_mode``: 1 tension, 2 shear) and their
+    distance [mm] to the nearest platen and the nearest side; and the counts of breaks before
+    the peak (all, in shear, within 5 mm of a platen)."""
+    from jaxdem.analysis.crack_orientation import SHEAR
+
     step = np.asarray(ds["crack_step"].values)
     pos = np.asarray(ds["crack_position"].values)
     mode = np.asarray(ds["crack_mode"].values)
@@ -57,7 +59,7 @@ def first_cracks(ds, a, n: int = 10) -> dict:
                                                              len(stress) - 1)] / peak),
                        "mode": int(mode[k]), "to_platen_mm": float(to_platen[k]),
                        "to_side_mm": float(to_side[k])} for k in order[:n]],
-            "before_peak": int(pre.sum()), "before_peak_shear": int((pre & (mode == 2)).sum()),
+            "before_peak": int(pre.sum()), "before_peak_shear": int((pre & (mode == SHEAR)).sum()),
             "before_peak_near_platen": int((pre & (to_platen < 5.0)).sum())}
 
 
