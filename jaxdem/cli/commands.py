@@ -758,7 +758,8 @@ def cmd_scratch(args: argparse.Namespace) -> int:
           f"MPa, S {at['drilling_strength_5_3_pa'] / 1e6:.2f} MPa; peak F_h "
           f"{at['peak_force_h_n'] / 1e3:.3f} kN; {at['n_particles']} particles, {at['steps']} "
           f"steps, {at['wall_time_s']:.1f} s")
-    return 0
+    _write(ds, args.out)
+    return _finished(args, ds)
 
 
 def cmd_notched_beam(args: argparse.Namespace) -> int:

@@ -528,6 +528,7 @@ def _scratch_parser(sub, func) -> None:
     flag(q, "--max-steps", "the most steps of the cut (a multiple of --record-every)",
          10_000_000, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 50, rng=RECORD)
+    _out(q, "netCDF result file")
 
 
 def scratch_materials(text: str) -> list[str]:

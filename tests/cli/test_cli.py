@@ -66,3 +66,37 @@ def test_bending_runs_from_the_command_line_and_writes_its_result(tmp_path):
         assert ds.attrs["kind"] == "3pb-rebar" and ds.attrs["steps"] == 600
         assert ds.attrs["span_m"] == pytest.approx(2 * 0.8 * ds.attrs["depth_m"])
         assert ds["load"].max() > 0  # the stripe pushed on the beam
+
+
+def test_scratch_writes_its_result_to_out(tmp_path, monkeypatch):
+    """``jaxdem scratch --out`` writes the cut's dataset (the run replaced by a stand-in that
+    records what it was asked: the command's job here is the flags, the units and the file),
+    and an existing file is refused without --force."""
+    import numpy as np
+
+    import jaxdem.labtests.scratch as lab
+
+    asked = {}
+
+    def fake_scratch(a, **kw):
+        asked.update(kw, n=a.n_particles)
+        attrs = dict(cutter=kw["cutter"], material_name=kw["material"], depth_m=kw["depth"],
+                     cutter_width_m=kw["width"], cutter_velocity_m_s=5.0,
+                     cut_distance_m=kw["distance"], mean_force_h_5_3_n=np.nan,
+                     specific_energy_5_3_pa=np.nan, drilling_strength_5_3_pa=np.nan,
+                     peak_force_h_n=1.5e3, n_particles=a.n_particles, steps=100,
+                     wall_time_s=1.0, stopped_by="stop condition")
+        return xr.Dataset({"force_h": ("record", np.array([0.0, 1.5e3]))}, attrs=attrs)
+
+    monkeypatch.setattr(lab, "scratch", fake_scratch)
+    out = tmp_path / "cut.nc"
+    argv = ["scratch", "--assembly", str(DATA / "prism3d_24x12x12mm_seed0.nc"), "--depth-mm",
+            "3", "--width-mm", "6", "--distance-mm", "2", "--out", str(out)]
+    assert main(argv) == 0
+    assert asked["depth"] == pytest.approx(3e-3) and asked["width"] == pytest.approx(6e-3)
+    assert asked["distance"] == pytest.approx(2e-3) and asked["n"] == 405
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["cutter"] == "L" and float(ds["force_h"].max()) == 1.5e3
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
