@@ -882,8 +882,32 @@ def check_scratch(args: argparse.Namespace) -> None:
     if args.distance_mm is not None and not args.distance_mm < length:
         raise Refusal(f"--distance-mm {args.distance_mm:g} is out of range: below the prism's "
                       f"length {length:g} mm", "--distance-mm")
+    _scratch_layer(args, length)
     reads = tuple(p for p in (args.assembly,) if p)
     _outputs(args, [("--out", args.out)], inputs=reads)
+
+
+def _scratch_layer(args: argparse.Namespace, length: float) -> None:
+    """The middle layer's flags only with --layer-material, and the layer inside the prism
+    (``length`` [mm]); ``args.layer`` the :class:`jaxdem.specimens.layer.Layer` (SI) or None."""
+    from jaxdem.specimens.layer import Layer
+
+    args.layer = None
+    if args.layer_material is None:
+        for dest in ("layer_thickness_mm", "layer_centre_mm"):
+            if given(args, dest):
+                raise Refusal(f"{_flag(dest)} applies with --layer-material only",
+                              _flag(dest))
+        return
+    t = args.layer_thickness_mm
+    c = 0.5 * length if args.layer_centre_mm is None else args.layer_centre_mm
+    if not (c - 0.5 * t >= 0.0 and c + 0.5 * t <= length):
+        which = "--layer-centre-mm" if given(args, "layer_centre_mm") else \
+            "--layer-thickness-mm"
+        raise Refusal(f"the layer {c - 0.5 * t:g}-{c + 0.5 * t:g} mm (--layer-centre-mm "
+                      f"{c:g}, --layer-thickness-mm {t:g}) is out of range: it must lie inside "
+                      f"the prism's length 0-{length:g} mm", which)
+    args.layer = Layer.centred(c * 1e-3, t * 1e-3)
 
 
 def _notched_layout(args: argparse.Namespace, length: float, depth: float, x_lo: float,

@@ -747,10 +747,19 @@ def cmd_scratch(args: argparse.Namespace) -> int:
         args.assembly_dir, args.length_mm * 1e-3, args.prism_width_mm * 1e-3,
         args.height_mm * 1e-3, args.seed, progress=True)
     mm = lambda v: None if v is None else v * 1e-3  # noqa: E731
+    layer = {} if args.layer is None else dict(layer=args.layer,
+                                               layer_material=args.layer_material)
     ds = scratch(a, cutter=args.cutter, depth=args.depth_mm * 1e-3, width=mm(args.width_mm),
                  material=args.material, seed=args.seed, loading=loading, progress=True,
-                 distance=mm(args.distance_mm))
+                 distance=mm(args.distance_mm), **layer)
     at = ds.attrs
+    if args.layer is not None:
+        print(f"layer {at['layer_material']} {at['layer_lo_m'] * 1e3:g}-"
+              f"{at['layer_hi_m'] * 1e3:g} mm ({at['n_layer_particles']} particles, "
+              f"{at['n_layer_bonds']} bonds): mean F_h over 10-80 mm "
+              f"{at['mean_force_h_5_6_n'] / 1e3:.3f} kN; valley of F_h (low-passed at "
+              f"{at['valley_cutoff_m'] * 1e3:g} mm) in 10-70 mm: dip "
+              f"{at['valley_dip_n'] / 1e3:.3f} kN, length {at['valley_length_m'] * 1e3:.2f} mm")
     print(f"scratch {at['cutter']} {at['material_name']} d={at['depth_m'] * 1e3:g} mm "
           f"w={at['cutter_width_m'] * 1e3:g} mm V={at['cutter_velocity_m_s']:g} m/s: cut "
           f"{at['cut_distance_m'] * 1e3:.2f} mm; mean F_h over 10-70 mm "

@@ -496,6 +496,7 @@ def _weibull_sweep_flags(q: argparse.ArgumentParser) -> None:
 
 SCRATCH_CUTTERS = ("box", "L")  # labtests.cutter.CUTTERS
 SCRATCH_MATERIALS = ("S1", "M1", "M2")  # labtests.scratch.scratch_material
+LAYER_MATERIALS = ("hard", "soft")  # labtests.scratch.scratch_material, Table 5.7
 CUT_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below the prism's sides (checks)
 CUT_SPEED = Range(0.0, 50.0, "m/s", low_open=True)
 
@@ -528,6 +529,14 @@ def _scratch_parser(sub, func) -> None:
     flag(q, "--max-steps", "the most steps of the cut (a multiple of --record-every)",
          10_000_000, rng=MAX_STEPS)
     flag(q, "--record-every", "steps between records", 50, rng=RECORD)
+    flag(q, "--layer-material", "a middle layer of this material across the cut (Section "
+                                "5.6; Table 5.7's hard or soft layer)", None,
+         choices=LAYER_MATERIALS, default_text="none: a homogeneous prism")
+    flag(q, "--layer-thickness-mm", "the middle layer's thickness t along the cut (with "
+                                    "--layer-material)", 20.0, rng=CUT_MM)
+    flag(q, "--layer-centre-mm", "the middle layer's centre along the cut (with "
+                                 "--layer-material; inside the prism)", None, rng=CUT_MM,
+         default_text="L/2")
     _out(q, "netCDF result file")
 
 

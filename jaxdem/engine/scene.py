@@ -85,7 +85,9 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
                 rebuild_at: float = 0.5, stiffness_factor: np.ndarray | None = None,
                 restrain: tuple[tuple[int, ...], bool] = ((), False),
                 unbreakable: np.ndarray | None = None, time_step: str = "pfc",
-                padding: np.ndarray | None = None, wall_lists: bool = True) -> Scene:
+                padding: np.ndarray | None = None, wall_lists: bool = True,
+                strength_zones: tuple[tuple[np.ndarray, Strength, Strength], ...] = ()
+                ) -> Scene:
     """Build a scene.
 
     ``beta`` the softening coefficient (``inf``: PFC's brittle parallel bond); strengths are
@@ -105,14 +107,22 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     (batch members padded to one size): strengths are drawn for the others only, as
     without padding; ``stiffness_factor`` [n] (> 0, default all 1) multiplies the moduli
     E_c and Ē_c of each particle (a stiff inclusion or layer): a particle's point contact
-    with its twin (and walls) is scaled by its own factor, a pair's point contact is the
-    mean of its two particles' (as free contacts are), and a bond's k̄_n by the mean of the
-    two factors; the critical time step follows. ``restrain`` (translation axes, spin about
+    with its twin (and walls) is scaled by its own factor, a free pair's point contact is
+    the mean of its two particles', and a bond's point contact and k̄_n are scaled by the
+    mean of the two factors (so that a bond between particles of factor 1 is the bond of
+    the homogeneous scene, in 3D too, where the series K_n of unequal radii is not the mean
+    of the twins'); the critical time step follows. ``restrain`` (translation axes, spin about
     z) is the rigid-body motion removed after every step (a disk between frictionless walls,
     whose sideways drift and rolling no contact resists;
     :func:`jaxdem.physics.integrator.remove_rigid_motion`). ``unbreakable`` [m] bool marks
     bonds that never break (a rebar layer, the elastic zone under a load stripe): their
     strengths are set to 1e12 Pa after the draws, so the other bonds draw the same strengths.
+    ``strength_zones`` ((mask [m] bool, normal law, shear law), ...) gives the masked bonds
+    their own strength laws (a layer of another material, Section 5.6): after the draws of
+    every bond from ``normal_strength``/``shear_strength``, zone k's bonds are drawn again
+    from its laws with the seed ``(seed, k + 1)``, so the other bonds keep the strengths of
+    the homogeneous scene; a later zone overrides an earlier one; padding and ``unbreakable``
+    bonds are left as they are.
     ``time_step`` the critical-step rule: 'pfc' (PFC's per-particle estimate min √(m/Σk),
     :func:`jaxdem.physics.integrator.critical_time_step`) or 'spectral' (the central
     differences' own limit 2/ω_max of the scene's springs at its initial state,
@@ -141,7 +151,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     inp = _checked_inputs(particles, bond_pairs, beta, damping, safety, record_every,
                           ramp_steps, density_scale, rebuild_at, mass_scaling, records, probes)
     spr = _bond_springs(inp, material, normal_strength, shear_strength, seed, padded_bonds,
-                        stiffness_factor, unbreakable)
+                        stiffness_factor, unbreakable, strength_zones)
     wall_list = list(walls)
     kt, kr = _node_springs(inp, spr, wall_list)
     given_dt = dt
@@ -272,9 +282,11 @@ def _checked_inputs(p: Particles, bond_pairs: np.ndarray, beta: float, damping: 
 def _bond_springs(inp: _Inputs, material: Material, normal_strength: Strength,
                   shear_strength: Strength, seed: int, padded_bonds: int,
                   stiffness_factor: np.ndarray | None,
-                  unbreakable: np.ndarray | None = None) -> _Springs:
-    """The bond strengths drawn (for the bonds that are not padding; 1e12 Pa for the
-    ``unbreakable`` ones), the bond and contact stiffnesses, scaled by ``stiffness_factor``."""
+                  unbreakable: np.ndarray | None = None,
+                  zones: tuple[tuple[np.ndarray, Strength, Strength], ...] = ()) -> _Springs:
+    """The bond strengths drawn (for the bonds that are not padding; each zone's bonds again
+    from the zone's laws; 1e12 Pa for the ``unbreakable`` ones), the bond and contact
+    stiffnesses, scaled by ``stiffness_factor``."""
     n, dim, rad, i, j = inp.n, inp.dim, inp.rad, inp.i, inp.j
     ri, rj = rad[i], rad[j]
     m = len(inp.pairs)
@@ -283,6 +295,15 @@ def _bond_springs(inp: _Inputs, material: Material, normal_strength: Strength,
     real = m - padded_bonds
     sigma_c = np.append(normal_strength.sample(rng, real), np.full(padded_bonds, 1e12))
     tau_c = np.append(shear_strength.sample(rng, real), np.full(padded_bonds, 1e12))
+    for k, (mask, normal, shear) in enumerate(zones):
+        mask = np.asarray(mask, bool)
+        if mask.shape != (m,):
+            raise ValueError(f"strength_zones[{k}]: the mask must be a bool mask of the {m} "
+                             f"bonds, got shape {mask.shape}")
+        pick = np.flatnonzero(mask[:real])
+        zone_rng = np.random.default_rng((seed, k + 1))
+        sigma_c[pick] = normal.sample(zone_rng, pick.size)
+        tau_c[pick] = shear.sample(zone_rng, pick.size)
     if unbreakable is not None:
         keep = np.asarray(unbreakable, bool)
         if keep.shape != (m,):
@@ -302,8 +323,9 @@ def _bond_springs(inp: _Inputs, material: Material, normal_strength: Strength,
             raise ValueError(f"stiffness_factor must be > 0; particle {int(np.argmin(fac))} "
                              f"has {fac.min()!r}")
         kself_n, kself_s = kself_n * fac, kself_s * fac
-        kn_c, ks_c = 0.5 * (kself_n[i] + kself_n[j]), 0.5 * (kself_s[i] + kself_s[j])
-        kn_bar = kn_bar * 0.5 * (fac[i] + fac[j])
+        pair = 0.5 * (fac[i] + fac[j])  # a factor of 1 leaves a bond as it is
+        kn_c, ks_c = kn_c * pair, ks_c * pair
+        kn_bar = kn_bar * pair
         ks_bar = kn_bar / material.bond_stiffness_ratio
     return _Springs(sigma_c=sigma_c, tau_c=tau_c, kn_c=kn_c, ks_c=ks_c, geo=geo,
                     kn_bar=kn_bar, ks_bar=ks_bar, kself_n=kself_n, kself_s=kself_s)

@@ -42,6 +42,10 @@ class Stage:
         edit: ``edit(scene, state) -> state`` applied between the loading stage's chunks
             (:func:`jaxdem.engine.loop.run`; the scratch test's debris removal); one member
             only.
+        stiffness_factor: [n] factor on each particle's E_c and Ē_c (a layer of another
+            material; None: all 1; :func:`jaxdem.engine.scene.build_scene`).
+        strength_zones: ((mask [m] bool, normal law, shear law), ...), bonds with their own
+            strength laws (:func:`jaxdem.engine.scene.build_scene`).
     """
 
     name: str
@@ -58,6 +62,8 @@ class Stage:
     restrain: tuple[tuple[int, ...], bool] = ((), False)
     unbreakable: np.ndarray | None = None
     edit: Callable | None = None
+    stiffness_factor: np.ndarray | None = None
+    strength_zones: tuple = ()
 
 
 class LabTest(Protocol):

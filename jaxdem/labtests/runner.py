@@ -64,21 +64,35 @@ def build_stage(test: LabTest, setup: Setup, geo, name: str, dt: float | None
                      ramp_steps=loading.ramp_steps if stage.ramp else 0, records=stage.records,
                      record_every=loading.record_every, probes=stage.probes,
                      softening=setup.compile_softening, padded_bonds=setup.padded_bonds,
-                     restrain=stage.restrain, unbreakable=_unbreakable(stage, setup),
+                     restrain=stage.restrain, unbreakable=_bond_mask(stage.unbreakable, setup),
                      padding=ghosts if setup.ghosts else None,
+                     stiffness_factor=_particle_factor(stage.stiffness_factor, setup),
+                     strength_zones=tuple((_bond_mask(mask, setup), normal, shear)
+                                          for mask, normal, shear in stage.strength_zones),
                      **loading.scene_kwargs(a.radius))
     if stage.tune is not None:
         sc = stage.tune(sc)
     return sc, stage
 
 
-def _unbreakable(stage: Stage, setup: Setup) -> np.ndarray | None:
-    """The stage's unbreakable-bond mask over the set-up's bonds (padding bonds appended)."""
-    if stage.unbreakable is None:
+def _bond_mask(mask: np.ndarray | None, setup: Setup) -> np.ndarray | None:
+    """A stage's bond mask (unbreakable bonds, a strength zone) over the set-up's bonds
+    (padding bonds appended, False)."""
+    if mask is None:
         return None
-    mask = np.asarray(stage.unbreakable, bool)
+    mask = np.asarray(mask, bool)
     n = setup.specimen.n_bonds
     return np.concatenate([mask, np.zeros(n - len(mask), bool)]) if len(mask) < n else mask
+
+
+def _particle_factor(factor: np.ndarray | None, setup: Setup) -> np.ndarray | None:
+    """A stage's per-particle stiffness factor over the set-up's particles (ghosts appended,
+    1)."""
+    if factor is None:
+        return None
+    factor = np.asarray(factor, float)
+    n = setup.specimen.n_particles
+    return np.concatenate([factor, np.ones(n - len(factor))]) if len(factor) < n else factor
 
 
 def stage_scene(test: LabTest, setup: Setup, name: str | None = None,

@@ -27,7 +27,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from jaxdem.analysis import cutting
+from jaxdem.analysis import cutting, force_signal
 from jaxdem.common.validation import check_range
 from jaxdem.labtests.cutter import (
     CUTTERS,
@@ -43,8 +43,10 @@ from jaxdem.labtests.protocol import Stage, loading_of
 from jaxdem.labtests.runner import run_test
 from jaxdem.labtests.setup import Setup
 from jaxdem.physics.materials import Material, Strength
+from jaxdem.specimens.layer import Layer
 
 RECORDS = ("step", "wall_force", "wall_position", "bond_counts", "kinetic_energy")
+VALLEY_WINDOW = (0.010, 0.070)  # §5.7.2: the window searched for the layer's valley [m]
 N_FIXED = 4  # the fixed faces come first among the walls (cutter.fixed_faces)
 
 
@@ -55,18 +57,26 @@ def scratch_material(name: str) -> tuple[Material, tuple[Strength, Strength]]:
       τ̄_c = 300 MPa, std 1 % of the mean (§5.2).
     * 'M1', 'M2' (Table 5.1, §5.5): E_c = Ē_c = 5 GPa; M1 σ̄_c = 10 ± 1, τ̄_c = 100 ± 10 MPa;
       M2 σ̄_c = 100 ± 1, τ̄_c = 1000 ± 10 MPa (the stds as the table prints them).
+    * 'hard', 'soft' (Table 5.7, the middle layers of §5.6): 'hard' E_c = Ē_c = 7.2 GPa,
+      σ̄_c = 52, τ̄_c = 520 MPa; 'soft' 2.8 GPa, 14 and 140 MPa; std 1 % (§5.2). Table 5.7
+      prints these under "M1" and "M2" the other way round, but §5.6.1 gives M1 157 % and
+      M2 42 % of S1's compressive strength and Table 5.8 M1 the higher modulus (9.79 against
+      6.92 GPa): only with the columns swapped do the micro-parameters fit (7200/5000 = 1.44
+      against 9.79/6.92 = 1.41), so the thesis' layer M1 is 'hard' and M2 'soft' here.
 
     All: k_n/k_s = k̄_n/k̄_s = 1, μ = 0.5, ρ = 2630 kg/m³, λ̄ = 1 (§5.2; Table 5.1's 1.66 is
     read as R_max/R_min, MODEL.md's recommendation), Gaussian strengths.
 
     Args:
-        name: 'S1', 'M1' or 'M2'.
+        name: 'S1', 'M1', 'M2', 'hard' or 'soft'.
 
     Returns:
         (material, (normal, shear) strength laws).
     """
     table = {"S1": (5e9, 30e6, 0.3e6, 300e6, 3e6), "M1": (5e9, 10e6, 1e6, 100e6, 10e6),
-             "M2": (5e9, 100e6, 1e6, 1000e6, 10e6)}
+             "M2": (5e9, 100e6, 1e6, 1000e6, 10e6),
+             "hard": (7.2e9, 52e6, 0.52e6, 520e6, 5.2e6),
+             "soft": (2.8e9, 14e6, 0.14e6, 140e6, 1.4e6)}
     if name not in table:
         raise ValueError(f"material must be one of {tuple(table)}, got {name!r}")
     e, sn, dn, ss, ds = table[name]
@@ -197,6 +207,15 @@ class Scratch:
             100 mm).
         kn_factor: the cutter's stiffness factor (§5.2: 100).
         friction: the cutter's friction μ_w (§5.2: 0.5).
+        layer: a slab of ``layer_material`` across the cut (§5.6: the middle layer
+            50 − t/2 < x < 50 + t/2 mm); None: a homogeneous prism.
+        layer_material: the layer's material (:func:`scratch_material`, 'hard' or 'soft'
+            of Table 5.7); it may differ from the prism's in its moduli (E_c/Ē_c the same)
+            and bond strengths only. Its particles take its moduli, the bonds with an end in
+            it its strengths, a contact between a layer particle and another the mean of the
+            two moduli (:func:`jaxdem.engine.scene.build_scene`'s ``stiffness_factor``).
+        valley_cutoff: the low-pass cut-off wavelength of the valley analysis of a layered
+            cut (§5.7.2, not stated by the thesis) [m]; None: the depth of cut d.
     """
 
     cutter: str = "L"
@@ -209,6 +228,9 @@ class Scratch:
     distance: float | None = None
     kn_factor: float = KN_FACTOR
     friction: float = FRICTION
+    layer: Layer | None = None
+    layer_material: str = "soft"
+    valley_cutoff: float | None = None
     name = "scratch"
     velocity_attr = "cutter_velocity_m_s"
 
@@ -223,6 +245,10 @@ class Scratch:
         check_range("rake [rad]", self.rake, 0.0, 0.5 * math.pi, high_open=True)
         check_range("kn_factor", self.kn_factor, 0.0, 1e6, low_open=True)
         check_range("friction", self.friction, 0.0, 10.0)
+        if self.layer is not None:
+            scratch_material(self.layer_material)
+        if self.valley_cutoff is not None:
+            check_range("valley_cutoff [m]", self.valley_cutoff, 0.0, 10.0, low_open=True)
 
     def default_loading(self) -> Loading:
         return default_loading()
@@ -267,6 +293,13 @@ class Scratch:
         if not g.distance < g.length:
             raise ValueError(f"distance = {g.distance * 1e3:.4g} mm: must be < the prism's "
                              f"length {g.length * 1e3:.4g} mm")
+        if self.layer is not None:
+            lay = self.layer
+            if lay.axis != 0 or lay.lo < 0.0 or lay.hi > g.length:
+                raise ValueError(f"layer = {lay.lo * 1e3:.4g}–{lay.hi * 1e3:.4g} mm along axis "
+                                 f"{lay.axis}: must be a slab across the cut (axis 0) inside "
+                                 f"0–{g.length * 1e3:.4g} mm")
+            self.layer_factor(setup)
 
     def stages(self, setup: Setup) -> tuple[str, ...]:
         return ("load",)
@@ -280,7 +313,29 @@ class Scratch:
         walls += cutter_walls(geo.shape, geo.tip_x0, geo.height, v, self.kn_factor,
                               self.friction)
         edit = remove_debris(geo) if geo.shape.kind == "L" else None
-        return Stage(name, tuple(walls), RECORDS, chunk_records=10, edit=edit)
+        factor, zones = None, ()
+        if self.layer is not None:
+            a = setup.specimen
+            _, (normal, shear) = scratch_material(self.layer_material)
+            factor = np.where(self.layer.particles(a.position), self.layer_factor(setup), 1.0)
+            zones = ((self.layer.bonds(a.position, a.bonds), normal, shear),)
+        return Stage(name, tuple(walls), RECORDS, chunk_records=10, edit=edit,
+                     stiffness_factor=factor, strength_zones=zones)
+
+    def layer_factor(self, setup: Setup) -> float:
+        """E_c(layer)/E_c(prism): the layer's stiffness factor; a layer material that differs
+        from the prism's in more than its moduli (with one E_c/Ē_c) is refused."""
+        base = setup.material
+        mat, _ = scratch_material(self.layer_material)
+        factor = mat.contact_modulus / base.contact_modulus
+        same = dataclasses.replace(mat, contact_modulus=base.contact_modulus,
+                                   bond_modulus=base.bond_modulus)
+        if same != base or not math.isclose(mat.bond_modulus / base.bond_modulus, factor,
+                                            rel_tol=1e-12):
+            raise ValueError(f"layer_material {self.layer_material!r}: a layer may differ "
+                             "from the prism's material in its moduli (one factor on E_c and "
+                             "Ē_c) and bond strengths only")
+        return factor
 
     def seated(self, geo: ScratchGeometry, state) -> ScratchGeometry:
         return geo
@@ -342,6 +397,28 @@ class Scratch:
                             cutting.specific_energy(fh, s.width, s.depth)),
                         f"drilling_strength_{key}_pa": float(
                             cutting.drilling_strength(fv, s.width, s.depth))})
+        if self.layer is not None:
+            out.update(self._layer_readouts(c, geo, setup))
+        return out
+
+    def _layer_readouts(self, c: dict, geo: ScratchGeometry, setup: Setup) -> dict:
+        """The layer (material, bounds, its particles and bonds) and the valley of the
+        low-passed F_h over §5.7.2's window 10–70 mm (dip [N], length [m], bottom [m]; NaN
+        where the cut has no valley there)."""
+        a, lay = setup.specimen, self.layer
+        cutoff = geo.shape.depth if self.valley_cutoff is None else self.valley_cutoff
+        out = dict(layer_material=self.layer_material, layer_lo_m=lay.lo, layer_hi_m=lay.hi,
+                   layer_thickness_m=lay.thickness, layer_stiffness_factor=self.layer_factor(
+                       setup), n_layer_particles=int(lay.particles(a.position).sum()),
+                   n_layer_bonds=int(lay.bonds(a.position, a.bonds).sum()),
+                   valley_cutoff_m=cutoff, valley_window_m=list(VALLEY_WINDOW))
+        try:
+            v = force_signal.valley(c["distance"], c["force_h"], VALLEY_WINDOW, cutoff)
+            out.update(valley_dip_n=v["dip"], valley_length_m=v["length"],
+                       valley_bottom_m=v["points"][1][0])
+        except ValueError:  # too short a cut, or no valley inside the window
+            out.update(valley_dip_n=math.nan, valley_length_m=math.nan,
+                       valley_bottom_m=math.nan)
         return out
 
 

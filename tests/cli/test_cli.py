@@ -71,7 +71,7 @@ def test_bending_runs_from_the_command_line_and_writes_its_result(tmp_path):
 def test_scratch_writes_its_result_to_out(tmp_path, monkeypatch):
     """``jaxdem scratch --out`` writes the cut's dataset (the run replaced by a stand-in that
     records what it was asked: the command's job here is the flags, the units and the file),
-    and an existing file is refused without --force."""
+    an existing file is refused without --force, and --layer-* give the middle layer."""
     import numpy as np
 
     import jaxdem.labtests.scratch as lab
@@ -86,6 +86,12 @@ def test_scratch_writes_its_result_to_out(tmp_path, monkeypatch):
                      specific_energy_5_3_pa=np.nan, drilling_strength_5_3_pa=np.nan,
                      peak_force_h_n=1.5e3, n_particles=a.n_particles, steps=100,
                      wall_time_s=1.0, stopped_by="stop condition")
+        if "layer" in kw:
+            lay = kw["layer"]
+            attrs.update(layer_material=kw["layer_material"], layer_lo_m=lay.lo,
+                         layer_hi_m=lay.hi, n_layer_particles=10, n_layer_bonds=20,
+                         mean_force_h_5_6_n=np.nan, valley_cutoff_m=3e-3,
+                         valley_dip_n=np.nan, valley_length_m=np.nan)
         return xr.Dataset({"force_h": ("record", np.array([0.0, 1.5e3]))}, attrs=attrs)
 
     monkeypatch.setattr(lab, "scratch", fake_scratch)
@@ -97,6 +103,12 @@ def test_scratch_writes_its_result_to_out(tmp_path, monkeypatch):
     assert asked["distance"] == pytest.approx(2e-3) and asked["n"] == 405
     with xr.open_dataset(out) as ds:
         assert ds.attrs["cutter"] == "L" and float(ds["force_h"].max()) == 1.5e3
+    assert "layer" not in asked
     with pytest.raises(SystemExit) as e:
         main(argv)
     assert e.value.code == 2
+    layered = [*argv[:-1], str(tmp_path / "layered.nc"), "--layer-material", "soft",
+               "--layer-thickness-mm", "6"]
+    assert main(layered) == 0
+    assert asked["layer_material"] == "soft"  # centred on the prism's length, 24 mm
+    assert (asked["layer"].lo, asked["layer"].hi) == pytest.approx((9e-3, 15e-3))

@@ -4,6 +4,7 @@ at depth d, the debris removal of the L cutter, and a tiny cut end to end on the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import jax.numpy as jnp
@@ -24,6 +25,7 @@ from jaxdem.labtests.scratch import Scratch, remove_debris, scratch, scratch_mat
 from jaxdem.labtests.setup import Setup
 from jaxdem.physics.walls import build_walls, wall_geometry
 from jaxdem.specimens.assembly import load
+from jaxdem.specimens.layer import Layer
 from jaxdem.specimens.shipped import shipped_path
 
 TH = math.radians(15.0)
@@ -129,6 +131,41 @@ def test_scratch_refuses_a_cut_deeper_than_the_prism(prism):
         Scratch("L", depth=0.02).check(_setup(prism))
     with pytest.raises(ValueError, match="width"):
         Scratch("L", depth=3e-3, width=0.02).check(_setup(prism))
+
+
+def test_a_middle_layer_takes_its_moduli_and_its_strengths(prism):
+    """A hard layer (Table 5.7: E_c = Ē_c = 7.2 GPa, σ̄_c = 52, τ̄_c = 520 MPa) across the
+    middle of the prism (§5.6.1): its particles' contacts are 1.44× S1's, the bonds with an end
+    in it draw the layer's strengths, every other bond keeps the homogeneous prism's."""
+    layer = Layer.centred(12e-3, 6e-3)
+    setup = _setup(prism)
+    plain, _ = stage_scene(Scratch("L", depth=3e-3, width=6e-3), setup)
+    test = Scratch("L", depth=3e-3, width=6e-3, layer=layer, layer_material="hard")
+    test.check(setup)
+    sc, _ = stage_scene(test, setup)
+    inside = layer.particles(prism.position)
+    zone = layer.bonds(prism.position, prism.bonds)
+    assert 0 < inside.sum() < prism.n_particles and zone.sum() > 0
+    ratio = np.asarray(sc.params.kn_self) / np.asarray(plain.params.kn_self)
+    np.testing.assert_allclose(ratio[inside], 1.44, rtol=1e-12)
+    np.testing.assert_allclose(ratio[~inside], 1.0, rtol=1e-12)
+    t0, t1 = np.asarray(plain.params.bonds.tau_c), np.asarray(sc.params.bonds.tau_c)
+    np.testing.assert_array_equal(t1[~zone], t0[~zone])
+    assert np.all(np.abs(t1[zone] - 520e6) < 5 * 5.2e6)
+    # the interface bonds (one end inside) take the layer's strengths too
+    one_end = inside[prism.bonds[:, 0]] ^ inside[prism.bonds[:, 1]]
+    assert one_end.sum() > 0 and np.all(np.abs(t1[one_end] - 520e6) < 5 * 5.2e6)
+
+
+def test_a_layer_outside_the_prism_or_of_another_kind_is_refused(prism):
+    with pytest.raises(ValueError, match="layer"):
+        Scratch("L", depth=3e-3, layer=Layer(20e-3, 30e-3)).check(_setup(prism))
+    mat, strengths = scratch_material("S1")
+    other = Setup(prism, material=dataclasses.replace(mat, friction=0.3), strengths=strengths)
+    with pytest.raises(ValueError, match="layer_material 'soft'"):
+        Scratch("L", depth=3e-3, layer=Layer(10e-3, 14e-3)).check(other)
+    with pytest.raises(ValueError, match="material must be one of"):
+        Scratch("L", depth=3e-3, layer=Layer(10e-3, 14e-3), layer_material="granite")
 
 
 def test_tiny_cut_end_to_end(prism):
