@@ -660,7 +660,7 @@ def check_plot(args: argparse.Namespace) -> None:
     curves = CURVE_VARIABLES.get(ds.attrs.get("test"), CURVE_VARIABLES["uniaxial"])
     if kind == "other" or (kind == "result" and not set(curves) <= set(ds.variables)):
         raise Refusal(f"FILE {args.file} is not a file jaxdem plot draws (a result of "
-                      f"uniaxial, triaxial, brazilian or notched-beam, a map of sweep, an "
+                      f"uniaxial, triaxial, brazilian, notched-beam or scratch, a map of sweep, an "
                       f"assembly, a beta-sweep summary or an envelope): it is "
                       f"{describe_kind(ds)}", "FILE")
     if kind != "map" and given(args, "mean_diameter_mm"):

@@ -530,7 +530,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
     Bazant's law fitted per beta, and the failure-mechanism map); an assembly (particles and
     bonds); a beta-sweep summary (UCS, UTS and UCS/UTS against beta); an envelope (sigma1
     against sigma3 and its Hoek-Brown curve); a notched beam (force against CMOD, the
-    damaged-bond cloud coloured by onset, the AE energy histogram)."""
+    damaged-bond cloud coloured by onset, the AE energy histogram); a scratch test (the
+    cutter forces against the cutting distance, the force histogram, the power spectrum and
+    the crack map along the cut)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -538,6 +540,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     from jaxdem.plots.figures import (
         NOTCHED_BEAM,
+        SCRATCH,
         assembly_figure,
         beta_sweep_figure,
         bts_size_effect,
@@ -546,6 +549,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         notched_beam_figure,
         result_crack_map,
         save_figure,
+        scratch_figure,
         stress_strain,
         volumetric_figure,
     )
@@ -585,6 +589,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     elif ds.attrs.get("test") == NOTCHED_BEAM:
         fig, axes = plt.subplots(1, 3, figsize=(17, 5))
         notched_beam_figure(ds, axes=axes)
+        fig.tight_layout()
+    elif ds.attrs.get("test") == SCRATCH:
+        fig, axes = plt.subplots(2, 2, figsize=(13, 9.5))
+        scratch_figure(ds, axes=axes.ravel())
         fig.tight_layout()
     else:
         brazilian = ds.attrs.get("test") == "brazilian"

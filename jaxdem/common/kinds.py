@@ -21,7 +21,8 @@ CRACK_VARIABLES = ("crack_position", "crack_normal", "crack_step", "crack_mode",
                    "crack_damage", "crack_energy")
 CURVE_VARIABLES = {"brazilian": ("displacement", "nominal_stress"),
                    "uniaxial": ("axial_strain", "axial_stress"),
-                   "notched three-point bending": ("cmod", "load")}
+                   "notched three-point bending": ("cmod", "load"),
+                   "scratch": ("distance", "force_h", "force_v")}
 KINDS = ("assembly", "map", "beta-sweep", "envelope", "result", "other")
 HB_ATTRS = ("hb_m", "hb_s", "hb_sigma_c_pa")
 

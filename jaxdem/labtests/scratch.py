@@ -376,7 +376,8 @@ class Scratch:
     def readouts(self, c: dict, rec: dict, catalog: dict, geo: ScratchGeometry,
                  setup: Setup) -> dict:
         """The peak F_h (``peak_index``); the mean F_h, F_v over the windows of §5.3, §5.5
-        (λ = 4) and §5.6, with E and S (Eqs. 34, 35) over each; the cutter and the prism."""
+        (λ = 4) and §5.6, with E and S (Eqs. 34, 35) over each; the cutter and the prism (its
+        mean particle diameter d̄, the spectra's cut-off 1/d̄)."""
         s = geo.shape
         k = int(np.argmax(c["force_h"])) if len(c["force_h"]) else 0
         out = dict(peak_index=k, peak_force_h_n=float(c["force_h"][k]), cutter=s.kind,
@@ -385,7 +386,8 @@ class Scratch:
                    cutter_height_m=s.height, cutter_length_m=s.length,
                    cutter_kn_factor=self.kn_factor, cutter_friction=self.friction,
                    prism_length_m=geo.length, prism_width_m=geo.width,
-                   prism_height_m=geo.height, cut_distance_m=float(c["distance"][-1]))
+                   prism_height_m=geo.height, cut_distance_m=float(c["distance"][-1]),
+                   mean_diameter_m=2.0 * geo.mean_radius)
         windows = {"5_3": cutting.WINDOW_5_3, "5_5": cutting.lambda_window(geo.length, 4.0),
                    "5_6": cutting.WINDOW_5_6}
         for key, win in windows.items():

@@ -768,3 +768,88 @@ def bts_over_uts(ds, uts: dict, ax=None):
     ax.axhline(1.0, color="0.6", lw=0.8)
     _legend_outside(ax)
     return ax
+
+
+SCRATCH = "scratch"  # labtests.scratch.Scratch.name
+
+
+def scratch_figure(ds: Any, axes=None, bins: int = 50):
+    """A scratch test's result as Chapter V draws it: the cutter forces F_h and F_v [kN]
+    against the cutting distance s [mm] (Figs. 5.2–5.3; the averaging window of §5.3 shaded,
+    its mean F_h dashed; a middle layer's extent shaded and F_h low-passed as the valley
+    analysis reads it, §5.7.2), the histogram of F_h/F̄_h over the window (50 bins, counts
+    over the samples, Fig. 5.4), the power spectrum of F_h over the window with its fitted
+    exponent up to k = 1/d̄ (Eq. 39, §5.7) and the crack map along the cut (x–z, mm).
+
+    Args:
+        ds: a scratch result Dataset (``distance``, ``force_h``, ``force_v`` over ``record``;
+            the window ``window_5_3_m``; optionally the crack catalog, ``mean_diameter_m``
+            and the ``layer_*``/``valley_*`` attributes of a layered cut).
+        axes: four Axes (new ones when None).
+        bins: the histogram's bins.
+
+    Returns:
+        The four Axes.
+    """
+    import matplotlib.pyplot as plt
+
+    from jaxdem.analysis import force_signal
+
+    if axes is None:
+        _, axes = plt.subplots(2, 2, figsize=(13, 9.5))
+        axes = np.ravel(axes)
+    at = getattr(ds, "attrs", {})
+    s = np.asarray(ds["distance"].values, float)
+    fh = np.asarray(ds["force_h"].values, float)
+    fv = np.asarray(ds["force_v"].values, float)
+    lo, hi = (float(v) for v in np.ravel(at.get("window_5_3_m", (0.010, 0.070))))
+    m = (s >= lo) & (s <= hi)
+    ax = axes[0]
+    ax.plot(s * 1e3, fh / 1e3, "k-", lw=0.6, label="F_h")
+    ax.plot(s * 1e3, fv / 1e3, "-", color="tab:blue", lw=0.6, alpha=0.8, label="F_v")
+    ax.axvspan(lo * 1e3, hi * 1e3, color="0.85", zorder=0, label="window")
+    if m.any():
+        mean = float(np.mean(fh[m]))
+        ax.axhline(mean / 1e3, color="tab:red", ls="--", lw=1,
+                   label=f"mean F_h {mean / 1e3:.3g} kN")
+    if "layer_lo_m" in at:
+        ax.axvspan(float(at["layer_lo_m"]) * 1e3, float(at["layer_hi_m"]) * 1e3,
+                   color="tab:orange", alpha=0.2, zorder=0,
+                   label=f"layer ({at.get('layer_material', '')})")
+        try:
+            cut = float(at.get("valley_cutoff_m", at.get("depth_m")))
+            smooth = force_signal.low_pass(s[m], fh[m], cut)
+            ax.plot(s[m] * 1e3, smooth / 1e3, "-", color="tab:orange", lw=1.5,
+                    label=f"F_h low-passed ({cut * 1e3:g} mm)")
+        except ValueError:  # too few records in the window for the filter
+            pass
+    ax.set_xlabel("cutting distance s [mm]")
+    ax.set_ylabel("cutter force [kN]")
+    ax.legend(loc="best", fontsize="small", framealpha=0.8)
+    ax = axes[1]
+    if m.sum() >= 2 and np.mean(fh[m]) > 0:
+        centre, frac = force_signal.histogram(fh[m], bins)
+        ax.bar(centre, frac, width=np.diff(centre).mean() if centre.size > 1 else 0.1,
+               color="0.4")
+    ax.set_xlabel("F_h / mean F_h over the window")
+    ax.set_ylabel("fraction of the samples")
+    ax.set_title(f"{int(m.sum())} records in {lo * 1e3:g}-{hi * 1e3:g} mm")
+    ax = axes[2]
+    try:
+        k, p = force_signal.power_spectrum(s[m], fh[m])
+        ax.loglog(k, p, "-", color="0.4", lw=0.7)
+        kmax = 1.0 / float(at["mean_diameter_m"]) if "mean_diameter_m" in at else None
+        fit = force_signal.spectral_exponent(s[m], fh[m], k_max=kmax)
+        sel = (k <= kmax) if kmax is not None else np.ones(k.shape, bool)
+        ax.loglog(k[sel], 10 ** fit["log10_amplitude"] * k[sel] ** -fit["beta_s"], "r--",
+                  label=f"beta_s = {fit['beta_s']:.2f} (H = {fit['hurst']:.2f})")
+        ax.legend(loc="best", fontsize="small")
+    except (ValueError, KeyError):  # too short a window, or fewer than 3 bins
+        ax.set_title("no spectrum (too few records)")
+    ax.set_xlabel("wavenumber k = f/V_x [1/m]")
+    ax.set_ylabel("P(k) [N² m]")
+    if ds.sizes.get("crack", 0):
+        result_crack_map(ds, ax=axes[3])
+    else:
+        axes[3].set_title("0 micro-cracks")
+    return axes

@@ -349,8 +349,8 @@ def run_members(members: list[ScratchMember], prism, loading: Loading, cut: Cut,
         on_done: ``on_done(member, dataset)`` as each member's batch finishes.
 
     Returns:
-        The members' result Datasets, in order, each with ``material_name`` and
-        ``mean_diameter_m`` (the prism's d̄) added.
+        The members' result Datasets, in order, each with ``material_name`` added (the
+        test's read-outs hold ``mean_diameter_m``, the prism's d̄).
     """
     # one probe per cutter geometry and material: its members' own time step (that of the
     # cut alone) and the bucket's neighbor box (the union)
@@ -363,11 +363,10 @@ def run_members(members: list[ScratchMember], prism, loading: Loading, cut: Cut,
                            float(probes[(m.depth, m.width, m.material)].params.dt))
               for m in members]
     test = _PerMember([(s, member_test(m, cut)) for s, m in zip(setups, members, strict=True)])
-    dbar = 2.0 * float(np.mean(prism.radius))
     out: dict[ScratchMember, object] = {}
 
-    def done(k: int, ds) -> None:
-        ds.attrs.update(material_name=members[k].material, mean_diameter_m=dbar)
+    def done(k: int, ds) -> None:  # the test's read-outs hold mean_diameter_m
+        ds.attrs.update(material_name=members[k].material)
         out[members[k]] = ds
         if on_done is not None:
             on_done(members[k], ds)

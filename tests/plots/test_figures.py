@@ -232,3 +232,47 @@ def test_notched_beam_figures(tmp_path):
     with pytest.raises(ValueError, match="color_by"):
         ae_cloud(ds, color_by="energy")
     plt.close("all")
+
+
+def scratch_result(layer: bool = False) -> xr.Dataset:
+    """A scratch result on 0–80 mm in 0.02 mm steps: F_h a random walk about 20 kN (brown
+    noise, β_s ≈ 2 below Nyquist) with a 3 kN dip over the layer at 40–60 mm, F_v = F_h/2,
+    and a crack catalog of 5 cracks."""
+    rng = np.random.default_rng(3)
+    s = np.arange(0.0, 0.080, 2e-5)
+    walk = np.cumsum(rng.normal(0.0, 20.0, s.size))
+    fh = 20e3 + walk - walk.mean() - np.where((s > 0.04) & (s < 0.06), 3e3, 0.0)
+    attrs = dict(test="scratch", dim=3, window_5_3_m=[0.010, 0.070], depth_m=0.01,
+                 mean_diameter_m=2.13e-3)
+    if layer:
+        attrs.update(layer_material="soft", layer_lo_m=0.04, layer_hi_m=0.06,
+                     valley_cutoff_m=0.01)
+    k = 5
+    return xr.Dataset(
+        {"distance": ("record", s), "force_h": ("record", fh), "force_v": ("record", fh / 2),
+         "crack_position": (("crack", "axis"), rng.uniform(0.0, 0.02, (k, 3))),
+         "crack_normal": (("crack", "axis"), np.tile([0.0, 0.0, 1.0], (k, 1))),
+         "crack_rbar": ("crack", np.full(k, 1e-3)), "crack_step": ("crack", np.arange(k)),
+         "crack_mode": ("crack", np.array([1, 2, 1, 1, 2]))}, attrs=attrs)
+
+
+@pytest.mark.parametrize("layer", [False, True])
+def test_scratch_figure(tmp_path, layer):
+    """`jaxdem plot` draws a scratch result; the figure's mean F_h is the window's mean, the
+    histogram's fractions sum to 1, the spectrum's fitted exponent of the random walk is
+    near 2, and a layered cut shades its layer and draws the low-passed F_h."""
+    ds = scratch_result(layer)
+    ds.to_netcdf(tmp_path / "cut.nc", engine="netcdf4")
+    _plot(tmp_path, tmp_path / "cut.nc")
+    axes = figures.scratch_figure(ds)
+    s, fh = ds["distance"].values, ds["force_h"].values
+    m = (s >= 0.010) & (s <= 0.070)
+    labels = [ln.get_label() for ln in axes[0].get_lines()]
+    assert f"mean F_h {np.mean(fh[m]) / 1e3:.3g} kN" in labels
+    assert ("F_h low-passed (10 mm)" in labels) == layer
+    assert any(str(p.get_label()) == "layer (soft)" for p in axes[0].patches) == layer
+    assert sum(p.get_height() for p in axes[1].patches) == pytest.approx(1.0)
+    beta = float(axes[2].get_legend().get_texts()[0].get_text().split()[2])
+    assert 1.7 < beta < 2.3
+    assert axes[3].get_title() == "5 micro-cracks"
+    plt.close("all")
