@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import time
 
@@ -34,9 +33,11 @@ THESIS_EPS_OVER_UCS = 1.35
 
 
 def signal_readouts(ds) -> dict:
-    """The §5.3 window's mean F_h, ε, the histogram's shape (the fraction of F_h/F̄_h within
-    0.5–1.5, its largest value and skewness) and the spectral exponent up to k = 1/d̄."""
-    from jaxdem.analysis import force_signal
+    """The §5.3 window's read-outs as a sweep reads them
+    (:func:`jaxdem.studies.scratch_sweep.window_readouts`: mean F_h, ε, the spectral exponent
+    up to k = 1/d̄) and the histogram's shape: the fraction of F_h/F̄_h within 0.5–1.5, its
+    extremes and skewness."""
+    from jaxdem.studies.scratch_sweep import window_readouts
 
     at = ds.attrs
     lo, hi = (float(v) for v in np.ravel(at["window_5_3_m"]))
@@ -45,24 +46,19 @@ def signal_readouts(ds) -> dict:
     if m.sum() < 2:
         raise SystemExit(f"the cut ({float(at['cut_distance_m']) * 1e3:.1f} mm) has fewer "
                          f"than 2 records in its window {lo * 1e3:g}-{hi * 1e3:g} mm")
+    w = window_readouts(ds, (lo, hi))
     r = fh[m] / fh[m].mean()
-    out = dict(mean_force_h_kn=float(at["mean_force_h_5_3_n"]) / 1e3,
-               specific_energy_mpa=float(at["specific_energy_5_3_pa"]) / 1e6,
-               records_in_window=int(m.sum()),
-               fraction_within_0p5_1p5=float(np.mean((r >= 0.5) & (r <= 1.5))),
-               max_over_mean=float(r.max()), min_over_mean=float(r.min()),
-               skewness=float(np.mean((r - r.mean()) ** 3) / np.std(r) ** 3),
-               cut_distance_mm=float(at["cut_distance_m"]) * 1e3, steps=int(at["steps"]),
-               dt_s=float(at["dt"]) if "dt" in at else None,
-               wall_time_s=float(at["wall_time_s"]),
-               n_broken_end=int(ds["n_broken"].values[-1]))
-    try:
-        sp = force_signal.spectral_exponent(s[m], fh[m],
-                                            k_max=1.0 / float(at["mean_diameter_m"]))
-        out.update(spectral_exponent=sp["beta_s"], spectral_bins=sp["n_bins"])
-    except (ValueError, KeyError):
-        out.update(spectral_exponent=math.nan, spectral_bins=0)
-    return out
+    return dict(mean_force_h_kn=w["mean_force_h"] / 1e3,
+                mean_force_v_kn=w["mean_force_v"] / 1e3,
+                specific_energy_mpa=w["specific_energy"] / 1e6,
+                drilling_strength_mpa=w["drilling_strength"] / 1e6,
+                force_h_cv=w["force_h_cv"], records_in_window=w["window_records"],
+                fraction_within_0p5_1p5=float(np.mean((r >= 0.5) & (r <= 1.5))),
+                max_over_mean=float(r.max()), min_over_mean=float(r.min()),
+                skewness=float(np.mean((r - r.mean()) ** 3) / np.std(r) ** 3),
+                spectral_exponent=w["spectral_exponent"], spectral_bins=w["spectral_bins"],
+                cut_distance_mm=float(at["cut_distance_m"]) * 1e3, steps=int(at["steps"]),
+                wall_time_s=float(at["wall_time_s"]), n_broken_end=w["n_broken_end"])
 
 
 def main() -> None:
