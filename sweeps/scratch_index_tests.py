@@ -41,6 +41,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0, help="packing and bond-strength seed")
     ap.add_argument("--speed-m-per-s", type=float, default=0.05,
                     help="platen and grip speed (§5.2: 0.05 m/s)")
+    ap.add_argument("--contact-3d", choices=("series", "literal"), default="series",
+                    help="the 3D point-contact convention (jaxdem.physics.materials.Material)")
     ap.add_argument("--assembly-dir", default="specimens")
     ap.add_argument("--json", required=True)
     args = ap.parse_args()
@@ -70,6 +72,7 @@ def main() -> None:
     rows = {}
     for name in names:
         mat, strengths = scratch_material(name)
+        mat = dataclasses.replace(mat, contact_3d=args.contact_3d)
         row, t1 = {}, time.perf_counter()
         for mode in ("compression", "tension"):
             loading = dataclasses.replace(default_loading(mode), velocity=args.speed_m_per_s)
@@ -92,7 +95,8 @@ def main() -> None:
         tmp = args.json + ".tmp"
         with open(tmp, "w") as fh:
             json.dump(dict(specimen=path, n_particles=a.n_particles, genesis_s=genesis_s,
-                           speed_m_per_s=args.speed_m_per_s, rows=rows), fh, indent=1)
+                           speed_m_per_s=args.speed_m_per_s, contact_3d=args.contact_3d,
+                           rows=rows), fh, indent=1)
         os.replace(tmp, args.json)
 
 
