@@ -97,6 +97,9 @@ def main() -> None:
             ds = scratch(a, velocity=v, seed=args.seed, progress=True)
             write_netcdf(ds, path)
             print(f"V_x = {v:g} m/s: {time.perf_counter() - t0:.0f} s", flush=True)
+        if "mean_diameter_m" not in ds.attrs:  # a cut written before the test recorded it
+            a = load(args.prism) if a is None else a
+            ds.attrs["mean_diameter_m"] = 2.0 * float(np.mean(a.radius))
         row = signal_readouts(ds)
         row["file"] = path
         if v in THESIS:
