@@ -537,6 +537,9 @@ def _scratch_parser(sub, func) -> None:
     flag(q, "--layer-centre-mm", "the middle layer's centre along the cut (with "
                                  "--layer-material; inside the prism)", None, rng=CUT_MM,
          default_text="L/2")
+    flag(q, "--contact-3d", "the point-contact convention: series 4E_c R_A R_B/(R_A + R_B) "
+                            "or literal 2E_c(R_A + R_B) (Eq. 1 as printed, PFC3D's ball "
+                            "stiffness)", "series", choices=("series", "literal"))
     _out(q, "netCDF result file")
 
 

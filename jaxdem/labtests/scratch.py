@@ -211,9 +211,10 @@ class Scratch:
             50 − t/2 < x < 50 + t/2 mm); None: a homogeneous prism.
         layer_material: the layer's material (:func:`scratch_material`, 'hard' or 'soft'
             of Table 5.7); it may differ from the prism's in its moduli (E_c/Ē_c the same)
-            and bond strengths only. Its particles take its moduli, the bonds with an end in
-            it its strengths, a contact between a layer particle and another the mean of the
-            two moduli (:func:`jaxdem.engine.scene.build_scene`'s ``stiffness_factor``).
+            and bond strengths only (its contact convention is the prism's). Its particles
+            take its moduli, the bonds with an end in it its strengths, a contact between a
+            layer particle and another the mean of the two moduli
+            (:func:`jaxdem.engine.scene.build_scene`'s ``stiffness_factor``).
         valley_cutoff: the low-pass cut-off wavelength of the valley analysis of a layered
             cut (§5.7.2, not stated by the thesis) [m]; None: the depth of cut d.
     """
@@ -329,7 +330,8 @@ class Scratch:
         mat, _ = scratch_material(self.layer_material)
         factor = mat.contact_modulus / base.contact_modulus
         same = dataclasses.replace(mat, contact_modulus=base.contact_modulus,
-                                   bond_modulus=base.bond_modulus)
+                                   bond_modulus=base.bond_modulus,
+                                   contact_2d=base.contact_2d, contact_3d=base.contact_3d)
         if same != base or not math.isclose(mat.bond_modulus / base.bond_modulus, factor,
                                             rel_tol=1e-12):
             raise ValueError(f"layer_material {self.layer_material!r}: a layer may differ "
@@ -427,7 +429,7 @@ class Scratch:
 def scratch(a, cutter: str = "L", depth: float = 0.01, width: float | None = None,
             velocity: float = 5.0, material: str = "S1", seed: int = 0,
             loading: Loading | None = None, dt: float | None = None, dtype=jnp.float64,
-            progress: bool = False, **options):
+            progress: bool = False, contact_3d: str = "series", **options):
     """A scratch test of prism ``a``: ``run_test(Scratch(...), Setup(...))``.
 
     Args:
@@ -442,7 +444,11 @@ def scratch(a, cutter: str = "L", depth: float = 0.01, width: float | None = Non
         dt: time step [s].
         dtype: float64 or float32.
         progress: show a progress bar.
-        **options: further fields of :class:`Scratch` (y_centre, height, length, distance).
+        contact_3d: the 3D point-contact convention (:class:`~jaxdem.physics.materials
+            .Material`): 'series' (jaxdem's default) or 'literal', Eq. 1's 2E_c(R_A + R_B),
+            PFC3D's ball stiffness, with which the thesis set its moduli.
+        **options: further fields of :class:`Scratch` (y_centre, height, length, distance,
+            layer, layer_material, valley_cutoff).
 
     Returns:
         The result Dataset (``distance``, ``force_h``, ``force_v``, ``force_c`` over
@@ -450,6 +456,7 @@ def scratch(a, cutter: str = "L", depth: float = 0.01, width: float | None = Non
     """
     test = Scratch(cutter, depth, width, **options)
     mat, strengths = scratch_material(material)
+    mat = dataclasses.replace(mat, contact_3d=contact_3d)
     setup = Setup(a, beta=math.inf, material=mat, strengths=strengths, seed=seed,
                   loading=default_loading(velocity) if loading is None else loading,
                   dtype=str(jnp.dtype(dtype)), dt=dt)

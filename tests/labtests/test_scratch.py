@@ -166,6 +166,10 @@ def test_a_layer_outside_the_prism_or_of_another_kind_is_refused(prism):
         Scratch("L", depth=3e-3, layer=Layer(10e-3, 14e-3)).check(other)
     with pytest.raises(ValueError, match="material must be one of"):
         Scratch("L", depth=3e-3, layer=Layer(10e-3, 14e-3), layer_material="granite")
+    # the layer takes the prism's contact convention: a literal-contact prism is accepted
+    literal = Setup(prism, material=dataclasses.replace(mat, contact_3d="literal"),
+                    strengths=strengths)
+    assert Scratch("L", depth=3e-3, layer=Layer(10e-3, 14e-3)).layer_factor(literal) == 0.56
 
 
 def test_tiny_cut_end_to_end(prism):
