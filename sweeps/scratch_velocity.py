@@ -8,7 +8,7 @@ k = 1/d̄ (about 1.8–1.9).
 
     taskset -c 1 python sweeps/scratch_velocity.py \\
         --prism specimens/prism3d_L100xW25xH50mm_seed0.nc --speeds 5,2.5 \\
-        --reuse 5=results/scratch_S1_L_d10_w25_v5.nc --ucs-mpa 46.5 \\
+        --reuse 5=results/scratch_S1_L_d10_w25_v5.nc --ucs-mpa 51.30 \\
         --out-dir results/scratch_velocity --json results/scratch_velocity.json
 
 Each cut is ``jaxdem scratch``'s default on the prism at that speed; ``--reuse V=FILE`` reads
