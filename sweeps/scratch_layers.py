@@ -52,6 +52,19 @@ def summary(ds) -> dict:
                bin_mean_force_h_n=bin_means(ds), cut_distance_m=float(at["cut_distance_m"]),
                steps=int(at["steps"]), wall_time_s=float(at["wall_time_s"]),
                n_broken_end=int(ds["n_broken"].values[-1]))
+    if "layer_material" in at and not np.isfinite(float(at["valley_dip_n"])):
+        # a cut written before the read-out filtered the window alone (the ramp made the
+        # whole record non-uniform in s, so the valley came out NaN): read it again
+        from jaxdem.analysis import force_signal
+
+        s, f = ds["distance"].values, ds["force_h"].values
+        m = (s >= 0.010) & (s <= 0.070)
+        try:
+            v = force_signal.valley(s[m], f[m], (0.010, 0.070), float(at["valley_cutoff_m"]))
+            at = dict(at, valley_dip_n=v["dip"], valley_length_m=v["length"],
+                      valley_bottom_m=v["points"][1][0])
+        except ValueError:
+            pass
     if "layer_material" in at:
         out.update({k: (float(at[k]) if k != "layer_material" else str(at[k]))
                     for k in ("layer_material", "layer_lo_m", "layer_hi_m",

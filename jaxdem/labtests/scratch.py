@@ -406,9 +406,10 @@ class Scratch:
         return out
 
     def _layer_readouts(self, c: dict, geo: ScratchGeometry, setup: Setup) -> dict:
-        """The layer (material, bounds, its particles and bonds) and the valley of the
-        low-passed F_h over §5.7.2's window 10–70 mm (dip [N], length [m], bottom [m]; NaN
-        where the cut has no valley there)."""
+        """The layer (material, bounds, its particles and bonds) and the valley of F_h over
+        §5.7.2's window 10–70 mm, low-passed within the window (where s advances uniformly,
+        past the cutter's ramp): dip [N], length [m], bottom [m]; NaN where the cut has no
+        valley there."""
         a, lay = setup.specimen, self.layer
         cutoff = geo.shape.depth if self.valley_cutoff is None else self.valley_cutoff
         out = dict(layer_material=self.layer_material, layer_lo_m=lay.lo, layer_hi_m=lay.hi,
@@ -416,8 +417,11 @@ class Scratch:
                        setup), n_layer_particles=int(lay.particles(a.position).sum()),
                    n_layer_bonds=int(lay.bonds(a.position, a.bonds).sum()),
                    valley_cutoff_m=cutoff, valley_window_m=list(VALLEY_WINDOW))
+        s = np.asarray(c["distance"], float)
+        inside = (s >= VALLEY_WINDOW[0]) & (s <= VALLEY_WINDOW[1])  # uniform in s: no ramp
         try:
-            v = force_signal.valley(c["distance"], c["force_h"], VALLEY_WINDOW, cutoff)
+            v = force_signal.valley(s[inside], np.asarray(c["force_h"], float)[inside],
+                                    VALLEY_WINDOW, cutoff)
             out.update(valley_dip_n=v["dip"], valley_length_m=v["length"],
                        valley_bottom_m=v["points"][1][0])
         except ValueError:  # too short a cut, or no valley inside the window

@@ -157,6 +157,23 @@ def test_a_middle_layer_takes_its_moduli_and_its_strengths(prism):
     assert one_end.sum() > 0 and np.all(np.abs(t1[one_end] - 520e6) < 5 * 5.2e6)
 
 
+def test_the_valley_of_a_layered_cut_is_read_past_the_ramp(prism):
+    """A record that starts with the cutter's ramp (s advancing non-uniformly) and holds a
+    4 kN dip over 40–60 mm on a flat 10 kN: the valley is read within 10–70 mm, its bottom in
+    the dip and its depth the dip's (the whole record is not uniform in s, so it cannot be
+    filtered as one)."""
+    test = Scratch("L", depth=3e-3, width=6e-3, layer=Layer(10e-3, 14e-3), valley_cutoff=5e-3)
+    setup = _setup(prism)
+    geo = test.geometry(setup)
+    ramp = np.array([0.0, 1e-6, 4e-6, 1e-5])
+    s = np.concatenate([ramp, np.arange(2e-5, 0.08, 2e-5)])
+    f = 10e3 - 4e3 * np.exp(-(((s - 0.05) / 0.006) ** 2))
+    out = test._layer_readouts({"distance": s, "force_h": f}, geo, setup)
+    assert 0.045 < out["valley_bottom_m"] < 0.055
+    assert out["valley_dip_n"] == pytest.approx(4e3, rel=0.1)
+    assert out["layer_stiffness_factor"] == 0.56 and out["n_layer_particles"] > 0
+
+
 def test_a_layer_outside_the_prism_or_of_another_kind_is_refused(prism):
     with pytest.raises(ValueError, match="layer"):
         Scratch("L", depth=3e-3, layer=Layer(20e-3, 30e-3)).check(_setup(prism))
