@@ -168,7 +168,7 @@ def test_the_valley_of_a_layered_cut_is_read_past_the_ramp(prism):
     ramp = np.array([0.0, 1e-6, 4e-6, 1e-5])
     s = np.concatenate([ramp, np.arange(2e-5, 0.08, 2e-5)])
     f = 10e3 - 4e3 * np.exp(-(((s - 0.05) / 0.006) ** 2))
-    out = test._layer_readouts({"distance": s, "force_h": f}, geo, setup)
+    out = test.readouts({"distance": s, "force_h": f, "force_v": 0.5 * f}, {}, {}, geo, setup)
     assert 0.045 < out["valley_bottom_m"] < 0.055
     assert out["valley_dip_n"] == pytest.approx(4e3, rel=0.1)
     assert out["layer_stiffness_factor"] == 0.56 and out["n_layer_particles"] > 0
