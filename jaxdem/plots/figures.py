@@ -793,7 +793,7 @@ def scratch_figure(ds: Any, axes=None, bins: int = 50):
     """
     import matplotlib.pyplot as plt
 
-    from jaxdem.analysis import force_signal
+    from jaxdem.analysis import cutting, force_signal
 
     if axes is None:
         _, axes = plt.subplots(2, 2, figsize=(13, 9.5))
@@ -809,7 +809,7 @@ def scratch_figure(ds: Any, axes=None, bins: int = 50):
     ax.plot(s * 1e3, fv / 1e3, "-", color="tab:blue", lw=0.6, alpha=0.8, label="F_v")
     ax.axvspan(lo * 1e3, hi * 1e3, color="0.85", zorder=0, label="window")
     if m.any():
-        mean = float(np.mean(fh[m]))
+        mean = cutting.window_mean(s, fh, (lo, hi))
         ax.axhline(mean / 1e3, color="tab:red", ls="--", lw=1,
                    label=f"mean F_h {mean / 1e3:.3g} kN")
     if "layer_lo_m" in at:
