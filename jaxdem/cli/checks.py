@@ -613,6 +613,12 @@ def _check_scratch_sweep(args: argparse.Namespace) -> None:
             if (v >= limit) if name == "--depth-mm" else (v > limit + 1e-9):
                 raise Refusal(f"{name} {number_text(v)} is out of range: {what} "
                               f"{number_text(round(limit, 4))} mm", name)
+    for m in members:
+        t = m.sample.thickness
+        if t is not None and not t * 1e3 < length:
+            raise Refusal(f"--material {m.material}: the layer's thickness "
+                          f"{number_text(round(t * 1e3, 4))} mm is out of range: below the "
+                          f"prism's length {number_text(round(length, 4))} mm", "--material")
     distance = args.distance_mm if args.distance_mm is not None else 0.8 * length
     if not distance < length:
         raise Refusal(f"--distance-mm {number_text(distance)} is out of range: below the "

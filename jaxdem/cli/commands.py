@@ -493,6 +493,12 @@ def _sweep_scratch(args: argparse.Namespace) -> int:
                       f"{mean(sel.force_h_cv):.3f} (mean of {ds.sizes['seed']} seeds); broken "
                       f"{' '.join(str(int(v)) for v in sel.n_broken_end.values)}, stopped by "
                       f"{' / '.join(str(v) for v in sel.stopped_by.values)}")
+                if np.isfinite(np.asarray(sel.layer_thickness.values, float)).any():
+                    print(f"  its layer: mean F_h over 10-80 mm "
+                          f"{mean(sel.mean_force_h_5_6) / 1e3:.3f} kN; valley within 10-70 "
+                          f"mm: dip {mean(sel.valley_dip) / 1e3:.3f} kN, length "
+                          f"{mean(sel.valley_length) * 1e3:.1f} mm, bottom at "
+                          f"{mean(sel.valley_bottom) * 1e3:.1f} mm (mean of the seeds)")
     for mat, fit in json.loads(ds.attrs["es_fit_json"]).items():
         if "error" in fit:
             print(f"E-S diagram {mat}: no cutting point ({fit['error']})")

@@ -544,13 +544,24 @@ def _scratch_parser(sub, func) -> None:
 
 
 def scratch_materials(text: str) -> list[str]:
-    """``sweep scratch --material``: distinct names among :data:`SCRATCH_MATERIALS`."""
+    """``sweep scratch --material``: distinct samples, each a material among
+    :data:`SCRATCH_MATERIALS`, alone or with a middle layer of :data:`LAYER_MATERIALS` and
+    its thickness in mm ('S1+soft:20'; :class:`jaxdem.studies.scratch_sweep.Sample`)."""
+    from jaxdem.studies.scratch_sweep import Sample
+
     names = [k.strip() for k in str(text).split(",") if k.strip()]
-    if not names or any(k not in SCRATCH_MATERIALS for k in names):
-        bad = next((k for k in names if k not in SCRATCH_MATERIALS), text)
+    if not names:
         raise Refusal(f"FLAG must list materials among {', '.join(SCRATCH_MATERIALS)}, got "
-                      f"{bad!r}")
-    return distinct("FLAG", names, show=str)
+                      f"{text!r}")
+    out = []
+    for k in names:
+        try:
+            out.append(Sample.parse(k).name)
+        except ValueError as e:
+            raise Refusal(f"FLAG {k!r}: a material among {', '.join(SCRATCH_MATERIALS)}, "
+                          f"alone or with a layer among {', '.join(LAYER_MATERIALS)} and "
+                          f"its thickness in mm, (0, 10000] mm, as S1+soft:20 ({e})") from None
+    return distinct("FLAG", out, show=str)
 
 
 WINDOW_MM = Range(0.0, 10_000.0, "mm")  # studies.scratch_sweep.Cut.window
@@ -572,13 +583,15 @@ def _scratch_sweep_flags(q: argparse.ArgumentParser) -> None:
     """The flags of ``sweep scratch`` beside the others (jaxdem.studies.scratch_sweep); each
     is refused with the other sweeps. It also reads --depth-mm (the depths of cut),
     --length-mm, --assembly, --seeds, --assembly-dir and the loading's step flags."""
-    flag(q, "--cutter", "scratch: L (rake face and bottom, debris removed; its members run "
-                        "one at a time) or box (six walls, pile-up kept; batched)", "L",
+    flag(q, "--cutter", "scratch: L (rake face and bottom, debris removed) or box (six "
+                        "walls, pile-up kept); either batched", "L",
          choices=SCRATCH_CUTTERS)
     flag(q, "--width-mm", "scratch: comma-separated cutter widths w (each at most the prism's "
                           "width)", [10.0, 25.0], rng=CUT_MM, type=numbers(CUT_MM))
     flag(q, "--material", "scratch: comma-separated materials among S1 (Table 5.7), M1, M2 "
-                          "(Table 5.1)", ["S1"], type=_type(scratch_materials, "materials"))
+                          "(Table 5.1), each alone or with a middle layer (Section 5.6) "
+                          "hard or soft of thickness T mm centred on the prism, as "
+                          "S1+soft:20", ["S1"], type=_type(scratch_materials, "materials"))
     flag(q, "--speed-m-per-s", "scratch: cutter speed V_x", 5.0, rng=CUT_SPEED)
     flag(q, "--distance-mm", "scratch: cutting distance every cut runs to (below the prism's "
                              "length)", None, rng=CUT_MM, default_text="0.8 L")

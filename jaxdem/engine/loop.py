@@ -40,6 +40,12 @@ __all__ = [
 ]
 
 
+class StopRun(Exception):
+    """Raised by a between-chunk ``edit`` (:func:`run`) to end the run after the chunk just
+    kept: the records so far and the state before the edit are kept, and the message is the
+    run's ``stopped_by`` (a scratch test whose debris graveyard is full)."""
+
+
 class SimulationUnstable(RuntimeError):
     """Raised when a run goes numerically unstable; ``step`` is the first bad step, ``cause``
     what went wrong there (a sentence of :data:`jaxdem.engine.state.CAUSES`) and ``records`` what
@@ -321,7 +327,12 @@ def run(scene: Scene, n_steps: int, stop: Callable[[dict[str, np.ndarray]], bool
                                   state=st, scene=scene)
         keeper.check_guard(guard, rec, state=st, scene=scene)
         keeper.add(rec)
-        st = new if edit is None else edit(scene, new)
+        try:
+            st = new if edit is None else edit(scene, new)
+        except StopRun as e:  # the edit cannot go on: the run ends here, its records kept
+            st, stopped = new, str(e)
+            done += k
+            break
         done += k
         bar.update(k * every)
         if on_chunk is not None:
@@ -531,21 +542,26 @@ def run_batch(scenes: list[Scene], n_steps: int,
     raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
     which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
     many local devices (:func:`_place`) whenever they divide the members stacked.
-    ``on_chunk``, ``chunk_ends_every`` and ``edit`` (:func:`run`) apply to a batch of one
-    only; ``guards[b]`` is member b's ``guard`` (:func:`run`).
+    ``on_chunk`` and ``chunk_ends_every`` (:func:`run`) apply to a batch of one only;
+    ``guards[b]`` is member b's ``guard`` (:func:`run`). ``edit`` (:func:`run`: one for every
+    member, or a list of one per member, None where a member has none) is applied after
+    every chunk to each running member's state with that member's scene, before its stop
+    rule, as :func:`run` does; the batch is re-stacked only when an edit changed a state
+    (it returns a new one).
     """
     if check_dt:
         for sc in scenes:
             check_time_step(sc)
-    if (on_chunk is not None or chunk_ends_every or edit is not None) and len(scenes) != 1:
-        raise ValueError(f"run_batch: on_chunk, chunk_ends_every and edit apply to a batch of "
+    if (on_chunk is not None or chunk_ends_every) and len(scenes) != 1:
+        raise ValueError(f"run_batch: on_chunk and chunk_ends_every apply to a batch of "
                          f"one member, not {len(scenes)}")
+    edits = _member_edits(edit, len(scenes))
     if len(scenes) == 1:
         return [run(scenes[0], n_steps, stop=None if stops is None else stops[0],
                     chunk_records=chunk_records, state=None if states is None else states[0],
                     progress=progress, check_dt=False, on_chunk=on_chunk,
                     chunk_ends_every=chunk_ends_every,
-                    guard=None if guards is None else guards[0], edit=edit)]
+                    guard=None if guards is None else guards[0], edit=edits[0])]
     scenes, sts, cfg = _batch_members(scenes, states)
     stops = stops or [None] * len(scenes)
     guards = guards or [None] * len(scenes)
@@ -575,7 +591,7 @@ def run_batch(scenes: list[Scene], n_steps: int,
                 res = run(scenes[b], (n_records_total - done) * every,
                           stop=_continued(stops[b], keepers[b]), chunk_records=chunk_records,
                           state=_member(st, 0), check_dt=False,
-                          guard=_continued(guards[b], keepers[b]))
+                          guard=_continued(guards[b], keepers[b]), edit=edits[b])
             except SimulationUnstable as e:  # the records kept before this path, then its
                 e.records = {key: np.concatenate([keepers[b].records()[key], v])
                              for key, v in e.records.items()} if keepers[b].n_records() \
@@ -629,6 +645,13 @@ def run_batch(scenes: list[Scene], n_steps: int,
                 keepers[b].check_guard(guards[b], {key: v[i] for key, v in rec.items()},
                                        state=_member(st, i), scene=scenes[b], member=b,
                                        suffix=f" in batch member {b}")
+        new, halted = _edited(new, live, active, edits, scenes, devices)
+        for i, b in enumerate(live):
+            if b in halted:  # its edit ended it (StopRun): this chunk's records kept
+                keepers[b].add({key: v[i] for key, v in rec.items()})
+                active[b] = False
+                stopped_by[b] = halted[b]
+                final[b] = _member(new, i)
         for i, b in enumerate(live):
             if not active[b]:
                 continue
@@ -650,6 +673,39 @@ def run_batch(scenes: list[Scene], n_steps: int,
                              compile_s=compile_s, stopped_by=stopped_by[b], scene=sc,
                              exact_chunks=exact_chunks))
     return out
+
+
+def _member_edits(edit, n: int) -> list:
+    """``run_batch``'s ``edit`` as one entry per member (each a callable or None)."""
+    if edit is None or callable(edit):
+        return [edit] * n
+    edits = list(edit)
+    if len(edits) != n or not all(e is None or callable(e) for e in edits):
+        raise ValueError(f"run_batch: edit must be a callable or a list of {n} (one per "
+                         f"member, each a callable or None), got {edit!r}")
+    return edits
+
+
+def _edited(st: State, live: list[int], active: np.ndarray, edits: list, scenes: list[Scene],
+            devices: int) -> tuple[State, dict[int, str]]:
+    """The batched state after each running member's edit (``run_batch``), re-stacked (and
+    sharded again) only when an edit returned a new state, and the members whose edit
+    ended their run (:class:`StopRun`: member → its message; their state left unedited)."""
+    if all(edits[b] is None or not active[b] for b in live):
+        return st, {}
+    members = [_member(st, i) for i in range(len(live))]
+    changed = False
+    halted = {}
+    for i, b in enumerate(live):
+        if active[b] and edits[b] is not None:
+            try:
+                out = edits[b](scenes[b], members[i])
+            except StopRun as e:
+                halted[b] = str(e)
+                continue
+            changed |= out is not members[i]
+            members[i] = out
+    return (_place(stack_members(members), devices) if changed else st), halted
 
 
 def _continued(stop, keeper: _Keeper):

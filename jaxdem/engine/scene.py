@@ -478,6 +478,24 @@ def _softening(softening: bool | None, beta: float) -> bool:
     return bool(softening)
 
 
+def neighbor_box(position: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The box of the neighbor grid a scene builds for its free contacts: from 4 r_max below
+    the particles' lowest centre, 1.5 times their extent plus 8 r_max long on each axis (room
+    for the specimen to deform, and for a test to park particles in: the scratch test's
+    debris graveyard). Every particle must stay inside it.
+
+    Args:
+        position: [n, d] particle centres [m].
+        radius: [n] radii [m].
+
+    Returns:
+        (origin [d], size [d]) [m].
+    """
+    pos = np.asarray(position, float)
+    rmax = float(np.max(radius))
+    return pos.min(0) - 4 * rmax, (pos.max(0) - pos.min(0)) * 1.5 + 8 * rmax
+
+
 def _free_contacts(inp: _Inputs, free_contacts: bool, skin: float | None,
                    free_capacity: int | None, rebuild_at: float) -> tuple:
     """The bond keys and, with ``free_contacts``, the neighbor spec, the jax-md neighbor
@@ -491,8 +509,7 @@ def _free_contacts(inp: _Inputs, free_contacts: bool, skin: float | None,
     if free_contacts:
         skin = 0.1 * float(rad.mean()) if skin is None else skin
         check_range("skin", skin, 0.0, math.inf, low_open=True)
-        lo = pos.min(0) - 4 * rad.max()
-        size = (pos.max(0) - pos.min(0)) * 1.5 + 8 * rad.max()
+        lo, size = neighbor_box(pos, rad)
         cap = max(64, n // 10) if free_capacity is None else free_capacity
         neighbor_spec = nbl.NeighborSpec(skin=float(skin), cutoff=2.0 * float(rad.max()),
                                          origin=tuple(lo.tolist()),

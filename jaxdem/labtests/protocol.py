@@ -40,8 +40,8 @@ class Stage:
             every step (:func:`jaxdem.physics.integrator.remove_rigid_motion`).
         unbreakable: [m] bool, bonds that never break (a rebar, an elastic zone).
         edit: ``edit(scene, state) -> state`` applied between the loading stage's chunks
-            (:func:`jaxdem.engine.loop.run`; the scratch test's debris removal); one member
-            only.
+            (:func:`jaxdem.engine.loop.run`; the scratch test's debris removal), to each
+            member of a batch with its own stage's edit (:func:`jaxdem.engine.loop.run_batch`).
         stiffness_factor: [n] factor on each particle's E_c and Ē_c (a layer of another
             material; None: all 1; :func:`jaxdem.engine.scene.build_scene`).
         strength_zones: ((mask [m] bool, normal law, shear law), ...), bonds with their own

@@ -239,6 +239,10 @@ def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: li
                                             for s, g in zip(setups, geos, strict=True)]
             stops = [servo_settled(sc.params.walls, *stage.settle) for sc in scenes]
         hook = on_load(geos[0]) if last and on_load is not None else None
+        edits = None  # each member's own (its stage's edit sees its own geometry)
+        if last and stage.edit is not None:
+            edits = [stage.edit] if len(setups) == 1 else [
+                test.stage(s, g, name, s.dt).edit for s, g in zip(setups, geos, strict=True)]
         guards = None
         if last:
             guards = [energy_guard(test, g, sc, None if states is None else st)
@@ -249,7 +253,7 @@ def _stages(test: LabTest, names: tuple[str, ...], setups: list[Setup], geos: li
                                 stops=stops, chunk_records=stage.chunk_records, states=states,
                                 progress=progress, devices=devices, on_chunk=hook,
                                 chunk_ends_every=chunk_ends_every if last else None,
-                                guards=guards, edit=stage.edit if last else None)
+                                guards=guards, edit=edits)
         except SimulationUnstable as e:
             b = 0 if e.member is None else e.member
             n = len(next(iter(e.records.values()), []))

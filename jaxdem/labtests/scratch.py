@@ -29,6 +29,8 @@ import numpy as np
 
 from jaxdem.analysis import cutting, force_signal
 from jaxdem.common.validation import check_range
+from jaxdem.engine.loop import StopRun
+from jaxdem.engine.scene import neighbor_box
 from jaxdem.labtests.cutter import (
     CUTTERS,
     FRICTION,
@@ -120,20 +122,28 @@ class ScratchGeometry:
     graveyard: np.ndarray
 
 
-def graveyard_slots(length: float, width: float, height: float, rmax: float, spacing: float
-                    ) -> np.ndarray:
+def graveyard_slots(length: float, origin: np.ndarray, size: np.ndarray, rmax: float,
+                    spacing: float) -> np.ndarray:
     """The debris slots beyond the far end: a grid ``spacing`` apart (more than the contact
-    cutoff 2 r_max plus the skin) over x ∈ [L + 4 r_max, 1.45 L], y ∈ [r_max, 1.45 W],
-    z ∈ [r_max, 1.45 H], inside the neighbor grid the scene builds (its box reaches 1.5× the
-    particles' extent) and out of every wall's reach.
+    cutoff 2 r_max plus the skin) filling the part of the scene's neighbor grid
+    (:func:`jaxdem.engine.scene.neighbor_box`) with x ≥ L + 4 r_max, r_max inside its faces:
+    out of every wall's reach (the fixed faces end 2 r_max past the far end) and inside the
+    grid.
+
+    Args:
+        length: the prism's length L [m].
+        origin, size: the neighbor grid's box [3] [m].
+        rmax: the largest radius [m].
+        spacing: the slots' spacing [m].
 
     Returns:
         [k, 3] slot centres [m].
     """
-    axes = [np.arange(length + 4 * rmax, 1.45 * length, spacing),
-            np.arange(rmax, 1.45 * width, spacing), np.arange(rmax, 1.45 * height, spacing)]
-    g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-    return g
+    lo = np.asarray(origin, float) + rmax
+    hi = np.asarray(origin, float) + np.asarray(size, float) - rmax
+    lo[0] = max(lo[0], length + 4 * rmax)
+    axes = [np.arange(a, b, spacing) for a, b in zip(lo, hi, strict=True)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
 
 
 def remove_debris(geo: ScratchGeometry):
@@ -145,7 +155,8 @@ def remove_debris(geo: ScratchGeometry):
     is kept).
 
     Raises:
-        RuntimeError: the graveyard is full.
+        jaxdem.engine.loop.StopRun: the graveyard has no slot left for this chunk's debris;
+            the cut ends there with its records (``stopped_by`` says so and names the step).
     """
     slots = geo.graveyard
     x_dead = geo.length + 3.0 * geo.max_radius
@@ -169,7 +180,8 @@ def remove_debris(geo: ScratchGeometry):
             return st
         first = int(dead.sum())
         if first + go.size > len(slots):
-            raise RuntimeError(f"scratch: the debris graveyard is full ({len(slots)} slots)")
+            raise StopRun(f"the debris graveyard is full at step {int(st.step)} ({len(slots)} "
+                          f"slots, {first} taken, {go.size} more debris particles)")
         disp = np.asarray(p.disp).copy()
         disp[go] = slots[first:first + go.size] - np.asarray(p.ref)[go]
         vel, w = np.asarray(p.vel).copy(), np.asarray(p.angvel).copy()
@@ -270,7 +282,8 @@ class Scratch:
         rbar, rmax = float(a.radius.mean()), float(a.radius.max())
         skin = 0.1 * rbar if loading_of(self, setup).skin is None \
             else loading_of(self, setup).skin * rbar
-        slots = graveyard_slots(L, W, H, rmax, 2.0 * rmax + 2.0 * skin + 0.1 * rmax)
+        slots = graveyard_slots(L, *neighbor_box(a.position, a.radius), rmax,
+                                2.0 * rmax + 2.0 * skin + 0.1 * rmax)
         return ScratchGeometry(L, W, H, shape, -0.2 * rbar,
                                0.8 * L if self.distance is None else self.distance,
                                rbar, rmax, slots)

@@ -1,12 +1,16 @@
-"""Batched scratch tests (Chapter V), depth × width × material × seed, as one xarray Dataset:
+"""Batched scratch tests (Chapter V), depth × width × sample × seed, as one xarray Dataset:
 the Brazilian map's machinery (:mod:`jaxdem.studies.maps`) on the scratch test
 (:mod:`jaxdem.labtests.scratch`).
 
-A member is (d, w, material, seed). What the compiled program holds fixed and what it traces:
+A member is (d, w, material, seed); its material is a sample (:class:`Sample`): a prism
+material, 'S1', 'M1' or 'M2', alone or with a middle layer of §5.6 ('S1+soft:20', a 20 mm
+'soft' layer centred on the prism's length). What the compiled program holds fixed and what it
+traces:
 the cutter's walls are the same *walls* at every depth and width (the same count, kinds and
 controls, :class:`jaxdem.physics.walls.WallSpec`); the depth and width move and size them
 (their normals, half-extents and starting points are traced wall parameters), and a
-material's stiffnesses and bond strengths are traced arrays of the scene. So members on one
+material's stiffnesses and bond strengths (a layer's too: per-particle stiffness factors and
+per-bond strengths) are traced arrays of the scene. So members on one
 prism differ only in traced values and share one compiled program: a bucket is one prism
 (one packing). With a given prism (``prism``) every member is one bucket and the seeds draw
 the bond strengths on it; without one, each seed's prism is made by the genesis
@@ -18,10 +22,10 @@ cutter's debris graveyard is.
 A bucket runs as batched ``vmap`` calls of at most ``batch_size`` members
 (:func:`jaxdem.labtests.runner.run_tests`), sharded over the local devices, with one
 neighbor setting (the union); each member runs at its own time step (that of its cut
-alone). The L cutter's
-debris removal edits a member's state between chunks, which the engine does for a batch of
-one only (:func:`jaxdem.engine.loop.run_batch`): its members run one at a time, still one
-compiled program. Every finished member is written at once (atomically) to ``OUT.parts/``
+alone). The L cutter's debris removal edits each member's state between chunks
+(:func:`jaxdem.engine.loop.run_batch` applies it member by member and re-stacks the batch
+when it moved a particle), so L-cutter members batch and shard as box-cutter ones do. Every
+finished member is written at once (atomically) to ``OUT.parts/``
 with the settings it was run with; a sweep started again skips the members found there
 (:func:`jaxdem.studies.maps.saved_members`), refuses to mix in members of other settings,
 reruns unreadable ones, and Ctrl-C or SIGTERM stop it with
@@ -57,6 +61,7 @@ from jaxdem.labtests.loading import Loading
 from jaxdem.labtests.runner import run_tests, stage_scene
 from jaxdem.labtests.scratch import Scratch, default_loading, scratch_material
 from jaxdem.labtests.setup import Setup
+from jaxdem.specimens.layer import Layer
 from jaxdem.specimens.prism import cached_prism
 from jaxdem.studies.maps import (
     _load,
@@ -71,6 +76,7 @@ from jaxdem.studies.maps import (
 )
 
 MATERIALS = ("S1", "M1", "M2")  # labtests.scratch.scratch_material
+LAYERS = ("hard", "soft")  # labtests.scratch.scratch_material: Table 5.7's middle layers
 #: §5.2: the prism L × W × H [m] of the thesis (W = 25 mm).
 PRISM_SIZE = (0.1, 0.025, 0.05)
 BINS = 50  # §5.3.2: the force histograms' bins
@@ -78,10 +84,80 @@ SETTINGS_ATTR = "sweep_settings"
 
 
 @dataclasses.dataclass(frozen=True)
+class Sample:
+    """A sweep's sample: the prism's ``material`` ('S1', 'M1', 'M2') and, optionally, a middle
+    layer (§5.6) of ``layer`` ('hard' or 'soft', Table 5.7) and ``thickness`` t [m], centred
+    on the prism's length (:meth:`jaxdem.specimens.layer.Layer.centred`). Written
+    'S1' or 'S1+soft:20' (t in mm) on the command line and in a sweep's ``material``
+    coordinate."""
+
+    material: str
+    layer: str | None = None
+    thickness: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.material not in MATERIALS:
+            raise ValueError(f"material must be one of {MATERIALS}, got {self.material!r}")
+        if (self.layer is None) != (self.thickness is None):
+            raise ValueError("a sample's layer needs both its material and its thickness")
+        if self.layer is not None:
+            if self.layer not in LAYERS:
+                raise ValueError(f"material: a layer must be one of {LAYERS}, got "
+                                 f"{self.layer!r}")
+            check_range("layer thickness [m]", self.thickness, 0.0, 10.0, low_open=True)
+
+    @staticmethod
+    def parse(text: str) -> Sample:
+        """A sample from its name: 'S1', or 'S1+soft:20' (a 20 mm soft layer).
+
+        Args:
+            text: the name; the thickness in mm, in (0, 10000].
+
+        Returns:
+            The sample.
+        """
+        base, plus, rest = str(text).strip().partition("+")
+        if not plus:
+            return Sample(base)
+        layer, colon, t = rest.partition(":")
+        try:
+            mm = float(t) if colon else math.nan
+        except ValueError:
+            mm = math.nan
+        if not math.isfinite(mm):
+            raise ValueError(f"material {text!r}: a layered sample is BASE+LAYER:T with the "
+                             f"layer's thickness T in mm, e.g. 'S1+soft:20'")
+        check_range(f"material {text!r}: layer thickness [mm]", mm, 0.0, 10_000.0,
+                    low_open=True)
+        return Sample(base, layer, mm * 1e-3)
+
+    @property
+    def name(self) -> str:
+        """'S1' or 'S1+soft:20' (t in mm)."""
+        if self.layer is None:
+            return self.material
+        return f"{self.material}+{self.layer}:{round(self.thickness * 1e3, 4):g}"
+
+    @property
+    def slug(self) -> str:
+        """The name as it goes into file and attribute names: 'S1' or 'S1_soft-t20mm'."""
+        if self.layer is None:
+            return self.material
+        return f"{self.material}_{self.layer}-t{round(self.thickness * 1e3, 4):g}mm"
+
+    def order(self) -> tuple:
+        """Where the sample sorts in a sweep's ``material`` coordinate: by prism material
+        (S1, M1, M2), the homogeneous sample first, then by layer and thickness."""
+        return (MATERIALS.index(self.material), self.layer is not None, self.layer or "",
+                self.thickness or 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
 class ScratchMember:
     """One cut of a scratch sweep: depth of cut ``depth`` d [m], cutter ``width`` w [m],
-    ``material`` ('S1', 'M1', 'M2'), ``seed`` (bond strengths; and the packing when the
-    sweep makes its prisms)."""
+    ``material`` (a :class:`Sample`'s name: 'S1', 'M1', 'M2', or one with a layer,
+    'S1+soft:20'), ``seed`` (bond strengths; and the packing when the sweep makes its
+    prisms)."""
 
     depth: float
     width: float
@@ -91,7 +167,13 @@ class ScratchMember:
     @property
     def key(self) -> str:
         mm = lambda v: f"{round(v * 1e3, 4):g}"  # noqa: E731
-        return f"d{mm(self.depth)}mm_w{mm(self.width)}mm_{self.material}_seed{self.seed}"
+        return (f"d{mm(self.depth)}mm_w{mm(self.width)}mm_{self.sample.slug}_"
+                f"seed{self.seed}")
+
+    @property
+    def sample(self) -> Sample:
+        """The member's :class:`Sample`."""
+        return Sample.parse(self.material)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,7 +204,8 @@ def plan(depths: Iterable[float], widths: Iterable[float], materials: Iterable[s
     Args:
         depths: depths of cut d [m], each in (0, 10].
         widths: cutter widths w [m], each in (0, 10].
-        materials: among 'S1', 'M1', 'M2'.
+        materials: samples (:meth:`Sample.parse`): 'S1', 'M1', 'M2', each alone or with a
+            middle layer, 'S1+soft:20' (t in mm).
         seeds: bond-strength (and packing) seeds.
 
     Returns:
@@ -130,15 +213,12 @@ def plan(depths: Iterable[float], widths: Iterable[float], materials: Iterable[s
     """
     depths = [float(d) for d in depths]
     widths = [float(w) for w in widths]
-    materials = [str(m) for m in materials]
+    materials = [Sample.parse(m).name for m in materials]
     seeds = [int(s) for s in seeds]
     for d in depths:
         check_range("depth [m]", d, 0.0, 10.0, low_open=True)
     for w in widths:
         check_range("width [m]", w, 0.0, 10.0, low_open=True)
-    for m in materials:
-        if m not in MATERIALS:
-            raise ValueError(f"material must be one of {MATERIALS}, got {m!r}")
     for s in seeds:
         check_range("seed", s, 0, 2**31 - 1)
     for name, vals in (("depth", depths), ("width", widths), ("material", materials),
@@ -151,17 +231,22 @@ def plan(depths: Iterable[float], widths: Iterable[float], materials: Iterable[s
             for s in seeds]
 
 
-def member_test(m: ScratchMember, cut: Cut) -> Scratch:
+def member_test(m: ScratchMember, cut: Cut, length: float) -> Scratch:
     """The :class:`~jaxdem.labtests.scratch.Scratch` test of member ``m``.
 
     Args:
-        m: the member (its depth d [m] and width w [m]).
+        m: the member (its depth d [m], width w [m] and sample's layer).
         cut: the sweep's cut (cutter, distance [m]).
+        length: the prism's length L [m]; a layer is centred on L/2.
 
     Returns:
         The test.
     """
-    return Scratch(cut.cutter, m.depth, m.width, distance=cut.distance)
+    smp = m.sample
+    if smp.layer is None:
+        return Scratch(cut.cutter, m.depth, m.width, distance=cut.distance)
+    return Scratch(cut.cutter, m.depth, m.width, distance=cut.distance,
+                   layer=Layer.centred(0.5 * length, smp.thickness), layer_material=smp.layer)
 
 
 def member_setup(m: ScratchMember, prism, loading: Loading, dt: float | None = None
@@ -170,7 +255,7 @@ def member_setup(m: ScratchMember, prism, loading: Loading, dt: float | None = N
     :func:`jaxdem.labtests.scratch.scratch` builds it (β = ∞, the named material).
 
     Args:
-        m: the member (its material and seed).
+        m: the member (its sample's prism material and seed).
         prism: the prism assembly.
         loading: the loading.
         dt: time step [s] (None: the loading's safety × the critical step).
@@ -178,7 +263,7 @@ def member_setup(m: ScratchMember, prism, loading: Loading, dt: float | None = N
     Returns:
         The set-up.
     """
-    mat, strengths = scratch_material(m.material)
+    mat, strengths = scratch_material(m.sample.material)
     return Setup(prism, beta=math.inf, material=mat, strengths=strengths, seed=m.seed,
                  loading=loading, dt=dt)
 
@@ -246,7 +331,8 @@ def cut_problem(members: list[ScratchMember], cut: Cut, box: tuple[float, float,
                 ) -> str | None:
     """Why the members' cuts would not fit a prism of ``box`` (L, W, H) [m], or None: a
     depth not below H, a width past W, a distance not below L, a window ending past the
-    distance (its mean would be over a shorter stretch than asked).
+    distance (its mean would be over a shorter stretch than asked), a layer not thinner than
+    L.
 
     Args:
         members: the sweep's members.
@@ -264,6 +350,10 @@ def cut_problem(members: list[ScratchMember], cut: Cut, box: tuple[float, float,
             return f"depth {mm(m.depth)} must be below the prism's height {mm(height)}"
         if m.width > width + 1e-12:
             return f"width {mm(m.width)} must be at most the prism's width {mm(width)}"
+        t = m.sample.thickness
+        if t is not None and not t < length:
+            return (f"material {m.material}: the layer's thickness {mm(t)} must be below the "
+                    f"prism's length {mm(length)}")
     if not distance < length:
         return f"distance {mm(distance)} must be below the prism's length {mm(length)}"
     if cut.window[1] > distance + 1e-12:
@@ -273,8 +363,9 @@ def cut_problem(members: list[ScratchMember], cut: Cut, box: tuple[float, float,
 
 
 class _PerMember:
-    """Scratch tests that differ in depth and width only, as one lab test over the set-ups of
-    a bucket (:func:`jaxdem.labtests.runner.run_tests` takes one test for all its members).
+    """Scratch tests that differ in depth, width and layer only, as one lab test over the
+    set-ups of a bucket (:func:`jaxdem.labtests.runner.run_tests` takes one test for all its
+    members).
     A member's set-up picks its own test for whatever is asked with a set-up (check,
     geometry, stages, stage, stop, read-outs); what reads the geometry alone (curves,
     variables, seated) is the same code for every member, the cutter's shape being part of
@@ -284,8 +375,10 @@ class _PerMember:
     def __init__(self, pairs: list[tuple[Setup, Scratch]]) -> None:
         first = pairs[0][1]
         for _, t in pairs:
-            if dataclasses.replace(t, depth=first.depth, width=first.width) != first:
-                raise ValueError("a bucket's scratch tests may differ in depth and width only")
+            if dataclasses.replace(t, depth=first.depth, width=first.width, layer=first.layer,
+                                   layer_material=first.layer_material) != first:
+                raise ValueError("a bucket's scratch tests may differ in depth, width and "
+                                 "layer only")
         self._of = dict(pairs)
         self._first = first
         self.name = first.name
@@ -334,9 +427,8 @@ class _PerMember:
 def run_members(members: list[ScratchMember], prism, loading: Loading, cut: Cut,
                 batch_size: int, progress: bool = False, devices: int = 1, on_done=None
                 ) -> list:
-    """Run the members of one bucket (one prism) as batches of at most ``batch_size``; with
-    the L cutter one at a time (its debris removal edits one member's state between
-    chunks), still one compiled program.
+    """Run the members of one bucket (one prism) as batches of at most ``batch_size`` (the L
+    cutter's debris removal edits each member's state between chunks).
 
     Args:
         members: the members to run.
@@ -355,14 +447,16 @@ def run_members(members: list[ScratchMember], prism, loading: Loading, cut: Cut,
     # one probe per cutter geometry and material: its members' own time step (that of the
     # cut alone) and the bucket's neighbor box (the union)
     firsts = {(m.depth, m.width, m.material): m for m in members}
-    probes = {k: stage_scene(member_test(m, cut), member_setup(m, prism, loading))[0]
+    length = prism_box(prism)[0]
+    probes = {k: stage_scene(member_test(m, cut, length), member_setup(m, prism, loading))[0]
               for k, m in firsts.items()}
     spec = None if next(iter(probes.values())).config.neighbors is None else union_spec(
         [sc.config.neighbors for sc in probes.values()])
     setups = [member_setup(m, prism, loading,
                            float(probes[(m.depth, m.width, m.material)].params.dt))
               for m in members]
-    test = _PerMember([(s, member_test(m, cut)) for s, m in zip(setups, members, strict=True)])
+    test = _PerMember([(s, member_test(m, cut, length))
+                       for s, m in zip(setups, members, strict=True)])
     out: dict[ScratchMember, object] = {}
 
     def done(k: int, ds) -> None:  # the test's read-outs hold mean_diameter_m
@@ -372,7 +466,7 @@ def run_members(members: list[ScratchMember], prism, loading: Loading, cut: Cut,
             on_done(members[k], ds)
 
     run_tests(test, setups, progress=progress, devices=devices, neighbors=spec,
-              batch_size=1 if cut.cutter == "L" else batch_size, on_done=done)
+              batch_size=batch_size, on_done=done)
     return [out[m] for m in members]
 
 
@@ -395,7 +489,7 @@ def sweep(members: list[ScratchMember], out: str, prism=None,
     (:func:`combine`).
 
     Buckets (one per prism) run in seed order, each in batches of ``batch_size`` (default
-    :func:`jaxdem.studies.maps.default_batch_size`; 1 with the L cutter) sharded over
+    :func:`jaxdem.studies.maps.default_batch_size`) sharded over
     ``devices`` local devices (default all). Resume, refusal of parts of other settings
     (:func:`sweep_settings`), reruns of unreadable parts and interruption are the Brazilian
     map's (:func:`jaxdem.studies.maps.sweep`).
@@ -483,6 +577,16 @@ SCALARS = {
     "dt_s": ("dt", "s", "the member's own time step"),
     "stepping_time_s": ("stepping_time", "s", "stepping time of the member's batch"),
     "mean_diameter_m": ("mean_diameter", "m", "mean particle diameter d of the prism"),
+    "mean_force_h_5_6_n": ("mean_force_h_5_6", "N", "mean F_h over Section 5.6's window "
+                                                     "(10-80 mm)"),
+    "layer_thickness_m": ("layer_thickness", "m", "thickness t of the sample's middle layer "
+                                                   "(NaN: none)"),
+    "n_layer_particles": ("n_layer_particles", "1", "particles of the middle layer"),
+    "n_layer_bonds": ("n_layer_bonds", "1", "bonds with an end in the middle layer"),
+    "valley_dip_n": ("valley_dip", "N", "the valley's dip of the low-passed F_h within "
+                                         "10-70 mm (Section 5.7.2; layered samples)"),
+    "valley_length_m": ("valley_length", "m", "the valley's length (Section 5.7.2)"),
+    "valley_bottom_m": ("valley_bottom", "m", "cutting distance of the valley's lowest point"),
 }
 # window read-out -> (units, long name)
 WINDOWED = {
@@ -593,14 +697,15 @@ def combine(datasets: list, members: list[ScratchMember], cut: Cut):
         ``force_histogram_centre`` over ``bin``, the scalars of :data:`SCALARS`,
         ``stopped_by``, the histories and the crack catalogs; the attributes hold the
         window, the cut, the loading and the E–S fit of each material (:func:`es_fits`:
-        ``es_fit_json``, and ``es_cutting_point_s_pa_<material>``,
-        ``es_cutting_point_e_pa_<material>``, ``es_zeta_<material>`` where it was fitted).
+        ``es_fit_json``, and ``es_cutting_point_s_pa_<sample>``,
+        ``es_cutting_point_e_pa_<sample>``, ``es_zeta_<sample>`` where it was fitted, with
+        the sample's :attr:`Sample.slug`).
     """
     import xarray as xr
 
     depths = sorted({m.depth for m in members})
     widths = sorted({m.width for m in members})
-    mats = [k for k in MATERIALS if k in {m.material for m in members}]
+    mats = sorted({m.material for m in members}, key=lambda k: Sample.parse(k).order())
     seeds = sorted({m.seed for m in members})
     dims = ("depth", "width", "material", "seed")
     shape = (len(depths), len(widths), len(mats), len(seeds))
@@ -650,7 +755,8 @@ def combine(datasets: list, members: list[ScratchMember], cut: Cut):
     out.attrs["es_fit_json"] = json.dumps(fits)
     for mat, f in fits.items():
         if "error" not in f:
-            out.attrs.update({f"es_cutting_point_s_pa_{mat}": f["S_star"],
-                              f"es_cutting_point_e_pa_{mat}": f["E_star"],
-                              f"es_zeta_{mat}": f["zeta"]})
+            slug = Sample.parse(mat).slug
+            out.attrs.update({f"es_cutting_point_s_pa_{slug}": f["S_star"],
+                              f"es_cutting_point_e_pa_{slug}": f["E_star"],
+                              f"es_zeta_{slug}": f["zeta"]})
     return out

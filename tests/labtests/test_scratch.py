@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from jaxdem.analysis import cutting
+from jaxdem.engine.loop import StopRun
 from jaxdem.labtests.cutter import (
     CutterShape,
     cutter_walls,
@@ -124,6 +125,11 @@ def test_debris_removal_moves_unbonded_particles_outside(prism):
     g = geo.graveyard
     assert g[:, 0].min() > geo.length + 3 * geo.max_radius
     assert np.min(np.diff(np.unique(g[:, 0]))) > 2 * geo.max_radius
+    # a full graveyard ends the cut (StopRun, which keeps the records) and moves nothing
+    full = dataclasses.replace(geo, graveyard=geo.graveyard[:0])
+    with pytest.raises(StopRun, match="graveyard is full at step 0 \\(0 slots, 0 taken, 1 "
+                                      "more debris particles\\)"):
+        remove_debris(full)(sc, st)
 
 
 def test_scratch_refuses_a_cut_deeper_than_the_prism(prism):

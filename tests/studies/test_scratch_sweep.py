@@ -2,7 +2,8 @@
 of the dataset on synthetic members with known answers; a tiny L-cutter sweep on the shipped
 24 x 12 x 12 mm prism stopped after its first member, refused when resumed with other
 settings, resumed from the command line, its member equal to the same cut run alone; and
-(slow) a batched box-cutter pair of two depths against the same cuts run alone."""
+(slow) batched box-cutter and L-cutter pairs of two depths against the same cuts run
+alone."""
 
 import dataclasses
 import json
@@ -20,6 +21,7 @@ from jaxdem.analysis import cutting  # noqa: E402
 from jaxdem.cli.main import main  # noqa: E402
 from jaxdem.labtests.scratch import default_loading, scratch  # noqa: E402
 from jaxdem.specimens.assembly import load  # noqa: E402
+from jaxdem.specimens.layer import Layer  # noqa: E402
 from jaxdem.specimens.shipped import shipped_path  # noqa: E402
 from jaxdem.studies import scratch_sweep  # noqa: E402
 from jaxdem.studies.maps import SweepInterrupted  # noqa: E402
@@ -52,6 +54,63 @@ def test_plan_keys_and_cuts_that_do_not_fit():
                                                  box)
     with pytest.raises(ValueError, match="window"):
         scratch_sweep.Cut(window=(2e-3, 1e-3))
+
+
+def test_samples_with_a_middle_layer_parse_name_and_refuse():
+    """A sample is a prism material alone or with a Section 5.6 middle layer, 'S1+soft:20';
+    its name, slug (file and attribute names) and order; bad names refused before compute."""
+    smp = scratch_sweep.Sample.parse("S1+soft:20")
+    assert (smp.material, smp.layer) == ("S1", "soft") and smp.thickness == pytest.approx(0.02)
+    assert smp.name == "S1+soft:20" and smp.slug == "S1_soft-t20mm"
+    assert scratch_sweep.Sample.parse(" M2 ").name == "M2"
+    assert scratch_sweep.Sample.parse("S1+hard:8.0").name == "S1+hard:8"
+    names = ["S1+soft:20", "M1", "S1", "S1+hard:8"]
+    assert sorted(names, key=lambda k: scratch_sweep.Sample.parse(k).order()) == \
+        ["S1", "S1+hard:8", "S1+soft:20", "M1"]
+    for bad, match in (("S2+soft:20", "material must be one of"),
+                       ("S1+clay:20", "a layer must be one of"),
+                       ("S1+soft", "BASE\\+LAYER:T"), ("S1+soft:x", "BASE\\+LAYER:T"),
+                       ("S1+soft:0", "layer thickness \\[mm\\]")):
+        with pytest.raises(ValueError, match=match):
+            scratch_sweep.Sample.parse(bad)
+    m = scratch_sweep.plan([3e-3], [6e-3], ["S1", "S1+soft:4", "S1+soft:4.0"][:2], [0])
+    assert [x.key for x in m] == ["d3mm_w6mm_S1_seed0", "d3mm_w6mm_S1_soft-t4mm_seed0"]
+    with pytest.raises(ValueError, match="each material once"):
+        scratch_sweep.plan([3e-3], [6e-3], ["S1+soft:4", "S1+soft:4.0"], [0])
+    thick = scratch_sweep.plan([3e-3], [6e-3], ["S1+hard:30"], [0])
+    assert "layer's thickness 30 mm must be below the prism's length 24 mm" in \
+        scratch_sweep.cut_problem(thick, scratch_sweep.Cut(window=(0, 1e-3)),
+                                  (0.024, 0.012, 0.012))
+    with pytest.raises(SystemExit):
+        main(["sweep", "scratch", "--assembly", str(PRISM), "--depth-mm", "3",
+              "--width-mm", "6", "--material", "S1,S1+soft:-2", "--out", "x.nc"])
+
+
+def test_a_layered_sample_in_a_sweep_is_the_layered_cut_run_alone(prism, tmp_path, capsys):
+    """A homogeneous and a layered sample (a 4 mm soft layer centred on the 24 mm prism) in one
+    sweep, one member per call: the layered member is scratch() with that layer, record for
+    record; the dataset holds the layer's particles and the valley read-out's variables."""
+    members = scratch_sweep.plan([3e-3], [6e-3], ["S1+soft:4", "S1"], [0])
+    cut = scratch_sweep.Cut("L", distance=DISTANCE, window=WINDOW)
+    ds = scratch_sweep.sweep(members, str(tmp_path / "lay.nc"), prism=prism, cut=cut,
+                             batch_size=1, devices=1)
+    assert list(ds.material.values) == ["S1", "S1+soft:4"]
+    alone = scratch(prism, cutter="L", depth=3e-3, width=6e-3, distance=DISTANCE,
+                    layer=Layer.centred(0.012, 0.004), layer_material="soft")
+    m = ds.sel(depth=3e-3, width=6e-3, material="S1+soft:4", seed=0)
+    h = ds.sel(depth=3e-3, width=6e-3, material="S1", seed=0)
+    n = alone.sizes["record"]
+    assert int((m.step >= 0).sum()) == n and float(m.dt) == alone.attrs["dt_s"]
+    for v in HISTORY:
+        np.testing.assert_allclose(m[v].values[:n], alone[v].values, rtol=1e-12, atol=0,
+                                   err_msg=v)
+    assert int(m.n_layer_particles) == alone.attrs["n_layer_particles"] > 0
+    assert int(m.n_layer_bonds) == alone.attrs["n_layer_bonds"] > 0
+    assert float(m.layer_thickness) == pytest.approx(0.004)
+    assert np.isnan(float(h.layer_thickness)) and np.isnan(float(h.n_layer_particles))
+    # the soft layer's particles soften the scene: its own (larger) time step
+    assert float(m.dt) > float(h.dt)
+    assert "valley_dip" in ds and "mean_force_h_5_6" in ds
 
 
 def _member(depth, width, material, fh, fv, n=200, ds_step=1e-5):
@@ -112,9 +171,8 @@ def test_dataset_readouts_and_es_fit_on_synthetic_members():
 
 def test_tiny_L_sweep_is_stopped_refused_with_other_settings_resumed_and_equals_a_lone_cut(
         prism, tmp_path, monkeypatch, capsys):
-    """Two depths of the L cutter (debris removed between chunks: the members run one at a
-    time even with a batch size of 2); the resumed member equals scratch() of the same cut
-    record for record."""
+    """Two depths of the L cutter (debris removed between chunks), one member per call; the
+    resumed member equals scratch() of the same cut record for record."""
     out = tmp_path / "sweep.nc"
     members = scratch_sweep.plan([2e-3, 3e-3], [6e-3], ["S1"], [0])
     cut = scratch_sweep.Cut("L", distance=DISTANCE, window=WINDOW)
@@ -131,7 +189,7 @@ def test_tiny_L_sweep_is_stopped_refused_with_other_settings_resumed_and_equals_
 
     monkeypatch.setattr(scratch_sweep, "run_tests", stop_after_first)
     with pytest.raises(SweepInterrupted) as e:
-        scratch_sweep.sweep(members, str(out), prism=prism, cut=cut, batch_size=2, devices=1)
+        scratch_sweep.sweep(members, str(out), prism=prism, cut=cut, batch_size=1, devices=1)
     assert calls == [0] and e.value.kept == 1 and e.value.exit_status == 130
     assert not out.exists()
     part = out.parent / "sweep.nc.parts" / (members[0].key + ".nc")
@@ -152,7 +210,7 @@ def test_tiny_L_sweep_is_stopped_refused_with_other_settings_resumed_and_equals_
     # the same sweep from the command line resumes it: one member kept, one run
     assert main(["sweep", "scratch", "--assembly", str(PRISM), "--cutter", "L",
                  "--depth-mm", "2,3", "--width-mm", "6", "--distance-mm", "1",
-                 "--window-mm", "0.3,1", "--cpu-devices", "1", "--batch-size", "2",
+                 "--window-mm", "0.3,1", "--cpu-devices", "1", "--batch-size", "1",
                  "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "2 members" in printed and "(1 resumed)" in printed
@@ -200,6 +258,30 @@ def test_batched_box_cutters_of_two_depths_follow_the_cuts_run_alone(prism, tmp_
         fh = alone.force_h.values
         k = int(np.argmax(fh > 0))
         assert fh[k] > 0 and k >= 5  # it touches, after a stretch of free travel
+        for v in ("force_h", "force_v", "force_c"):
+            np.testing.assert_allclose(m[v].values[:k + 1], alone[v].values[:k + 1],
+                                       rtol=1e-5, atol=1e-9, err_msg=f"{v} at d = {d}")
+
+
+@pytest.mark.slow  # a batched (vmap) program of the 3D scene compiles for minutes on a CPU
+def test_batched_L_cutters_remove_debris_member_by_member(prism, tmp_path):
+    """Two depths of the L cutter in one batched call, each member's debris removed between
+    chunks with its own geometry (``run_batch``'s per-member edit): each follows its own cut
+    run alone up to the record where its cutter first touches the rock, and both cut to the
+    distance, breaking bonds."""
+    members = scratch_sweep.plan([2e-3, 3e-3], [6e-3], ["S1"], [0])
+    cut = scratch_sweep.Cut("L", distance=DISTANCE, window=WINDOW)
+    ds = scratch_sweep.sweep(members, str(tmp_path / "l.nc"), prism=prism, cut=cut,
+                             batch_size=2, devices=1)
+    for d in (2e-3, 3e-3):
+        alone = scratch(prism, cutter="L", depth=d, width=6e-3, distance=DISTANCE)
+        m = ds.sel(depth=d, width=6e-3, material="S1", seed=0)
+        assert float(m.cut_distance) >= DISTANCE and str(m.stopped_by.values) == \
+            "stop condition"
+        assert float(m.n_broken.max()) > 0
+        fh = alone.force_h.values
+        k = int(np.argmax(fh > 0))
+        assert fh[k] > 0 and k >= 5
         for v in ("force_h", "force_v", "force_c"):
             np.testing.assert_allclose(m[v].values[:k + 1], alone[v].values[:k + 1],
                                        rtol=1e-5, atol=1e-9, err_msg=f"{v} at d = {d}")
