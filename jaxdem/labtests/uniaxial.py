@@ -178,10 +178,15 @@ class Uniaxial:
     Args:
         mode: 'compression' or 'tension'.
         confining: lateral stress [Pa] held by servo walls (2D) or a sleeve (3D); 0: none.
+        hold_grips: confined tension: the grips are held axially while the lateral stress is
+            brought up (the default; the specimen then starts the pull under an axial
+            compression, about 2ν σ_1 in 3D), or, False, left free axially (it starts the
+            pull at zero axial stress).
     """
 
     mode: str = "compression"
     confining: float = 0.0
+    hold_grips: bool = True
     velocity_attr = "platen_velocity_m_s"
 
     def __post_init__(self) -> None:
@@ -249,8 +254,9 @@ class Uniaxial:
             disp[top, -1] = 1.0 / top.sum()
             disp[bottom, -1] = -1.0 / bottom.sum()
             bottom, top = _padded(bottom, gh), _padded(top, gh)
-            prescribed = [(bottom, tuple(np.where(ax > 0, -v, np.nan))),
-                          (top, tuple(np.where(ax > 0, v, np.nan)))]
+            if load or self.hold_grips:
+                prescribed = [(bottom, tuple(np.where(ax > 0, -v, np.nan))),
+                              (top, tuple(np.where(ax > 0, v, np.nan)))]
             probes += [_padded(grip, gh), _padded(disp, gh)]
         if self.confining > 0:
             if d == 2:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -146,3 +148,23 @@ def test_bad_input_is_refused_before_compute():
         Loading(stop_fraction=1.5)
 
 
+
+
+def test_confined_tension_starts_under_the_held_grips_preload_or_at_zero_when_free():
+    """Confined tension of the shipped 20 x 25 mm cylinder at σ_1 = 20 MPa, first records of
+    the pull only: with the grips held while the sleeve comes up the pull starts under an
+    axial compression of about 2ν σ_1 (Hooke's law at zero axial strain; ν ≈ 0.2–0.3 here),
+    with them free axially at zero axial stress."""
+    from jaxdem.labtests.runner import run_test
+    from jaxdem.labtests.setup import Setup
+    from jaxdem.labtests.uniaxial import Uniaxial, default_loading
+
+    a = load(os.path.join(DATA, "cyl3d_20x25mm_seed0.nc"))
+    short = dataclasses.replace(default_loading("tension"), max_steps=1000)
+    start = {}
+    for held in (True, False):
+        ds = run_test(Uniaxial("tension", 20e6, hold_grips=held), Setup(a, loading=short))
+        assert ds.attrs["confinement_stopped_by"] == "stop condition"
+        start[held] = float(ds.axial_stress.values[0])
+    assert 0.2 * 2 * 20e6 < start[True] < 0.35 * 2 * 20e6
+    assert abs(start[False]) < 0.02 * 20e6
