@@ -765,7 +765,8 @@ def cmd_scratch(args: argparse.Namespace) -> int:
                                                layer_material=args.layer_material)
     ds = scratch(a, cutter=args.cutter, depth=args.depth_mm * 1e-3, width=mm(args.width_mm),
                  material=args.material, seed=args.seed, loading=loading, progress=True,
-                 distance=mm(args.distance_mm), contact_3d=args.contact_3d, **layer)
+                 distance=mm(args.distance_mm), contact_3d=args.contact_3d,
+                 kn_factor=args.cutter_stiffness_factor, **layer)
     at = ds.attrs
     if args.layer is not None:
         print(f"layer {at['layer_material']} {at['layer_lo_m'] * 1e3:g}-"

@@ -37,6 +37,7 @@ RECORD = Range(1, 10**6, "steps", integer=True)  # Loading.record_every
 SEATING = Range(0.0, 100.0, "MPa")  # Loading.seating_stress, 1e8 Pa
 SEAT_STEPS = Range(1, 10**10, "steps", integer=True)  # Loading.confine_steps
 FRICTION = Range(0.0, 10.0)  # Loading.wall_friction
+CUTTER_STIFFNESS = Range(0.0, 1e6, low_open=True)  # labtests.scratch.Scratch.kn_factor
 CONFINING = Range(0.0, 1000.0, "MPa")  # Uniaxial.confining, 1e9 Pa
 TRIAXIAL = Range(0.0, 1000.0, "MPa", low_open=True)  # triaxial(): confining > 0
 WORKERS = Range(0, 1024, "processes", integer=True)  # maps.sweep
@@ -540,14 +541,18 @@ def _scratch_parser(sub, func) -> None:
     flag(q, "--contact-3d", "the point-contact convention: series 4E_c R_A R_B/(R_A + R_B) "
                             "or literal 2E_c(R_A + R_B) (Eq. 1 as printed, PFC3D's ball "
                             "stiffness)", "series", choices=("series", "literal"))
+    flag(q, "--cutter-stiffness-factor", "the cutter walls' normal stiffness over the "
+                                         "particles' own (Section 5.2: two orders of "
+                                         "magnitude); the time step follows it", 100.0,
+         rng=CUTTER_STIFFNESS)
     _out(q, "netCDF result file")
 
 
 def scratch_materials(text: str) -> list[str]:
     """``sweep scratch --material``: distinct samples, each a material among
     :data:`SCRATCH_MATERIALS`, alone or with a middle layer of :data:`LAYER_MATERIALS` and
-    its thickness in mm ('S1+soft:20'; :class:`jaxdem.studies.scratch_sweep.Sample`)."""
-    from jaxdem.studies.scratch_sweep import Sample
+    its thickness in mm ('S1+soft:20'; :class:`jaxdem.studies.scratch_samples.Sample`)."""
+    from jaxdem.studies.scratch_samples import Sample
 
     names = [k.strip() for k in str(text).split(",") if k.strip()]
     if not names:

@@ -104,12 +104,15 @@ def test_scratch_writes_its_result_to_out(tmp_path, monkeypatch):
     with xr.open_dataset(out) as ds:
         assert ds.attrs["cutter"] == "L" and float(ds["force_h"].max()) == 1.5e3
     assert "layer" not in asked and asked["contact_3d"] == "series"
+    assert asked["kn_factor"] == 100.0  # Section 5.2's two orders of magnitude
     with pytest.raises(SystemExit) as e:
         main(argv)
     assert e.value.code == 2
     layered = [*argv[:-1], str(tmp_path / "layered.nc"), "--layer-material", "soft",
-               "--layer-thickness-mm", "6", "--contact-3d", "literal"]
+               "--layer-thickness-mm", "6", "--contact-3d", "literal",
+               "--cutter-stiffness-factor", "10"]
     assert main(layered) == 0
     assert asked["layer_material"] == "soft" and asked["contact_3d"] == "literal"
+    assert asked["kn_factor"] == 10.0
     # the layer is centred on the prism's length, 24 mm
     assert (asked["layer"].lo, asked["layer"].hi) == pytest.approx((9e-3, 15e-3))

@@ -464,6 +464,8 @@ CASES = [
      "--width-mm", "mm"),
     ("sweep-scratch-material-unknown", ["sweep", "scratch", "--material", "S1,S2", "--out",
                                         f"{T}/m.nc"], "--material", ""),
+    ("scratch-cutter-stiffness-zero", ["scratch", "--cutter-stiffness-factor", "0", "--out",
+                                       f"{T}/m.nc"], "--cutter-stiffness-factor", ""),
     ("sweep-scratch-layer-thickness-negative", ["sweep", "scratch", "--material",
                                                 "S1,S1+soft:-2", "--out", f"{T}/m.nc"],
      "--material", "mm"),

@@ -25,6 +25,7 @@ from jaxdem.specimens.layer import Layer  # noqa: E402
 from jaxdem.specimens.shipped import shipped_path  # noqa: E402
 from jaxdem.studies import scratch_sweep  # noqa: E402
 from jaxdem.studies.maps import SweepInterrupted  # noqa: E402
+from jaxdem.studies.scratch_samples import Sample  # noqa: E402
 
 PRISM = shipped_path("prism3d_24x12x12mm_seed0.nc")
 DISTANCE = 1e-3  # [m] the tiny cuts' length
@@ -59,20 +60,20 @@ def test_plan_keys_and_cuts_that_do_not_fit():
 def test_samples_with_a_middle_layer_parse_name_and_refuse():
     """A sample is a prism material alone or with a Section 5.6 middle layer, 'S1+soft:20';
     its name, slug (file and attribute names) and order; bad names refused before compute."""
-    smp = scratch_sweep.Sample.parse("S1+soft:20")
+    smp = Sample.parse("S1+soft:20")
     assert (smp.material, smp.layer) == ("S1", "soft") and smp.thickness == pytest.approx(0.02)
     assert smp.name == "S1+soft:20" and smp.slug == "S1_soft-t20mm"
-    assert scratch_sweep.Sample.parse(" M2 ").name == "M2"
-    assert scratch_sweep.Sample.parse("S1+hard:8.0").name == "S1+hard:8"
+    assert Sample.parse(" M2 ").name == "M2"
+    assert Sample.parse("S1+hard:8.0").name == "S1+hard:8"
     names = ["S1+soft:20", "M1", "S1", "S1+hard:8"]
-    assert sorted(names, key=lambda k: scratch_sweep.Sample.parse(k).order()) == \
+    assert sorted(names, key=lambda k: Sample.parse(k).order()) == \
         ["S1", "S1+hard:8", "S1+soft:20", "M1"]
     for bad, match in (("S2+soft:20", "material must be one of"),
                        ("S1+clay:20", "a layer must be one of"),
                        ("S1+soft", "BASE\\+LAYER:T"), ("S1+soft:x", "BASE\\+LAYER:T"),
                        ("S1+soft:0", "layer thickness \\[mm\\]")):
         with pytest.raises(ValueError, match=match):
-            scratch_sweep.Sample.parse(bad)
+            Sample.parse(bad)
     m = scratch_sweep.plan([3e-3], [6e-3], ["S1", "S1+soft:4", "S1+soft:4.0"][:2], [0])
     assert [x.key for x in m] == ["d3mm_w6mm_S1_seed0", "d3mm_w6mm_S1_soft-t4mm_seed0"]
     with pytest.raises(ValueError, match="each material once"):
