@@ -1,17 +1,20 @@
 """Full-size scratch cuts compared over one stretch of the cutting distance (§5.3): the mean
 F_h and F_v of each cut over a window (default 10–35 mm, what a 35 mm cut holds; the read-
-out's own :func:`jaxdem.analysis.cutting.window_mean`), its speed, cutter stiffness factor,
+out's own :func:`jaxdem.analysis.cutting.window_mean`; NaN for a cut that ends inside the
+window), its speed, cutter stiffness factor,
 contact convention, seed, time step, steps and wall time, and the thesis' mean F_h at that
 speed (over 10–70 mm).
 
     python sweeps/scratch_short_cuts.py results/scratch_S1_L_d10_w25_v5.nc \\
-        results/scratch_velocity/*.nc --window-mm 10,35 --json results/scratch_short_cuts.json
+        results/scratch_velocity/*.nc --window-mm 10,35 \\
+        --json results/scratch_short_cuts_10-35mm.json
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 
 THESIS_FH_KN = {0.5: 4.41, 1.0: 7.49, 2.5: 13.75, 5.0: 21.12}  # §5.3, 10–70 mm
@@ -37,13 +40,16 @@ def main() -> None:
         at = ds.attrs
         s = ds.distance.values
         v = float(at["cutter_velocity_m_s"])
+        short = float(at["cut_distance_m"]) < hi - 1e-9  # the cut ends inside the window
         rows.append(dict(
             file=os.path.basename(path), speed_m_s=v, cutter_kn_factor=at["cutter_kn_factor"],
             contact_3d=at["material_contact_3d"], seed=int(at["seed"]),
             cut_distance_mm=float(at["cut_distance_m"]) * 1e3, dt_s=float(at["dt_s"]),
             steps=int(at["steps"]), wall_time_s=float(at["wall_time_s"]),
-            mean_force_h_kn=window_mean(s, ds.force_h.values, (lo, hi)) / 1e3,
-            mean_force_v_kn=window_mean(s, ds.force_v.values, (lo, hi)) / 1e3,
+            mean_force_h_kn=math.nan if short else window_mean(s, ds.force_h.values,
+                                                               (lo, hi)) / 1e3,
+            mean_force_v_kn=math.nan if short else window_mean(s, ds.force_v.values,
+                                                               (lo, hi)) / 1e3,
             thesis_mean_force_h_kn_10_70=THESIS_FH_KN.get(v)))
         r = rows[-1]
         print(f"{r['file']}: V {v:g} m/s, cutter x{r['cutter_kn_factor']:g}, "
