@@ -820,7 +820,7 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(sw, "--scheduler", "brazilian: address of a running Dask scheduler",
          default_text="none: run in this process, or on --workers")
     flag(sw, "--batch-size", "members per batched call", None, rng=BATCH,
-         default_text="one per CPU device, 64 on a GPU")
+         default_text="one per CPU device, 64 on a GPU; 1 for sweep scratch --cutter L")
     _bending_sweep_flags(sw)
     _notched_sweep_flags(sw)
     _weibull_sweep_flags(sw)

@@ -419,7 +419,7 @@ def sweep(members: list[ScratchMember], out: str, prism=None,
     (:func:`combine`).
 
     Buckets (one per prism) run in seed order, each in batches of ``batch_size`` (default
-    :func:`jaxdem.studies.maps.default_batch_size`) sharded over
+    :func:`default_size`) sharded over
     ``devices`` local devices (default all). Resume, refusal of parts of other settings
     (:func:`sweep_settings`), reruns of unreadable parts and interruption are the Brazilian
     map's (:func:`jaxdem.studies.maps.sweep`).
@@ -467,6 +467,21 @@ def sweep(members: list[ScratchMember], out: str, prism=None,
                          members, out, parts)
 
 
+def default_size(cut: Cut) -> int:
+    """Members per batched call when the sweep is not told: 1 for the L cutter (a batch of
+    two L cuts sharded over this machine's two CPU devices had not finished a 4 mm pair after
+    11 minutes where one at a time took 4.1, sweeps/scratch_batch_ab.py), else
+    :func:`jaxdem.studies.maps.default_batch_size`.
+
+    Args:
+        cut: the sweep's cut.
+
+    Returns:
+        The batch size.
+    """
+    return 1 if cut.cutter == "L" else default_batch_size()
+
+
 def _sweep(members, out, parts, want, prism, assembly_dir, box, cut, loading, batch_size,
            progress, devices):
     import jax
@@ -487,7 +502,7 @@ def _sweep(members, out, parts, want, prism, assembly_dir, box, cut, loading, ba
         a = prism if prism is not None else cached_prism(assembly_dir, *box, key,
                                                          progress=progress)
         run_members(group, a, loading, cut,
-                    default_batch_size() if batch_size is None else batch_size, progress,
+                    default_size(cut) if batch_size is None else batch_size, progress,
                     jax.local_device_count() if devices is None else devices,
                     on_done=stamped)
     ds = combine([_load(_part(parts, m)) for m in members], members, cut)
