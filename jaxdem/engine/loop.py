@@ -36,7 +36,7 @@ from jaxdem.physics import neighbors as nbl
 __all__ = [
     "MAX_REGROW", "ChunkEnd", "RunResult", "SimulationUnstable", "batched_chunk_fn", "chunk_fn",
     "compiled_chunk", "exact_batched_chunk_fn", "load_below", "restarted", "run", "run_batch",
-    "share_neighbors", "stack_members", "union_spec",
+    "share_neighbors", "stack_members", "StopRun", "union_spec",
 ]
 
 
