@@ -24,7 +24,8 @@ A bucket runs as batched ``vmap`` calls of at most ``batch_size`` members
 neighbor setting (the union); each member runs at its own time step (that of its cut
 alone). The L cutter's debris removal edits each member's state between chunks
 (:func:`jaxdem.engine.loop.run_batch` applies it member by member and re-stacks the batch
-when it moved a particle), so L-cutter members batch and shard as box-cutter ones do. Every
+when it moved a particle), so L-cutter members can batch and shard as box-cutter ones do;
+by default they run one at a time (:func:`default_size`). Every
 finished member is written at once (atomically) to ``OUT.parts/``
 with the settings it was run with; a sweep started again skips the members found there
 (:func:`jaxdem.studies.maps.saved_members`), refuses to mix in members of other settings,
