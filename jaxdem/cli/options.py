@@ -15,6 +15,7 @@ import os
 import sys
 
 from jaxdem.common.refusal import Range, Refusal, distinct, number_text
+from jaxdem.studies.scratch_samples import LAYERS, MATERIALS, Sample
 
 # The thesis' largest particle radius [mm] (MODEL.md §14.1; the default ``rmax`` of
 # jaxdem.specimens.genesis.make_assembly and jaxdem.specimens.disks.disk_specimen): a disk
@@ -496,8 +497,8 @@ def _weibull_sweep_flags(q: argparse.ArgumentParser) -> None:
 
 
 SCRATCH_CUTTERS = ("box", "L")  # labtests.cutter.CUTTERS
-SCRATCH_MATERIALS = ("S1", "M1", "M2")  # labtests.scratch.scratch_material
-LAYER_MATERIALS = ("hard", "soft")  # labtests.scratch.scratch_material, Table 5.7
+SCRATCH_MATERIALS = MATERIALS  # studies.scratch_samples: labtests.scratch.scratch_material
+LAYER_MATERIALS = LAYERS  # studies.scratch_samples: Table 5.7's middle layers
 CUT_MM = Range(0.0, 10_000.0, "mm", low_open=True)  # and below the prism's sides (checks)
 CUT_SPEED = Range(0.0, 50.0, "m/s", low_open=True)
 
@@ -552,8 +553,6 @@ def scratch_materials(text: str) -> list[str]:
     """``sweep scratch --material``: distinct samples, each a material among
     :data:`SCRATCH_MATERIALS`, alone or with a middle layer of :data:`LAYER_MATERIALS` and
     its thickness in mm ('S1+soft:20'; :class:`jaxdem.studies.scratch_samples.Sample`)."""
-    from jaxdem.studies.scratch_samples import Sample
-
     names = [k.strip() for k in str(text).split(",") if k.strip()]
     if not names:
         raise Refusal(f"FLAG must list materials among {', '.join(SCRATCH_MATERIALS)}, got "
