@@ -16,8 +16,10 @@ confinement (the pull then starts at zero axial stress).
 
 Each run is ``Uniaxial('tension', σ_1, hold_grips=...)`` with the test's default loading;
 the JSON (written atomically after each run) holds the peak axial tension, the axial stress
-when the loading began (the preload the held grips took during confinement) and the wall
-time of each run.
+when the loading began (the preload the held grips took during confinement), what the crack
+catalog says of the bonds broken before the peak (how many; the axial tension when the 10th
+and the 50th broke; the median and 90th percentile of their normals' angle from the axis)
+and the wall time of each run.
 """
 
 from __future__ import annotations
@@ -29,6 +31,27 @@ import os
 import time
 
 MPA, GPA = 1e6, 1e9
+
+
+def cracks_before_peak(ds) -> dict:
+    """What a tension run's crack catalog says of the bonds broken up to the peak: how many,
+    the axial tension [MPa] when the 10th and the 50th bond of the run broke (NaN if fewer
+    broke), and the median and 90th percentile of their normals' angle from the axis [deg]."""
+    import numpy as np
+
+    s = -ds["axial_stress"].values  # tension positive
+    step, cs = ds.step.values, ds.crack_step.values
+    pre = (cs >= 0) & (cs <= int(step[ds.attrs["peak_index"]]))
+    order = np.sort(cs[cs >= 0])
+    out = dict(n_broken_before_peak=int(pre.sum()))
+    for q in (10, 50):
+        k = min(int(np.searchsorted(step, order[q - 1])), len(s) - 1) if len(order) >= q \
+            else None
+        out[f"tension_at_break_{q}_mpa"] = float("nan") if k is None else float(s[k]) / MPA
+    ang = np.degrees(np.arccos(np.clip(np.abs(ds.crack_normal.values[pre][:, 2]), 0, 1)))
+    out.update(crack_angle_median_deg=float(np.median(ang)) if ang.size else None,
+               crack_angle_p90_deg=float(np.percentile(ang, 90)) if ang.size else None)
+    return out
 
 
 def main() -> None:
@@ -67,6 +90,7 @@ def main() -> None:
         rows.append(dict(friction=mu, lateral_mpa=lat, grips=grips,
                          peak_tension_mpa=float(ds.attrs["peak_stress_pa"]) / MPA,
                          axial_stress_at_start_mpa=float(s[0]) / MPA,
+                         **cracks_before_peak(ds),
                          n_particles=int(a.n_particles), seed=args.seed,
                          wall_time_s=round(time.perf_counter() - t0, 1)))
         print(json.dumps(rows[-1]), flush=True)
