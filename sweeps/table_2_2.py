@@ -9,6 +9,10 @@ slowest member, and β = 0.015 runs the longest).
     taskset -c 1 python sweeps/table_2_2.py --out results/table_2_2.nc
     taskset -c 0 python sweeps/table_2_2.py --dim 3 --betas inf --out results/t3d_inf.nc
 
+``--bonded-contact bilateral`` runs the diagnostic in which an intact bond's point contact
+also acts in tension (``Material.bonded_contact``; not the thesis' law, docs/validation.md,
+Poisson's ratio).
+
 Prints one line per β against the thesis (reference/seed_reference.yaml's Table 2.2 in 2D)
 and writes the per-member summary (mode × β × packing) as netCDF.
 """
@@ -33,30 +37,35 @@ def main() -> None:
     ap.add_argument("--dim", type=int, default=2, choices=(2, 3))
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--betas", type=float, nargs="+", default=BETAS)
+    ap.add_argument("--bonded-contact", default="unilateral", choices=("unilateral", "bilateral"))
     ap.add_argument("--out", default="table_2_2.nc")
     args = ap.parse_args()
 
     import xarray as xr
 
     from jaxdem.common.netcdf import write_netcdf
+    from jaxdem.physics.materials import Material
     from jaxdem.specimens.assembly import load
     from jaxdem.specimens.shipped import shipped_path
     from jaxdem.studies.beta_sweep import beta_sweep
 
     t0 = time.perf_counter()
     betas = list(args.betas)
+    mat = Material(bonded_contact=args.bonded_contact)
     if args.dim == 3:  # one packing, the bond-strength seeds batched
         a = load(shipped_path("cyl3d_40x80mm_seed0.nc"))
-        ds, _ = beta_sweep(a, betas, seeds=list(range(args.seeds)), progress=False)
+        ds, _ = beta_sweep(a, betas, seeds=list(range(args.seeds)), material=mat,
+                           progress=False)
     else:
         parts = []
         for s in range(args.seeds):
             a = load(shipped_path(f"rect2d_60x120mm_seed{s}.nc"))
-            summary, _ = beta_sweep(a, betas, seeds=[s], progress=False)
+            summary, _ = beta_sweep(a, betas, seeds=[s], material=mat, progress=False)
             parts.append(summary)
             print(f"packing {s} done at {time.perf_counter() - t0:.0f} s", flush=True)
         ds = xr.concat(parts, "seed")
     ds.attrs["wall_time_s"] = time.perf_counter() - t0
+    ds.attrs["bonded_contact"] = args.bonded_contact
     write_netcdf(ds, args.out)
     rows = {}
     for b in betas:

@@ -159,6 +159,9 @@ def static_model(setup, reach: float | None = None) -> StaticModel:
             mat.bond_stiffness_ratio, r0, rel_tol=1e-12):
         raise ValueError("material: the static model ties the bond modulus to the contact "
                          "modulus and the two stiffness ratios (Ē_c = E_c, k̄_n/k̄_s = k_n/k_s)")
+    if mat.bonded_contact != "unilateral":
+        raise ValueError("material: bonded_contact must be 'unilateral' here (the static model "
+                         "iterates the unilateral contacts of Eqs. 2-3)")
     x, rad = np.asarray(a.position, float), np.asarray(a.radius, float)
     reach = 0.2 * float(rad.mean()) if reach is None else float(reach)
     n_p = a.n_particles

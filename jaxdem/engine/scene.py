@@ -166,6 +166,7 @@ def build_scene(particles: Particles, bond_pairs: np.ndarray, material: Material
     config = Config(dim=inp.dim, softening=softening, neighbors=neighbor_spec,
                     walls=wall_specs, records=tuple(records), record_every=int(record_every),
                     edge_onset=softening and material.softening_onset == "edge",
+                    bilateral_bonded=material.bonded_contact == "bilateral",
                     restrain_axes=tuple(int(a) for a in restrain[0]),
                     restrain_spin=bool(restrain[1]))
     params, state = _assembled(inp, spr, config, material, beta, dt, damping, ramp_steps, keys,

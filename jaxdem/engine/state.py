@@ -67,7 +67,9 @@ class Config:
     every ``record_every`` steps (see :mod:`jaxdem.engine.records`); a scene that records any of
     :data:`LEDGER_RECORDS` carries the energy :class:`Ledger` (:attr:`ledger`);
     ``edge_onset`` softening starts on the bonds' edge stretch, not the centre stretch
-    (:attr:`jaxdem.physics.materials.Material.softening_onset`); ``restrain_axes`` and
+    (:attr:`jaxdem.physics.materials.Material.softening_onset`); ``bilateral_bonded`` an
+    intact bond's point contact acts in tension too (:attr:`Material.bonded_contact`, a
+    diagnostic); ``restrain_axes`` and
     ``restrain_spin`` the rigid-body motion removed after every step
     (:func:`jaxdem.physics.integrator.remove_rigid_motion`; none by default).
     """
@@ -79,6 +81,7 @@ class Config:
     records: tuple[str, ...] = ()
     record_every: int = 100
     edge_onset: bool = False
+    bilateral_bonded: bool = False
     restrain_axes: tuple[int, ...] = ()
     restrain_spin: bool = False
 

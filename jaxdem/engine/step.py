@@ -164,7 +164,7 @@ def bonded_forces(cfg: Config, prm: Params, st: State, inc_dt: Array
     bs, fnorm, ftan, mb = bondlaw.bond_step(bp, st.bonds, kin, inc_dt, st.step, ua,
                                             prm.inv_beta, prm.unload_alpha, prm.friction,
                                             prm.moment_factor, cfg.softening,
-                                            cfg.edge_onset)
+                                            cfg.edge_onset, cfg.bilateral_bonded)
     # R̄ = λ̄ min(R_A, R_B), read by the bond law anyway (cheaper than a min of the radii)
     f, mi, mj = _pair_loads(kin, ra, rb, flag_deep(fnorm, kin.gap, bp.rbar), ftan)
     mi = _sub_ang(mi, mb)

@@ -23,7 +23,7 @@ import numpy as np
 from jax import Array
 
 from jaxdem.common.struct import pytree
-from jaxdem.physics.contacts import PairKinematics, point_contact
+from jaxdem.physics.contacts import PairKinematics, bilateral_contact, point_contact
 from jaxdem.physics.geometry import Vec, turn_shear, vadd, vdot, vnorm, vscale, vsub, vwhere
 
 INTACT = -1
@@ -152,7 +152,8 @@ def is_broken(bs: BondState) -> Array:
 
 def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, step: Array,
               position_i: Vec, inv_beta: Array, alpha: Array, mu: Array, moment_factor: Array,
-              softening: bool, edge_onset: bool = False) -> tuple[BondState, Array, Vec, object]:
+              softening: bool, edge_onset: bool = False, bilateral: bool = False
+              ) -> tuple[BondState, Array, Vec, object]:
     """Advance every bond one step; return (state, normal force on B along n, tangential
     force on B in the tangent basis, bond moment on B).
 
@@ -168,6 +169,10 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
     the centre stretch then, δ_on (clipped to [1e-6, 1] δ̄_1), replaces δ̄_1 in Eq. 6: the
     envelope falls from k̄_nAδ_on with slope βk̄_nA to zero at δ_on(1+β)/β, where the bond
     also fails; Eq. 7 still applies. Without bending both onsets are the same law.
+
+    ``bilateral`` (static; not the thesis' law, a diagnostic): while the bond is intact its
+    point contact acts in tension too and does not slip
+    (:func:`jaxdem.physics.contacts.bilateral_contact`); once broken, Eqs. 2–3.
     """
     intact = bs.break_step < 0
     n = kin.n
@@ -215,6 +220,10 @@ def bond_step(bp: BondParams, bs: BondState, kin: PairKinematics, dt: Array, ste
         twist = jnp.where(alive, twist, 0.0)
 
     fn, fc_s = point_contact(kin.gap, slip, bs.contact_shear, n, bp.kn_c, bp.ks_c, mu)
+    if bilateral:
+        fn_b, fs_b = bilateral_contact(kin.gap, slip, bs.contact_shear, n, bp.kn_c, bp.ks_c)
+        fn = jnp.where(alive, fn_b, fn)
+        fc_s = vwhere(alive, fs_b, fc_s)
     f_normal = fn - t
     f_tangent = vadd(shear, fc_s)
     bond_moment = moment if dim == 2 else vadd(moment, vscale(twist, n))

@@ -75,6 +75,19 @@ def point_contact(gap: Array, slip: Vec, shear_old: Vec, n: Vec, kn: Array, ks: 
     return fn, vwhere(touching, vscale(scale, fs), 0.0)
 
 
+def bilateral_contact(gap: Array, slip: Vec, shear_old: Vec, n: Vec, kn: Array, ks: Array
+                      ) -> tuple[Array, Vec]:
+    """Eq. 2 without Eq. 3's limits: F_n = −K_n δ_n in overlap and in tension, ΔF_s = −K_s Δδ_s
+    without slip. Not the thesis' law: the diagnostic variant for a bonded pair's point
+    contact (:attr:`jaxdem.physics.materials.Material.bonded_contact`), so that the contact
+    of an intact bond does not open.
+
+    Args: as :func:`point_contact` (no friction). Returns (F_n [m], compression positive;
+    the new shear force on B, tangent basis).
+    """
+    return -kn * gap, vsub(turn_shear(shear_old, n), vscale(ks, slip))
+
+
 # The deepest overlap a contact may reach, as a fraction of the smaller radius of its pair (a
 # particle's radius at a wall): beyond it the linear contact law no longer describes the
 # contact, and a centre is about to cross a wall or another particle (which flips the contact

@@ -93,6 +93,12 @@ class Material:
     based on the normal bond strength", Section 3.3.2); ``"edge"`` the edge stretch
     δ̄_n + β̄R̄|θ̄| ≥ δ̄_1, the stress check PFC's parallel bond makes (the variant of
     :func:`jaxdem.physics.bonds.bond_step`). Breakage uses the edge stretch in both (Eq. 7).
+
+    ``bonded_contact`` the point contact of a bonded pair: ``"unilateral"`` (default, Eqs. 2–3
+    as the thesis states them: no tension, Coulomb slip) or ``"bilateral"``, a diagnostic
+    that is not the thesis' law: while the bond is intact its contact also acts in tension and
+    does not slip (docs/validation.md, Poisson's ratio); the static predictor of
+    :mod:`jaxdem.analysis.stiffness` models the default only.
     """
 
     contact_modulus: float = 50e9
@@ -107,6 +113,7 @@ class Material:
     contact_2d: str = "series"
     contact_3d: str = "series"
     softening_onset: str = "centre"
+    bonded_contact: str = "unilateral"
 
     def __post_init__(self) -> None:
         for name, (unit, low, high, low_open) in MATERIAL_RANGES.items():
@@ -120,6 +127,9 @@ class Material:
         if self.softening_onset not in ("centre", "edge"):
             raise ValueError(f"softening_onset must be 'centre' or 'edge', got "
                              f"{self.softening_onset!r}")
+        if self.bonded_contact not in ("unilateral", "bilateral"):
+            raise ValueError(f"bonded_contact must be 'unilateral' or 'bilateral', got "
+                             f"{self.bonded_contact!r}")
 
 
 def contact_stiffness(mat: Material, ra: np.ndarray, rb: np.ndarray, dim: int

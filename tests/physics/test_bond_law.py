@@ -434,3 +434,39 @@ def test_bond_stretch_matches_geometry_with_initial_velocity():
     assert tr["force1"][0, 0] == 0.0  # the geometry of step 0 is the installation geometry
     np.testing.assert_allclose(tr["stretch"], tr["rel"][:, 0], rtol=0,
                                atol=1e-3 * v0 * float(scene.params.dt))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_bilateral_bonded_contact_pulls_while_the_bond_holds(dim):
+    """Material.bonded_contact: an intact bond's point contact opened by δ carries −K_n δ in the
+    'bilateral' diagnostic and nothing in the default (Eq. 3, no tension); the bond's own
+    force k̄_n A δ is the same in both, and once the bond has broken neither pulls."""
+    from jaxdem.physics.materials import contact_stiffness
+
+    v = 1e-3  # [m/s] B pulled away along the bond
+    rates = {}
+    strong = (UNBREAKABLE, UNBREAKABLE)
+    for law in ("unilateral", "bilateral"):
+        mat = Material(bonded_contact=law)
+        sc = bonded_pair(dim, v1=np.eye(dim)[0] * v, material=mat, beta=math.inf,
+                         normal_strength=strong[0], shear_strength=strong[1])
+        assert sc.config.bilateral_bonded == (law == "bilateral")
+        _, tr = scan(sc, 2000)
+        gap, fx = tr["gap"][-1], tr["force1"][-1, 0]
+        assert gap > 0
+        rates[law] = -fx / gap
+    kn_c = float(contact_stiffness(Material(), np.array([R]), np.array([R]), dim)[0][0])
+    k_bond = KN_BAR * bond_area(dim)
+    assert rates["unilateral"] == pytest.approx(k_bond, rel=1e-3)
+    assert rates["bilateral"] == pytest.approx(k_bond + kn_c, rel=1e-3)
+    # a broken bond: Eqs. 2-3 in both, nothing pulls B back
+    weak = Strength.gaussian(1e3, 0.0)
+    sc = bonded_pair(dim, v1=np.eye(dim)[0] * v, material=Material(bonded_contact="bilateral"),
+                     beta=math.inf, normal_strength=weak, shear_strength=UNBREAKABLE)
+    _, tr = scan(sc, 2000)
+    assert tr["gap"][-1] > 0 and tr["force1"][-1, 0] == 0.0
+
+
+def test_bonded_contact_is_checked():
+    with pytest.raises(ValueError, match="bonded_contact"):
+        Material(bonded_contact="sticky")
