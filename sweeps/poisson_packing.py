@@ -11,7 +11,8 @@ about 1/200 of ``series`` at these radii, the bonds nearly alone; the platens' s
 Prints one JSON line per case: bond coordination, bonds per particle with three bonds or
 fewer, the share of bonded pairs whose point contact the solve left closed and the median
 angle of the closed and the open ones from the loading axis, E′ [GPa] and ν′. One case holds
-every bonded pair's contact closed and sticking (bilateral).
+every bonded pair's contact closed and sticking (bilateral); three deepen the bonded pairs'
+locked-in overlaps by 0.1, 0.3 and 1 µm.
 """
 
 from __future__ import annotations
@@ -37,9 +38,12 @@ STRAIN = 4e-4  # about 0.3 UCS/E′ at β = ∞ (the middle of the read-out wind
 
 
 def case(label: str, a: Assembly, ratio: float = 4.0, contact_2d: str = "series",
-         bilateral: bool = False) -> None:
+         bilateral: bool = False, pre_overlap: float = 0.0) -> None:
     """One static solve; ``bilateral``: every bonded pair's point contact held closed and
-    sticking (it then acts in tension too), the free contacts as the closed set has them."""
+    sticking (it then acts in tension too), the free contacts as the closed set has them;
+    ``pre_overlap`` [m]: every bonded pair's locked-in overlap deepened by this (a packing
+    whose bonds were installed under a higher isotropic stress; the bonds then hold the
+    extra overlap in a self-equilibrated prestress)."""
     mat = Material(contact_stiffness_ratio=ratio, bond_stiffness_ratio=ratio,
                    contact_2d=contact_2d)
     model = static_model(Setup(a, material=mat))
@@ -48,6 +52,10 @@ def case(label: str, a: Assembly, ratio: float = 4.0, contact_2d: str = "series"
         # them at the default convention's, so that only the particle contacts change
         ref = static_model(Setup(a, material=dataclasses.replace(mat, contact_2d="series")))
         model = dataclasses.replace(model, top_k=ref.top_k, bottom_k=ref.bottom_k)
+    if pre_overlap:
+        g0 = model.g0.copy()
+        g0[:model.n_bonds] = np.minimum(g0[:model.n_bonds], 0.0) - pre_overlap
+        model = dataclasses.replace(model, g0=g0)
     active = closed_set(model, STRAIN, ratio=ratio)
     nb = model.n_bonds
     closed = active.contacts[:nb].copy()
@@ -61,6 +69,7 @@ def case(label: str, a: Assembly, ratio: float = 4.0, contact_2d: str = "series"
     d = a.position[a.bonds[:, 1]] - a.position[a.bonds[:, 0]]
     axial = np.degrees(np.arccos(np.abs(d[:, -1]) / np.linalg.norm(d, axis=1)))
     print(json.dumps(dict(case=label, ratio=ratio, contact_2d=contact_2d, bilateral=bilateral,
+                          pre_overlap_m=pre_overlap,
                           bond_coordination=round(a.coordination(), 3),
                           three_or_fewer=round(float(np.mean(deg <= 3)), 3),
                           bonded_contacts_closed=round(float(closed.mean()), 3),
@@ -80,6 +89,8 @@ def main() -> None:
     for contact in ("v4", "literal"):
         case("new genesis, bonds at contacts", new, contact_2d=contact)
     case("new genesis, bonds at contacts", new, bilateral=True)
+    for pre in (1e-7, 3e-7, 1e-6):
+        case("new genesis, bonds at contacts", new, pre_overlap=pre)
     for gap in (1e-3, 1e-2, 5e-2):
         bonds = contact_pairs(new.position, new.radius, gap * rbar)
         case(f"new genesis, bonds across gaps up to {gap} R", Assembly(
