@@ -272,3 +272,11 @@ def test_a_calibration_whose_ucs_ignores_the_shear_strength(small, monkeypatch):
     assert ds.attrs["e_c_pa"] == pytest.approx(40e9, rel=0.05)
     stages = list(ds["history_stage"].values)
     assert stages.count("round 1") == 6 and stages.count("round 2") == 2
+
+
+def test_the_static_model_refuses_bilateral_bonded_contacts():
+    """The static predictor iterates Eq. 3's unilateral contacts; the bilateral diagnostic is
+    refused, naming the material parameter, before any solve."""
+    a = triangular_lattice(4, 4)
+    with pytest.raises(ValueError, match="bonded_contact"):
+        static_model(Setup(a, material=Material(bonded_contact="bilateral")))
