@@ -262,7 +262,6 @@ def make_assembly(size: tuple[float, ...], rmin: float = 0.8e-3, rmax: float = 1
         max_expansions: the most floater expansions.
         floater_steps: the most minimiser steps of one floater round (× √(n/2000) above
             2,000 particles: relaxation takes longer across a larger packing).
-        floater_steps: the most minimiser steps of one floater round.
         ladder: the stresses of step 2 as multiples of ``isotropic_stress``, ending at 1.
         force_tol: equilibrium needs the mean out-of-balance force below this × the target
             contact force σ₀ (2R̄)^(d−1) t …
