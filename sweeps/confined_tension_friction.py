@@ -4,11 +4,11 @@ contacts together, and their friction then carries part of the axial pull. Confi
 of one specimen (a 3D cylinder or a 2D rectangle) with the Lac du Bonnet micro-parameters of
 Table 2.7 of its dimension (3D: E_c = Ē_c = 78.79 GPa, σ̄_c = 15 MPa, β = 0.045; 2D: 67.59 GPa,
 13 MPa, β = 0.03; both k_n/k_s = 4, τ̄_c = 320 MPa), at lateral stresses σ_1 = 0 and 60 MPa,
-with the particles' friction μ = 0.5 (the thesis') and μ = 0 (no frictional load path). If friction carries the
-rise, it vanishes with μ = 0. A second mechanism: the grips are held axially while the
-lateral stress comes up, so the pull starts from an axial compression (about 2ν σ_1);
-``--grips held,free`` also runs each case with the grips left free axially during the
-confinement (the pull then starts at zero axial stress).
+with the particles' friction μ = 0.5 (the thesis') and μ = 0 (no frictional load path). If
+friction carries the rise, it vanishes with μ = 0. A second mechanism: the grips are held
+axially while the lateral stress comes up, so the pull starts from an axial compression
+(about 2ν σ_1); ``--grips held,free`` also runs each case with the grips left free axially
+during the confinement (the pull then starts at zero axial stress).
 
     taskset -c 0 python sweeps/confined_tension_friction.py \\
         --specimen specimens/cyl3d_25x50mm_r0.8-1.33mm_seed0.nc \\
