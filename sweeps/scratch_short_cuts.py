@@ -17,7 +17,7 @@ import json
 import math
 import os
 
-THESIS_FH_KN = {0.5: 4.41, 1.0: 7.49, 2.5: 13.75, 5.0: 21.12}  # §5.3, 10–70 mm
+from scratch_velocity import THESIS  # §5.3: mean F_h over 10–70 mm [kN] by V_x (run from sweeps/)
 
 
 def main() -> None:
@@ -50,7 +50,7 @@ def main() -> None:
                                                                (lo, hi)) / 1e3,
             mean_force_v_kn=math.nan if short else window_mean(s, ds.force_v.values,
                                                                (lo, hi)) / 1e3,
-            thesis_mean_force_h_kn_10_70=THESIS_FH_KN.get(v)))
+            thesis_mean_force_h_kn_10_70=THESIS[v][0] if v in THESIS else None))
         r = rows[-1]
         print(f"{r['file']}: V {v:g} m/s, cutter x{r['cutter_kn_factor']:g}, "
               f"{r['contact_3d']}, seed {r['seed']}: F_h {r['mean_force_h_kn']:.2f} kN, F_v "
