@@ -51,10 +51,9 @@ def main() -> None:
         act = closed_set(model, 4e-4)
         e, nu = tangent_moduli(model, act, jnp.asarray(50e9), jnp.asarray(4.0))
         macro = macro_properties(a, beta=math.inf)
-        info = a.info if isinstance(a.info, dict) else {}
         rows.append(dict(
             isotropic_stress_mpa=s_mpa, n_particles=int(a.n_particles), n_bonds=int(a.n_bonds),
-            porosity=info.get("porosity"), z_m=info.get("mechanical_coordination"),
+            porosity=a.info.get("porosity"), z_m=a.info.get("mechanical_coordination"),
             bonded_overlap_median_um=float(-np.median(gap)) * 1e6,
             static_e_gpa=float(e) / 1e9, static_nu=float(nu),
             bonded_contacts_closed=float(act.contacts[:model.n_bonds].mean()),
