@@ -469,9 +469,8 @@ def sweep(members: list[ScratchMember], out: str, prism=None,
 
 
 def default_size(cut: Cut) -> int:
-    """Members per batched call when the sweep is not told: 1 for the L cutter (a batch of
-    two L cuts sharded over this machine's two CPU devices had not finished a 4 mm pair after
-    11 minutes where one at a time took 4.1, sweeps/scratch_batch_ab.py), else
+    """Members per batched call when the sweep is not told: 1 for the L cutter (a batched
+    pair of L cuts ran slower than the two one at a time, docs/scratch.md), else
     :func:`jaxdem.studies.maps.default_batch_size`.
 
     Args:
