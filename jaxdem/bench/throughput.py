@@ -21,6 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxdem.bench.map_time import map_rows, map_table
 from jaxdem.engine.chunks import compiled_chunk
 from jaxdem.engine.loop import run, stack_members
 from jaxdem.engine.scene import Scene, build_scene
@@ -448,15 +449,20 @@ def specialisations(quick: bool) -> list[dict]:
     return out
 
 
-PARTS = ("throughput", "blocks", "batch", "specialisations", "time-steps")
+PARTS = ("throughput", "blocks", "batch", "specialisations", "time-steps", "map")
+#: the parts run when none are named: all but ``map``, which runs a whole map (an hour or more)
+DEFAULT_PARTS = PARTS[:-1]
 
 
 def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = False,
-              parts: tuple[str, ...] = PARTS, peer_quick: bool | None = None) -> list[dict]:
+              parts: tuple[str, ...] = DEFAULT_PARTS, peer_quick: bool | None = None,
+              map_options: dict | None = None) -> list[dict]:
     """The benchmark of issue 5: ``throughput`` (§1 scenes), ``blocks`` (issue 2's engine
     blocks), ``batch`` (vmap scaling), ``specialisations`` (§4), ``time-steps`` (each
     scene's critical step by PFC's rule and by the spectral one,
-    :mod:`jaxdem.bench.time_steps`), with the roofline (§1) on every timed record, and with
+    :mod:`jaxdem.bench.time_steps`), with the roofline (§1) on every timed record; ``map``
+    (issue 19, goal 4: a whole Brazilian map timed end to end,
+    :func:`jaxdem.bench.map_time.map_rows` with the keywords ``map_options``); and with
     ``peer`` the YADE comparison (§2, :func:`jaxdem.bench.peers.run_peer_comparison`; its
     small cylinder with ``quick`` unless ``peer_quick`` says otherwise)."""
     unknown = sorted(set(parts) - set(PARTS))
@@ -469,12 +475,14 @@ def run_bench(quick: bool = False, json_path: str | None = None, peer: bool = Fa
     from jaxdem.bench.time_steps import time_step_rows
 
     runs = {"throughput": throughput, "blocks": blocks, "batch": batch_scaling,
-            "specialisations": specialisations, "time-steps": time_step_rows}
+            "specialisations": specialisations, "time-steps": time_step_rows,
+            "map": lambda q: map_rows(q, **(map_options or {}))}
     for part in PARTS:
         if part in parts:
             recs = runs[part](quick)
             for r in recs:
-                if "time_step_rule" not in r:  # a time-step record times no stepping
+                # a time-step record times no stepping; a map's is a whole command's
+                if "time_step_rule" not in r and "map" not in r:
                     r.update(roofline(r, bw))
                 r.update({"machine_" + k: v for k, v in bw.items()})
             out += recs
@@ -507,7 +515,7 @@ def write_json(records: list[dict], path: str) -> None:
 def markdown_table(records: list[dict]) -> str:
     """The benchmark records as markdown tables (for BENCHMARKS.md)."""
     thr = [r for r in records if "specialisation" not in r and "peer" not in r
-           and "time_step_rule" not in r]
+           and "time_step_rule" not in r and "map" not in r]
     head = ("| scene | state | dtype | batch | particles | bonds | steps/s | particle-steps/s "
             "(best) | (median) | batch speed-up | bond-steps/s | compile (s) | bytes/particle | "
             "free contacts | min-bytes roofline | XLA-bytes roofline | XLA-flops roofline |\n|"
@@ -521,7 +529,7 @@ def markdown_table(records: list[dict]) -> str:
         f"{r['free_contacts']} | {_fmt(r.get('roofline_min_bytes_fraction'), '.3f')} | "
         f"{_fmt(r.get('roofline_xla_bytes_fraction'), '.3f')} | "
         f"{_fmt(r.get('roofline_flops_fraction'), '.3f')} |\n" for r in thr)
-    text = head + rows
+    text = head + rows if thr else ""
     spec = [r for r in records if "specialisation" in r]
     if spec:
         text += ("\n| specialisation | variant | batch | steps/s | particle-steps/s | saving |\n"
@@ -544,6 +552,9 @@ def markdown_table(records: list[dict]) -> str:
             f"{_fmt(r.get('time_to_peak_speedup'), '.2f')} | "
             f"{_fmt(r.get('peak_stress_ratio'), '.3f')} |\n"
             for r in peer)
+    maps = map_table(records)
+    if maps:
+        text += ("\n" if text else "") + maps
     return text
 
 

@@ -646,6 +646,8 @@ def cmd_export_vtk(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from jaxdem.bench.throughput import pin_to_cores, run_bench
 
+    # the map part runs its sweep command on every core this process was started with
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
     if not args.all_cores:
         if hasattr(os, "sched_setaffinity"):
             pin_to_cores(1)
@@ -654,7 +656,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
                   "all of them (as with --all-cores)", file=sys.stderr)
     parts = tuple(args.parts)
     records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts,
-                        peer_quick=False if args.peer_full else None)
+                        peer_quick=False if args.peer_full else None,
+                        map_options={"assembly_dir": args.assembly_dir, "cores": cores})
     if args.markdown:
         from jaxdem.bench.throughput import machine, markdown_table
         from jaxdem.bench.time_steps import time_step_table

@@ -54,7 +54,9 @@ STIFF_RATIO = Range(0.2, 50.0)  # calibrate.ElasticFit clips kn/ks to [0.2, 50]
 SHEAR_RATIO = Range(1.0, 1000.0)  # calibrate(): tau_c / sigma_c of the start
 GRAIN_MM = Range(0.0, 1000.0, "mm", low_open=True)  # plots.figures.bts_size_effect d_mean
 # bench.throughput.PARTS
-BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations", "time-steps")
+BENCH_PARTS = ("throughput", "blocks", "batch", "specialisations", "time-steps", "map")
+#: the parts run when --parts is not given (``map`` runs a whole map: an hour or more)
+BENCH_DEFAULT_PARTS = BENCH_PARTS[:-1]
 
 
 def usable_cores() -> int:
@@ -895,8 +897,13 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(b, "--json", "write the figures to this JSON file", default_text="not written")
     flag(b, "--markdown", "write the table as markdown to this file",
          default_text="not written")
-    flag(b, "--parts", "comma-separated parts: " + ", ".join(BENCH_PARTS), list(BENCH_PARTS),
-         type=_type(parts, "parts"))
+    flag(b, "--parts", "comma-separated parts: " + ", ".join(BENCH_PARTS) + " (map: Fig. 3.3's "
+         "whole 2D map, 7 beta x D 40-320 mm x 3 seeds at the thesis' loading, timed end to "
+         "end by its sweep command on every core; with --quick 2 beta x 40, 80 mm x 1 seed)",
+         list(BENCH_DEFAULT_PARTS), type=_type(parts, "parts"))
+    flag(b, "--assembly-dir", "map: where the map's disks are kept; the missing ones are "
+         "made there before the map is timed (as jaxdem sweep --assembly-dir)",
+         "specimens")
     switch(b, "--peer", "also run the YADE peer side by side (scripts/install_yade.sh "
                         "installs it)")
     switch(b, "--peer-full", "with --quick --peer, still run the peer on its full 38 x 76 mm "

@@ -56,3 +56,63 @@ def test_step_parts_times_every_piece_of_a_scene_with_free_contacts_and_walls():
     assert set(parts) == {"step", "bonds", "bond_scatter", "free", "free_scatter", "rebuild",
                           "rebuild_test", "walls", "integrate"}
     assert all(np.isfinite(v) for v in parts.values()) and parts["step"] > 0
+
+
+def test_default_parts_leave_out_the_map_and_the_cli_agrees():
+    from jaxdem.bench.throughput import DEFAULT_PARTS, PARTS
+    from jaxdem.cli.options import BENCH_DEFAULT_PARTS, BENCH_PARTS
+
+    assert "map" in PARTS and "map" not in DEFAULT_PARTS
+    assert (PARTS, DEFAULT_PARTS) == (BENCH_PARTS, BENCH_DEFAULT_PARTS)
+
+
+def test_the_map_is_fig_3_3s_and_its_command_is_one_the_cli_accepts(tmp_path):
+    import math
+
+    from jaxdem.bench.map_time import map_spec, sweep_command
+    from jaxdem.cli.checks import check
+    from jaxdem.cli.main import parser
+    from jaxdem.cli.options import fill_defaults
+
+    full = map_spec(quick=False)
+    assert full.members == 7 * 8 * 3 == 168
+    assert full.betas[0] == 0.015 and math.isinf(full.betas[-1])
+    assert full.diameters_mm == tuple(40.0 * k for k in range(1, 9))
+    cmd = sweep_command(full, str(tmp_path / "disks"), str(tmp_path / "m.nc"), devices=2)
+    assert cmd[1:3] == ["-m", "jaxdem.cli.main"]
+    args = parser().parse_args(cmd[3:])
+    fill_defaults(args)
+    check(args)
+    assert args.test == "brazilian" and args.loading == "thesis" and args.cpu_devices == 2
+    assert args.beta == list(full.betas) and args.seeds == [0, 1, 2]
+    assert [round(d, 9) for d in args.diameter_mm] == list(full.diameters_mm)
+    quick = map_spec(quick=True)
+    one = sweep_command(quick, "d", "m.nc", devices=1)
+    assert "--cpu-devices" not in one and quick.members == 4
+
+
+def test_map_row_sums_the_members_particle_steps_and_tables_them():
+    import math
+
+    import numpy as np
+    import xarray as xr
+
+    from jaxdem.bench.map_time import map_row, map_spec
+
+    spec = map_spec(quick=True)  # 2 beta x 2 D x 1 seed
+    dims = ("beta", "diameter", "seed")
+    shape = (2, 2, 1)
+    n = np.array([214.0, 854.0]).reshape(1, 2, 1) * np.ones(shape)
+    steps = np.array([[1000.0, 2000.0], [3000.0, 4000.0]]).reshape(shape)
+    ds = xr.Dataset({"n_particles": (dims, n), "steps": (dims, steps),
+                     "stepping_time": (dims, np.full(shape, 2.5)),
+                     "kinetic_fraction_at_peak": (dims, np.array([1e-3, 4e-3, 2e-3, 3e-3])
+                                                  .reshape(shape))})
+    r = map_row(spec, ds, wall_s=100.0, genesis_s=0.0, made=0, devices=2)
+    want = 214 * 1000 + 854 * 2000 + 214 * 3000 + 854 * 4000
+    assert r["particle_steps"] == want and math.isclose(r["particle_steps_per_s"], want / 100)
+    assert r["member_stepping_s"] == 10.0 and r["largest_particles"] == 854
+    assert r["kinetic_fraction_at_peak_max"] == 4e-3 and r["meets_goal"]
+    assert not map_row(spec, ds, 7201.0, 0.0, 0, 2)["meets_goal"]
+    text = markdown_table([_rec(), r])
+    assert "| brazilian2d | thesis | 2 | 40–80 | 1 | 4 | 2 | 100 | 7200 |" in text
