@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -103,10 +104,13 @@ def map_row(spec: MapSpec, ds, wall_s: float, genesis_s: float, made: int,
             "goal_wall_s": GOAL_WALL_S, "meets_goal": bool(wall_s <= GOAL_WALL_S)}
 
 
-def map_rows(quick: bool, assembly_dir: str = "specimens", cores: list[int] | None = None
-             ) -> list[dict]:
+def map_rows(quick: bool, assembly_dir: str = "specimens", cores: list[int] | None = None,
+             out: str | None = None) -> list[dict]:
     """Make the disks, then run and time the map (:func:`map_spec`) by its command line on
     ``cores`` (default: this process's), one CPU device per core; returns its record.
+
+    The map runs in a fresh temporary folder (so nothing is resumed) and is copied to
+    ``out`` when given (atomically: a temporary name renamed into place).
 
     Raises:
         RuntimeError: the sweep command failed (its last output lines are in the message).
@@ -120,8 +124,8 @@ def map_rows(quick: bool, assembly_dir: str = "specimens", cores: list[int] | No
     cores = list(cores)
     genesis_s, made = make_disks(spec, assembly_dir)
     with tempfile.TemporaryDirectory(prefix="jaxdem_map_") as tmp:
-        out = os.path.join(tmp, "map.nc")
-        cmd = sweep_command(spec, assembly_dir, out, len(cores))
+        tmp_out = os.path.join(tmp, "map.nc")
+        cmd = sweep_command(spec, assembly_dir, tmp_out, len(cores))
         print("map: " + " ".join(cmd[2:]), flush=True)
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True,
@@ -131,9 +135,13 @@ def map_rows(quick: bool, assembly_dir: str = "specimens", cores: list[int] | No
         if proc.returncode != 0:
             tail = " | ".join((proc.stdout + proc.stderr).strip().splitlines()[-5:])
             raise RuntimeError(f"map: the sweep command exited {proc.returncode}: {tail}")
-        ds = open_map(out)
+        ds = open_map(tmp_out)
         row = map_row(spec, ds, wall, genesis_s, made, len(cores))
         ds.close()
+        if out is not None:
+            shutil.copyfile(tmp_out, out + ".tmp")
+            os.replace(out + ".tmp", out)
+            row["map_file"] = out
     print(f"map: {row['members']} members in {wall:.0f} s on {len(cores)} core(s) "
           f"(goal {GOAL_WALL_S:.0f} s), {made} disks made first in {genesis_s:.0f} s",
           flush=True)

@@ -730,7 +730,11 @@ def check_bench(args: argparse.Namespace) -> None:
                                if not on)
         raise Refusal(f"--peer-full applies only with --quick --peer (without {missing} it "
                       f"changes nothing)", "--peer-full")
-    _outputs(args, [("--json", args.json), ("--markdown", args.markdown)])
+    for f, name in (("assembly_dir", "--assembly-dir"), ("map_out", "--map-out")):
+        if given(args, f) and "map" not in args.parts:
+            raise Refusal(f"{name} applies only with --parts including map", name)
+    _outputs(args, [("--json", args.json), ("--markdown", args.markdown),
+                    ("--map-out", args.map_out)])
 
 
 def _bending_applies(args: argparse.Namespace) -> None:

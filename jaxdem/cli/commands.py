@@ -657,7 +657,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     parts = tuple(args.parts)
     records = run_bench(quick=args.quick, json_path=args.json, peer=args.peer, parts=parts,
                         peer_quick=False if args.peer_full else None,
-                        map_options={"assembly_dir": args.assembly_dir, "cores": cores})
+                        map_options={"assembly_dir": args.assembly_dir, "cores": cores,
+                                     "out": args.map_out})
     if args.markdown:
         from jaxdem.bench.throughput import machine, markdown_table
         from jaxdem.bench.time_steps import time_step_table

@@ -904,6 +904,8 @@ def build_parser(commands: dict, description: str | None = None) -> Parser:
     flag(b, "--assembly-dir", "map: where the map's disks are kept; the missing ones are "
          "made there before the map is timed (as jaxdem sweep --assembly-dir)",
          "specimens")
+    flag(b, "--map-out", "map: keep the timed map dataset in this netCDF file",
+         default_text="not kept")
     switch(b, "--peer", "also run the YADE peer side by side (scripts/install_yade.sh "
                         "installs it)")
     switch(b, "--peer-full", "with --quick --peer, still run the peer on its full 38 x 76 mm "

@@ -189,6 +189,9 @@ CASES = [
     ("seating-steps-unseated", ["brazilian", "--seating-stress-mpa", "0",
                                 "--seating-max-steps", "1000"], "--seating-max-steps", ""),
     ("peer-full-alone", ["bench", "--peer-full"], "--peer-full", ""),
+    ("map-out-without-map", ["bench", "--map-out", f"{T}/m.nc"], "--map-out", ""),
+    ("assembly-dir-without-map", ["bench", "--parts", "blocks", "--assembly-dir", f"{T}/d"],
+     "--assembly-dir", ""),
     ("scheduler-empty", ["sweep", "brazilian", "--scheduler", "", "--out", f"{T}/m.nc"],
      "--scheduler", ""),
     # files read: missing, truncated, not netCDF, not an assembly, a folder, not a disk
@@ -232,6 +235,8 @@ CASES = [
     ("save-assembly-folder", ["uniaxial", "--save-assembly", f"{T}/adir"], "--save-assembly",
      ""),
     ("bench-json-exists", ["bench", "--json", f"{T}/exists.json"], "--json", ""),
+    ("bench-map-out-exists", ["bench", "--parts", "map", "--map-out", f"{T}/exists.json"],
+     "--map-out", ""),
     ("bench-same-files", ["bench", "--json", f"{T}/b.json", "--markdown", f"{T}/b.json"],
      "--markdown", ""),
     # calibrate: targets in their units, missing targets, UTS above UCS, its own flags
