@@ -23,7 +23,15 @@ THESIS_CASES = [(0.015, 40, "I"), (0.015, 80, "I"), (0.015, 200, "I"), (0.015, 2
 
 
 def match(path: str) -> dict:
+    """:func:`match_dataset` of the map file ``path``."""
     ds = xr.open_dataset(path)
+    out = match_dataset(ds)
+    ds.close()
+    return dict(file=path, **out)
+
+
+def match_dataset(ds) -> dict:
+    """Each stated case found in the map ``ds`` and the share that matches."""
     betas = [float(b) for b in ds.beta.values]
     diams = [round(float(d) * 1e3) for d in ds.diameter.values]
     cases = []
@@ -35,9 +43,8 @@ def match(path: str) -> dict:
         top = Counter(got).most_common(1)[0][0] if got else ""
         cases.append(dict(beta=beta, diameter_mm=d_mm, thesis=want, seeds=got, majority=top,
                           match=top == want))
-    ds.close()
     n = sum(c["match"] for c in cases)
-    return dict(file=path, cases=cases, matched=n, stated_cases_in_map=len(cases),
+    return dict(cases=cases, matched=n, stated_cases_in_map=len(cases),
                 share=n / len(cases) if cases else math.nan)
 
 
