@@ -11,12 +11,16 @@ import time
 
 
 def _cache() -> None:
+    """XLA's persistent compilation cache in ``$JAXDEM_CACHE`` (default
+    ~/.cache/jaxdem-xla), every program kept however short its compile: the hundreds of small
+    eager programs of a run's set-up (scene building, batch stacking, imports) then load from
+    it on the next run (docs/engine_notes.md, "Time to the answer")."""
     import jax
 
     path = os.environ.get("JAXDEM_CACHE", os.path.join(os.path.expanduser("~"), ".cache",
                                                        "jaxdem-xla"))
     jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

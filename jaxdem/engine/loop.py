@@ -384,11 +384,29 @@ def stack_members(trees: list):
     leaves = [jax.tree_util.tree_leaves(t) for t in trees]
     if any(len(lv) != len(leaves[0]) for lv in leaves):
         raise ValueError("batch members have different state layouts")
-    return treedef.unflatten([jnp.stack(xs) for xs in zip(*leaves, strict=True)])
+    return treedef.unflatten([_stack_leaf(xs) for xs in zip(*leaves, strict=True)])
+
+
+def _strong(x) -> bool:
+    """Whether ``x`` is an array of a fixed dtype (a weakly typed one, or a Python number,
+    promotes differently and is left to JAX)."""
+    return isinstance(x, (np.ndarray, jax.Array)) and not getattr(x, "weak_type", False)
+
+
+def _stack_leaf(xs: tuple):
+    """``jnp.stack(xs)``, made on the host for arrays of fixed dtype: one eager XLA program
+    per leaf shape is what a batch's set-up spent most of its time compiling
+    (docs/engine_notes.md, "Time to the answer")."""
+    if all(_strong(x) for x in xs):
+        return jnp.asarray(np.stack([np.asarray(x) for x in xs]))
+    return jnp.stack(xs)
 
 
 def _member(tree, b: int):
-    return jax.tree_util.tree_map(lambda x: x[b], tree)
+    """Member ``b`` of a stacked pytree (taken on the host, as :func:`_stack_leaf`)."""
+    return jax.tree_util.tree_map(
+        lambda x: jnp.asarray(np.asarray(x)[b]) if isinstance(x, jax.Array) and _strong(x)
+        else x[b], tree)
 
 
 def _place(tree, devices: int):

@@ -6,8 +6,10 @@ All checks on user input happen here, on the host, before anything is compiled o
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.spatial import cKDTree
@@ -559,8 +561,15 @@ def energy_allowance(config: Config, params: Params, state: State) -> float:
     """The initial kinetic and strain energy of ``state`` plus the floor (the whole inertial
     mass at ``FLOOR_SPEED``) [J]: what the energy cause of a ledger scene allows beyond the
     loading's work (:data:`jaxdem.engine.state.ENERGY_FACTOR`)."""
+    kinetic, strain = _initial_energies(config, params, state)
+    floor = 0.5 * float(np.sum(np.asarray(state.particles.mass))) * FLOOR_SPEED**2
+    return float(kinetic) + float(strain) + floor
+
+
+@functools.partial(jax.jit, static_argnums=0)
+def _initial_energies(config: Config, params: Params, state: State):
+    """The kinetic and strain energies of ``state`` [J] as one compiled program (evaluated op
+    by op they were hundreds of small compilations, docs/engine_notes.md)."""
     from jaxdem.engine.records import kinetic_energy, strain_energy
 
-    floor = 0.5 * float(jnp.sum(state.particles.mass)) * FLOOR_SPEED**2
-    return (float(kinetic_energy(params, state)) + float(strain_energy(config, params, state))
-            + floor)
+    return kinetic_energy(params, state), strain_energy(config, params, state)
