@@ -45,7 +45,7 @@ class MapSpec:
 
 def map_spec(quick: bool) -> MapSpec:
     """Fig. 3.3's whole map with three seeds; with ``quick`` β = 0.015 and ∞ × 40, 80 mm
-    × one seed (shipped disks, about a minute)."""
+    × one seed (the shipped disks)."""
     if quick:
         return MapSpec((0.015, math.inf), (40.0, 80.0), 1)
     return MapSpec(MAP_BETAS, MAP_DIAMETERS_MM, 3)
