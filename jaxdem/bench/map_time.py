@@ -71,15 +71,12 @@ def sweep_command(spec: MapSpec, assembly_dir: str, out: str, devices: int) -> l
 def make_disks(spec: MapSpec, assembly_dir: str) -> tuple[float, int]:
     """Make the map's disks that are neither in ``assembly_dir`` nor shipped; returns the
     seconds it took and how many were made."""
-    from jaxdem.specimens.disks import cached_disk, specimen_file
-    from jaxdem.specimens.shipped import shipped_dir
+    from jaxdem.specimens.disks import cached_disk, found_disk
 
     made, t0 = 0, time.perf_counter()
     for d in spec.diameters_mm:
         for s in range(spec.seeds):
-            have = [specimen_file(f, spec.dim, d * 1e-3, s, "genesis")
-                    for f in (assembly_dir, shipped_dir() / "disks")]
-            if not any(os.path.exists(p) for p in have):
+            if found_disk(assembly_dir, spec.dim, d * 1e-3, s) is None:
                 cached_disk(assembly_dir, spec.dim, d * 1e-3, s, "genesis")
                 made += 1
     return time.perf_counter() - t0, made

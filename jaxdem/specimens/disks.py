@@ -102,6 +102,17 @@ def specimen_file(directory: str | os.PathLike, dim: int, diameter: float, seed:
                         f"disk{dim}d_D{round(diameter * 1e3, 3):g}mm_seed{seed}{tail}.nc")
 
 
+def found_disk(directory: str | os.PathLike, dim: int, diameter: float, seed: int,
+               packing: str = "genesis") -> str | None:
+    """The file of the disk of (dim, D [m], seed, packing) in ``directory``, else the shipped
+    one; None when neither exists (:func:`cached_disk` would make it)."""
+    for folder in (directory, shipped_dir() / "disks"):
+        path = specimen_file(folder, dim, diameter, seed, packing)
+        if os.path.exists(path):
+            return path
+    return None
+
+
 def cached_disk(directory: str | os.PathLike, dim: int, diameter: float, seed: int,
                 packing: str = "genesis", **kw) -> Assembly:
     """The disk of :func:`disk_specimen` from ``directory``, else the shipped one
@@ -118,15 +129,12 @@ def cached_disk(directory: str | os.PathLike, dim: int, diameter: float, seed: i
     Returns:
         The disk assembly.
     """
-    path = specimen_file(directory, dim, diameter, seed, packing)
-    if os.path.exists(path):
-        return load(path)
-    shipped = specimen_file(shipped_dir() / "disks", dim, diameter, seed, packing)
-    if os.path.exists(shipped):
-        return load(shipped)
+    found = found_disk(directory, dim, diameter, seed, packing)
+    if found is not None:
+        return load(found)
     os.makedirs(os.fspath(directory), exist_ok=True)
     a = disk_specimen(diameter, dim=dim, seed=seed, packing=packing, **kw)
-    save(a, path)
+    save(a, specimen_file(directory, dim, diameter, seed, packing))
     return a
 
 @dataclasses.dataclass(frozen=True)

@@ -116,3 +116,20 @@ def test_map_row_sums_the_members_particle_steps_and_tables_them():
     assert not map_row(spec, ds, 7201.0, 0.0, 0, 2)["meets_goal"]
     text = markdown_table([_rec(), r])
     assert "| brazilian2d | thesis | 2 | 40–80 | 1 | 4 | 2 | 100 | 7200 |" in text
+
+
+def test_make_disks_makes_only_the_disks_found_neither_in_the_folder_nor_shipped(tmp_path,
+                                                                                 monkeypatch):
+    import jaxdem.specimens.disks as disks
+    from jaxdem.bench.map_time import MapSpec, make_disks
+
+    shipped = disks.found_disk(tmp_path, 2, 0.04, 0)
+    assert shipped is not None and str(tmp_path) not in shipped  # the shipped 40 mm disk
+    assert disks.found_disk(tmp_path, 2, 0.037, 0) is None
+    (tmp_path / "disk2d_D37mm_seed0.nc").write_bytes(b"")  # a kept disk is found first
+    assert disks.found_disk(tmp_path, 2, 0.037, 0) == str(tmp_path / "disk2d_D37mm_seed0.nc")
+    made = []
+    monkeypatch.setattr(disks, "cached_disk", lambda d, dim, dia, s, p: made.append((dia, s)))
+    _, n = make_disks(MapSpec((0.1,), (37.0, 40.0), 3), str(tmp_path))
+    # 37 mm seed 0 is kept, the 40 mm seeds 0 and 1 are shipped
+    assert n == 3 and sorted(made) == [(0.037, 1), (0.037, 2), (0.04, 2)]
