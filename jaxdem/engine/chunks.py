@@ -72,20 +72,22 @@ _COMPILED: dict = {}
 
 
 def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
-                   batched: bool = False, exact: bool = False):
+                   batched: bool = False, exact: bool = False, per_device: int = 0):
     """Ahead-of-time compiled chunk for these shapes (``batched``: the chunk of
     :func:`batched_chunk_fn`, or with ``exact`` of :func:`exact_batched_chunk_fn`, over
-    stacked params and states), cached; returns (fn, compile seconds)."""
+    stacked params and states; ``per_device`` > 0: that of :func:`per_device_chunk_fn` over
+    that many devices, one member each), cached; returns (fn, compile seconds)."""
     leaves = jax.tree_util.tree_leaves((prm, st))
     sharding = getattr(leaves[0], "sharding", None)  # a batch sharded over devices
-    sig = (batched, exact, cfg, n_records, jax.tree_util.tree_structure((prm, st)),
-           tuple((a.shape, a.dtype) for a in leaves),
+    sig = (batched, exact, per_device, cfg, n_records,
+           jax.tree_util.tree_structure((prm, st)), tuple((a.shape, a.dtype) for a in leaves),
            1 if sharding is None else len(sharding.device_set))
     if sig in _COMPILED:
         return _COMPILED[sig], 0.0
     t0 = time.perf_counter()
-    jitted = (chunk_fn(cfg, n_records) if not batched else exact_batched_chunk_fn(
-        cfg, n_records) if exact else batched_chunk_fn(cfg, n_records))
+    jitted = (per_device_chunk_fn(cfg, n_records, per_device) if per_device else
+              chunk_fn(cfg, n_records) if not batched else exact_batched_chunk_fn(
+                  cfg, n_records) if exact else batched_chunk_fn(cfg, n_records))
     fn = jitted.lower(prm, st).compile()
     _COMPILED[sig] = fn
     return fn, time.perf_counter() - t0
@@ -93,6 +95,37 @@ def compiled_chunk(cfg: Config, n_records: int, prm: Params, st: State,
 
 # dropped with the lru caches by jaxdem.common.compiled.release_compiled_programs
 compiled_chunk.cache_clear = _COMPILED.clear
+
+
+def member_mesh(devices: int):
+    """The 1-D mesh ``("member",)`` over the first ``devices`` local devices (``AxisType.Auto``,
+    so XLA propagates a member-axis sharding through a vmapped chunk)."""
+    from jax.sharding import AxisType
+
+    return jax.make_mesh((devices,), ("member",), axis_types=(AxisType.Auto,),
+                         devices=jax.local_devices()[:devices])
+
+
+@functools.lru_cache(maxsize=32)
+def per_device_chunk_fn(cfg: Config, n_records: int, devices: int):
+    """The serial chunk of :func:`chunk_fn` on each of ``devices`` devices, one member per
+    device (``shard_map`` over the leading member axis of stacked params and states, of
+    length ``devices``): each member runs its own exact loop, its lists rebuilt the step they
+    are due, as alone, with no ``vmap`` and no loop control shared between members. On a
+    CPU a batch sharded this way steps each member at the plain path's speed, where the
+    ``vmap``ped chunk of :func:`batched_chunk_fn` does not (docs/engine_notes.md, "Where a
+    map's time goes"). Records are [member, record, ...]."""
+    from jax.sharding import PartitionSpec
+
+    plain = chunk_fn(cfg, n_records)
+
+    def one(prm: Params, st: State):
+        new, rec = plain(*jax.tree_util.tree_map(lambda x: x[0], (prm, st)))
+        return jax.tree_util.tree_map(lambda x: x[None], (new, rec))
+
+    spec = PartitionSpec("member")
+    return jax.jit(jax.shard_map(one, mesh=member_mesh(devices), in_specs=(spec, spec),
+                                 out_specs=spec, check_vma=False))
 
 
 def _member_axes(prm: Params):

@@ -26,6 +26,7 @@ from jaxdem.engine.chunks import (
     chunk_fn,
     compiled_chunk,
     exact_batched_chunk_fn,
+    member_mesh,
 )
 from jaxdem.engine.scene import Scene
 from jaxdem.engine.state import CAUSE_ENERGY, CAUSES, Config, Params, State
@@ -418,11 +419,9 @@ def _place(tree, devices: int):
     size = jax.tree_util.tree_leaves(tree)[0].shape[0]
     if size % devices:
         return tree
-    from jax.sharding import AxisType, NamedSharding, PartitionSpec
+    from jax.sharding import NamedSharding, PartitionSpec
 
-    mesh = jax.make_mesh((devices,), ("member",), axis_types=(AxisType.Auto,),
-                         devices=jax.local_devices()[:devices])
-    return jax.device_put(tree, NamedSharding(mesh, PartitionSpec("member")))
+    return jax.device_put(tree, NamedSharding(member_mesh(devices), PartitionSpec("member")))
 
 
 def union_spec(specs: list[nbl.NeighborSpec]) -> nbl.NeighborSpec:
@@ -559,7 +558,10 @@ def run_batch(scenes: list[Scene], n_steps: int,
     member enlarges every member's list and redoes the chunk; a member that goes unstable
     raises :class:`SimulationUnstable`. A batch of one takes the plain path (:func:`run`),
     which is faster than ``vmap``. With ``devices`` > 1 the member axis is sharded over that
-    many local devices (:func:`_place`) whenever they divide the members stacked.
+    many local devices (:func:`_place`) whenever they divide the members stacked; a batch of
+    exactly one member per device runs each member's serial chunk on its device
+    (:func:`jaxdem.engine.chunks.per_device_chunk_fn`: no ``vmap``, each member's records
+    those of its lone run).
     ``on_chunk`` and ``chunk_ends_every`` (:func:`run`) apply to a batch of one only;
     ``guards[b]`` is member b's ``guard`` (:func:`run`). ``edit`` (:func:`run`: one for every
     member, or a list of one per member, None where a member has none) is applied after
@@ -626,10 +628,13 @@ def run_batch(scenes: list[Scene], n_steps: int,
             break
         k = min(chunk_records, n_records_total - done)
         st = _fresh_batch_walls(cfg, params, st)
-        fn, c_s = compiled_chunk(cfg, k, params, st, batched=True)
+        # one member per device: each device runs the serial (exact) chunk on its member
+        per_device = devices if devices > 1 and len(live) == devices else 0
+        fn, c_s = compiled_chunk(cfg, k, params, st, batched=True, per_device=per_device)
         compile_s += c_s
         new, rec, dt = _timed(fn, params, st)
-        if new.free is not None and bool(np.any(np.asarray(new.free.stale))):
+        if not per_device and new.free is not None \
+                and bool(np.any(np.asarray(new.free.stale))):
             # a member outran its list within a block: redo the chunk exactly
             fn, c_s = compiled_chunk(cfg, k, params, st, batched=True, exact=True)
             compile_s += c_s

@@ -53,6 +53,52 @@ def test_batch_sharded_over_two_cpu_devices_matches_one_device():
     assert top > 0 and diff <= 1e-9 * top
 
 
+PER_DEVICE = """
+import jax
+jax.config.update("jax_num_cpu_devices", 2)
+jax.config.update("jax_enable_x64", True)
+import numpy as np
+from jaxdem.specimens.assembly import load
+from jaxdem.labtests import Brazilian, Setup
+from jaxdem.labtests.brazilian import default_loading
+from jaxdem.labtests.runner import stage_scene
+from jaxdem.engine.loop import run, run_batch
+a = load({path!r})
+L = default_loading()
+scs = [stage_scene(Brazilian(), Setup(a, beta=b, seed=s, loading=L, dt=dt))[0]
+       for s, b, dt in ((0, 0.1, 8e-8), (1, 1.0, 7e-8))]
+res = run_batch(scs, 900, chunk_records=3, compact=False, devices=2)
+alone = [run(sc, 900, chunk_records=3) for sc in scs]
+print("DEVICES", jax.local_device_count())
+for b, (r, q) in enumerate(zip(res, alone)):
+    x, y = r.records["wall_load"], q.records["wall_load"]
+    u, v = np.asarray(r.state.particles.disp), np.asarray(q.state.particles.disp)
+    print(f"MEMBER{{b}}", r.steps, q.steps, float(np.max(np.abs(x - y))),
+          float(np.max(np.abs(y))), float(np.max(np.abs(u - v))), float(np.max(np.abs(v))))
+"""
+
+
+def test_batch_of_one_member_per_device_steps_each_as_alone():
+    """A batch of as many members as CPU devices runs each member's serial chunk on its own
+    device (:func:`jaxdem.engine.chunks.per_device_chunk_fn`): two members of other time
+    steps and β, on two devices (a fresh process), give the records and final displacements
+    each gives alone on the plain path, to rounding."""
+    import subprocess
+    import sys
+
+    code = PER_DEVICE.format(path=os.path.join(DISKS, "disk2d_D40mm_seed0.nc"))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=False, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lines = dict(line.split(" ", 1) for line in r.stdout.splitlines() if " " in line)
+    assert lines["DEVICES"].strip() == "2"
+    for b in (0, 1):
+        steps, steps_alone, diff, top, ddiff, dtop = (float(v) for v in lines[f"MEMBER{b}"].split())
+        assert steps == steps_alone == 900
+        assert top > 0 and diff <= 1e-12 * top
+        assert dtop > 0 and ddiff <= 1e-12 * dtop
+
+
 def test_padded_batch_matches_single_runs():
     """Two packings of different particle and bond counts (the second shipped 40 mm disk
     less its last particle: the genesis makes every seed of one size with as many
