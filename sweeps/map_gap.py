@@ -97,6 +97,8 @@ def main() -> None:
     ap.add_argument("--cpu-devices", type=int, default=2)
     ap.add_argument("--bare-steps", type=int, default=4000,
                     help="steps of each bare-stepping timing (the bench's chunks)")
+    ap.add_argument("--xla-cache", default=None,
+                    help="XLA's persistent cache folder (default: a fresh one)")
     ap.add_argument("--bare-only", action="store_true", help="leave the bucket's run out")
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
@@ -104,6 +106,11 @@ def main() -> None:
     import jax
 
     jax.config.update("jax_num_cpu_devices", a.cpu_devices)
+    # XLA's persistent cache as the CLI sets it (every program kept), in a fresh folder
+    # unless one is given: a first run's compilations, and the repeats it loads
+    jax.config.update("jax_compilation_cache_dir",
+                      a.xla_cache or tempfile.mkdtemp(prefix="map_gap_xla_"))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
     import jax_md  # noqa: F401  (imported before the profile: a map imports it once)
     from jax.sharding import NamedSharding, PartitionSpec

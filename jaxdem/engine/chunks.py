@@ -112,9 +112,9 @@ def per_device_chunk_fn(cfg: Config, n_records: int, devices: int):
     device (``shard_map`` over the leading member axis of stacked params and states, of
     length ``devices``): each member runs its own exact loop, its lists rebuilt the step they
     are due, as alone, with no ``vmap`` and no loop control shared between members. On a
-    CPU a batch sharded this way steps each member at the plain path's speed, where the
-    ``vmap``ped chunk of :func:`batched_chunk_fn` does not (docs/engine_notes.md, "Where a
-    map's time goes"). Records are [member, record, ...]."""
+    CPU this is faster than the ``vmap``ped chunk of :func:`batched_chunk_fn` sharded the
+    same way (docs/engine_notes.md, "Where a map's time goes"). Records are [member, record,
+    ...]."""
     from jax.sharding import PartitionSpec
 
     plain = chunk_fn(cfg, n_records)
