@@ -36,19 +36,27 @@ print("DIFF", float(np.max(np.abs(out[0] - out[1]))), float(np.max(np.abs(out[0]
 """
 
 
-@pytest.mark.slow  # a batch over two CPU devices; the one-device batch is tested by default
-def test_batch_sharded_over_two_cpu_devices_matches_one_device():
-    """The member axis sharded over two XLA CPU devices (a fresh process: the device count is
-    set before JAX starts) gives each member the records it has on one device."""
+def _on_two_cpu_devices(script: str) -> dict[str, str]:
+    """Run ``script`` (formatted with the shipped 40 mm disk's ``path``) in a fresh process
+    (the device count is set before JAX starts), check it exited cleanly on two CPU devices,
+    and return its printed lines as ``{first word: the rest}``."""
     import subprocess
     import sys
 
-    code = SHARDED.format(path=os.path.join(DISKS, "disk2d_D40mm_seed0.nc"))
+    code = script.format(path=os.path.join(DISKS, "disk2d_D40mm_seed0.nc"))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        check=False, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     lines = dict(line.split(" ", 1) for line in r.stdout.splitlines() if " " in line)
     assert lines["DEVICES"].strip() == "2"
+    return lines
+
+
+@pytest.mark.slow  # a batch over two CPU devices; the one-device batch is tested by default
+def test_batch_sharded_over_two_cpu_devices_matches_one_device():
+    """The member axis sharded over two XLA CPU devices (a fresh process: the device count is
+    set before JAX starts) gives each member the records it has on one device."""
+    lines = _on_two_cpu_devices(SHARDED)
     diff, top = (float(v) for v in lines["DIFF"].split())
     assert top > 0 and diff <= 1e-9 * top
 
@@ -83,15 +91,7 @@ def test_batch_of_one_member_per_device_steps_each_as_alone():
     device (:func:`jaxdem.engine.chunks.per_device_chunk_fn`): two members of other time
     steps and β, on two devices (a fresh process), give the records and final displacements
     each gives alone on the plain path, to rounding."""
-    import subprocess
-    import sys
-
-    code = PER_DEVICE.format(path=os.path.join(DISKS, "disk2d_D40mm_seed0.nc"))
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       check=False, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
-    lines = dict(line.split(" ", 1) for line in r.stdout.splitlines() if " " in line)
-    assert lines["DEVICES"].strip() == "2"
+    lines = _on_two_cpu_devices(PER_DEVICE)
     for b in (0, 1):
         steps, steps_alone, diff, top, ddiff, dtop = (float(v) for v in lines[f"MEMBER{b}"].split())
         assert steps == steps_alone == 900
